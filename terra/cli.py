@@ -1,0 +1,82 @@
+"""The ``terra`` command: ``predict``, ``reports`` and ``calibrate``."""
+
+import argparse
+import sys
+
+from . import __version__
+
+
+def _predict(args):
+    from . import spreadsheet
+
+    frame = spreadsheet.read_table(args.cases)
+    out, errors = spreadsheet.run_cases(frame, system=args.units)
+    spreadsheet.write_table(out, args.output)
+    for _, message in errors:
+        print(message, file=sys.stderr)
+    n = len(frame)
+    print(f"{n} case{'s' * (n != 1)}: {n - len(errors)} computed, {len(errors)} with errors; "
+          f"written to {args.output}", file=sys.stderr)
+    return 1 if errors else 0
+
+
+def _reports(args):
+    from . import reports
+
+    return reports.main(args)
+
+
+def _calibrate(args):
+    from . import calibration
+
+    return calibration.main(args)
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog="terra", description="Pneumatic tires on yielding cohesive soil (Fujimoto 1977).")
+    parser.add_argument("--version", action="version", version=f"terra {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("predict", help="predict every case of a spreadsheet (CSV, XLSX or YAML)",
+                       description="One case per row; headers 'name [unit]'. Rows may name a "
+                                   "bundled 'tire' and 'soil' id to fill in what they leave out.")
+    p.add_argument("cases", help="cases file (.csv, .xlsx, .yaml)")
+    p.add_argument("-o", "--output", required=True, help="results file (.csv or .xlsx)")
+    p.add_argument("--units", choices=("si", "paper"), default="si",
+                   help="units of the output: SI (default) or the paper's kgf, cm, kgf/cm², kgf·m")
+    p.set_defaults(run=_predict)
+
+    r = sub.add_parser("reports", help="build the design reports (HTML and PDF) and the index")
+    r.add_argument("--cases", help="cases file (one report per row); default: every Table 1 "
+                                   "tire on every Table 2 soil")
+    r.add_argument("-o", "--output", default="reports", help="output folder (default: reports)")
+    r.add_argument("--jobs", type=int, default=None, help="parallel workers (default: all cores)")
+    r.add_argument("--no-pdf", action="store_true", help="HTML only")
+    r.add_argument("--measured", help="measured-data CSV for the validation report")
+    r.add_argument("--overrides", help="overrides file (e.g. from terra calibrate)")
+    r.set_defaults(run=_reports)
+
+    c = sub.add_parser("calibrate", help="fit uncertain constants to measured data")
+    c.add_argument("measured", help="measured-data CSV")
+    c.add_argument("--fit", required=True,
+                   help="comma-separated constants to fit, e.g. shear_modulus,k")
+    c.add_argument("-o", "--output", required=True, help="overrides file to write (.yaml)")
+    c.set_defaults(run=_calibrate)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except (ValueError, OSError) as err:
+        print(f"terra {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"terra {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,51 @@
+"""Radial stress q from the cone index, Fujimoto (1977), eq. 31."""
+
+import numpy as np
+
+from .units import ureg
+
+#: Eq. 31 in the paper's units: q = 0.7 CI − 0.6 [kgf/cm²].
+PAPER_SLOPE = 0.7
+PAPER_INTERCEPT_KGF_CM2 = -0.6
+#: The cone indices of the soils the fit was made on (Table 2) [kgf/cm²].
+FIT_RANGE_KGF_CM2 = (2.5, 4.7)
+
+_KGF_CM2 = ureg.Quantity(1.0, "kgf/cm**2").to("Pa").magnitude
+
+
+def radial_stress_from_cone_index(cone_index, slope=PAPER_SLOPE,
+                                  intercept=PAPER_INTERCEPT_KGF_CM2 * _KGF_CM2):
+    r"""Radial stress on the contact from the cone index, Fujimoto (1977), eq. 31.
+
+    .. math:: q = 0.7\,\mathrm{CI} - 0.6 \quad [\mathrm{kgf/cm^2}]
+
+    Parameters
+    ----------
+    cone_index : array_like
+        Cone index, CI [Pa].
+    slope : float
+        Slope of the fit [-]; the paper's 0.7 by default.
+    intercept : float
+        Intercept of the fit [Pa]; the paper's −0.6 kgf/cm² by default.
+
+    Returns
+    -------
+    ndarray
+        q [Pa].
+
+    Raises
+    ------
+    ValueError
+        If any q ≤ 0 (CI ≤ 0.857 kgf/cm² with the paper's fit): outside the fit.
+    """
+    cone_index = np.asarray(cone_index, dtype=float)
+    q = slope * cone_index + intercept
+    bad = ~(q > 0)
+    if np.any(bad):
+        ci = cone_index[bad].flat[0] if cone_index.ndim else float(cone_index)
+        limit = -intercept / slope / _KGF_CM2
+        raise ValueError(
+            f"cone_index = {ci / _KGF_CM2:.4g} kgf/cm² gives q ≤ 0 through eq. (31); "
+            f"allowed: cone_index > {limit:.4g} kgf/cm² "
+            f"(the fit was made on {FIT_RANGE_KGF_CM2[0]}–{FIT_RANGE_KGF_CM2[1]} kgf/cm²)")
+    return q

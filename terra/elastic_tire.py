@@ -1,0 +1,334 @@
+"""Elastic tire on yielding cohesive soil, Fujimoto (1977), eqs. 17–30 (Fig. 14).
+
+The contact AB is an arc of radius r′ ≥ r about O′: entry B on the undeformed circle at
+θ1 ahead of the vertical through the axle O, exit A at θ2 behind it. The tire then acts
+as a rigid wheel of radius r′ over the central angle θ0 = θ1 − θ2, so eqs. 19 and 21–23
+are eqs. 7–9 and 11 with r′ for r; only the torque about the axle (eq. 28) is new.
+"""
+
+import numpy as np
+
+from . import rigid_wheel
+from ._solve import increasing_root
+from .rigid_wheel import HALF_PI, _load_terms, _shear_loss, _versine
+
+#: The laws g(x) of eqs. 17 and 29, by name; x = (p0 + pi)/q < 1 (g = 0 for x ≥ 1).
+#: Both are reconstructions (MODEL.md): the printed forms are illegible in the scan.
+LAWS = {
+    "1-x^k": lambda x, k: 1.0 - x ** k,
+    "(1-x)^k": lambda x, k: (1.0 - x) ** k,
+}
+DEFAULT_LAW = "1-x^k"
+#: The experimental exponent used for the paper's predictions.
+DEFAULT_EXPONENT = 1.5
+
+
+def stiffness_ratio(carcass_pressure, inflation_pressure, radial_stress):
+    """x = (p0 + pi)/q [-], tire stiffness over soil strength; x ≥ 1 is a rigid wheel."""
+    return (np.asarray(carcass_pressure) + inflation_pressure) / radial_stress
+
+
+def critical_pressure(radial_stress, carcass_pressure):
+    """Critical inflation pressure q − p0 [Pa]: at or above it the tire is rigid."""
+    return np.asarray(radial_stress) - carcass_pressure
+
+
+def deformation_factor(ratio, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
+    r"""g(x) of eqs. 17 and 29: 1 on rigid ground (x → 0), 0 for a rigid wheel (x ≥ 1).
+
+    Parameters
+    ----------
+    ratio : array_like
+        x = (p0 + pi)/q [-].
+    law : str
+        A key of :data:`LAWS`: ``"1-x^k"`` (default) or ``"(1-x)^k"``.
+    k : array_like
+        Experimental exponent [-], 1.5 in the paper.
+    """
+    try:
+        g = LAWS[law]
+    except KeyError:
+        raise ValueError(f"law = {law!r} is not known; allowed: {', '.join(map(repr, LAWS))}") \
+            from None
+    x = np.asarray(ratio, dtype=float)
+    return np.where(x < 1.0, g(np.minimum(x, 1.0), k), 0.0)
+
+
+def exit_angle(contact_half_angle, ratio, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
+    r"""Exit angle θ2 behind the vertical through the axle, Fujimoto (1977), eq. 17.
+
+    .. math:: \theta_2 = \theta_m\, g\!\left(\frac{p_0 + p_i}{q}\right)
+
+    Parameters
+    ----------
+    contact_half_angle : array_like
+        θm on rigid ground at the same load [rad].
+    ratio, law, k
+        As :func:`deformation_factor`.
+
+    Returns
+    -------
+    ndarray
+        θ2 [rad]; 0 when p0 + pi ≥ q.
+    """
+    return np.asarray(contact_half_angle) * deformation_factor(ratio, law, k)
+
+
+def deformed_radius(theta1, theta2, radius):
+    r"""Radius of the contact arc AB, r′, Fujimoto (1977), eq. 18.
+
+    .. math:: r' = r \frac{\sin\frac{\theta_1 + \theta_2}{2}}{\sin\frac{\theta_1 - \theta_2}{2}}
+
+    Parameters
+    ----------
+    theta1, theta2 : array_like
+        Entry and exit angles at the axle [rad], θ1 > θ2 ≥ 0.
+    radius : array_like
+        Undeformed radius, r [m].
+
+    Returns
+    -------
+    ndarray
+        r′ [m]; r′ = r when θ2 = 0.
+    """
+    return np.asarray(radius) * np.sin(0.5 * (np.asarray(theta1) + theta2)) \
+        / np.sin(0.5 * (np.asarray(theta1) - theta2))
+
+
+def contact_angle(theta1, theta2):
+    """Central angle of the arc AB seen from O′, θ0 = θ1 − θ2 [rad], eq. 20."""
+    return np.asarray(theta1) - theta2
+
+
+def axle_offset(theta1, theta2, radius):
+    r"""Distance between the axle O and the arc's centre O′, Fujimoto (1977), eq. 25.
+
+    .. math:: \overline{OO'} = \frac{r \sin\theta_2}{\sin(\theta_0/2)}
+
+    Returns OO′ [m].
+    """
+    return np.asarray(radius) * np.sin(theta2) / np.sin(0.5 * contact_angle(theta1, theta2))
+
+
+def supported_load(theta1, theta2, radius, width, radial_stress, max_shear_stress, slip,
+                   shear_modulus):
+    r"""Vertical load carried with entry angle θ1, W, Fujimoto (1977), eq. 19.
+
+    .. math::
+        W = r' b \tau_m \left[\xi\sin\theta_0 + (1-\cos\theta_0)
+            - \frac{\lambda'\sin\theta_0 - \cos\theta_0 + e^{-\lambda'\theta_0}}{1+\lambda'^2}\right],
+        \quad \lambda' = s r'/K
+
+    Parameters
+    ----------
+    theta1, theta2 : array_like
+        Entry and exit angles [rad].
+    radius, width : array_like
+        r, b [m].
+    radial_stress, max_shear_stress : array_like
+        q, τm [Pa].
+    slip : array_like
+        s [-].
+    shear_modulus : array_like
+        K [m].
+
+    Returns
+    -------
+    ndarray
+        W [N]; at s = 0 it equals b q r (sin θ1 + sin θ2).
+    """
+    return rigid_wheel.supported_load(contact_angle(theta1, theta2),
+                                      deformed_radius(theta1, theta2, radius), width,
+                                      radial_stress, max_shear_stress, slip, shear_modulus)
+
+
+def drawbar_pull(theta1, theta2, radius, width, radial_stress, max_shear_stress, slip,
+                 shear_modulus):
+    r"""Drawbar pull, P′, Fujimoto (1977), eq. 21: eq. 8 with r′ and λ′ = s r′/K.
+
+    .. math::
+        P' = r' b \tau_m \left[\sin\theta_0 + \xi(\cos\theta_0 - 1)
+            - \frac{\lambda'\cos\theta_0 + \sin\theta_0 - \lambda' e^{-\lambda'\theta_0}}{1+\lambda'^2}\right]
+
+    Parameters as :func:`supported_load`. Returns P′ [N].
+    """
+    return rigid_wheel.drawbar_pull(contact_angle(theta1, theta2),
+                                    deformed_radius(theta1, theta2, radius), width,
+                                    radial_stress, max_shear_stress, slip, shear_modulus)
+
+
+def rut_resistance(theta1, theta2, radius, width, radial_stress):
+    r"""Rolling resistance from rut formation, R′1, Fujimoto (1977), eq. 22.
+
+    .. math:: R'_1 = r' b q (1 - \cos\theta_0)
+
+    Returns R′1 [N].
+    """
+    return rigid_wheel.rut_resistance(contact_angle(theta1, theta2),
+                                      deformed_radius(theta1, theta2, radius), width,
+                                      radial_stress)
+
+
+def sinkage(theta1, theta2, radius):
+    r"""Rut depth, z′0, Fujimoto (1977), eq. 23.
+
+    .. math:: z'_0 = r' (1 - \cos\theta_0) = r (\cos\theta_2 - \cos\theta_1)
+
+    Returns z′0 [m].
+    """
+    return rigid_wheel.sinkage(contact_angle(theta1, theta2),
+                               deformed_radius(theta1, theta2, radius))
+
+
+def axle_torque(theta1, theta2, radius, width, max_shear_stress, slip, shear_modulus):
+    r"""Driving torque about the axle O, T′, Fujimoto (1977), eq. 28 (integral 24).
+
+    .. math::
+        T' = b r' \tau_m \Big[ r'\theta_0 - r\sin\theta_2 \sin\theta_0 \cot\tfrac{\theta_0}{2}
+             + r\sin\theta_2(\cos\theta_0 - 1) - \tfrac{r'}{\lambda'}(1 - e^{-\lambda'\theta_0})
+             + r\sin\theta_2\cot\tfrac{\theta_0}{2}
+               \frac{\lambda'\cos\theta_0 + \sin\theta_0 - \lambda' e^{-\lambda'\theta_0}}{1+\lambda'^2}
+             + r\sin\theta_2 \frac{\lambda'\sin\theta_0 - \cos\theta_0 + e^{-\lambda'\theta_0}}{1+\lambda'^2}
+             \Big]
+
+    The first two and third terms are summed exactly as −2 r sin θ2 (sin θ0 cot(θ0/2) =
+    1 + cos θ0) to avoid a cancellation. With θ2 = 0 this is eq. 10.
+
+    Parameters
+    ----------
+    theta1, theta2 : array_like
+        Entry and exit angles [rad].
+    radius, width : array_like
+        r, b [m].
+    max_shear_stress : array_like
+        τm [Pa].
+    slip : array_like
+        s [-].
+    shear_modulus : array_like
+        K [m].
+
+    Returns
+    -------
+    ndarray
+        T′ [N·m]; 0 at s = 0.
+    """
+    theta0 = contact_angle(theta1, theta2)
+    r_prime = deformed_radius(theta1, theta2, radius)
+    lam = rigid_wheel.slip_number(slip, r_prime, shear_modulus)
+    arm = np.asarray(radius) * np.sin(theta2)
+    sin = np.sin(theta0)
+    em1 = np.expm1(-lam * theta0)
+    vers = _versine(theta0)
+    pull = sin - lam * (vers + em1)                  # λ′ cos θ0 + sin θ0 − λ′ e^(−λ′θ0)
+    load = lam * sin + em1 + vers                    # λ′ sin θ0 − cos θ0 + e^(−λ′θ0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        arm_terms = np.where(arm == 0.0, 0.0,
+                             arm * (pull / np.tan(0.5 * theta0) + load) / (1.0 + lam * lam))
+    bracket = r_prime * theta0 * _shear_loss(lam * theta0) - 2.0 * arm + arm_terms
+    return np.asarray(width) * r_prime * max_shear_stress * bracket
+
+
+def firm_load(theta2, radius, width, radial_stress):
+    """Load 2 r b q sin θ2 [N] below which no rut forms (firm-ground limit, θ1 → θ2)."""
+    return 2.0 * np.asarray(radius) * width * radial_stress * np.sin(theta2)
+
+
+def firm_drawbar_pull(theta2, radius, width, max_shear_stress, slip, shear_modulus):
+    r"""Drawbar pull on firm ground, the θ0 → 0 limit of eq. 21.
+
+    .. math:: P' = b \tau_m L \left[1 - \frac{1 - e^{-sL/K}}{sL/K}\right], \quad L = 2 r \sin\theta_2
+
+    Returns P′ [N]; 0 at s = 0.
+    """
+    length = 2.0 * np.asarray(radius) * np.sin(theta2)
+    x = np.asarray(slip) * length / shear_modulus
+    return np.asarray(width) * max_shear_stress * length * _shear_loss(x)
+
+
+def firm_axle_torque(theta2, radius, width, max_shear_stress, slip, shear_modulus):
+    r"""Torque about the axle on firm ground, the θ0 → 0 limit of eq. 28.
+
+    .. math:: T' = r \cos\theta_2 \, P'
+
+    The tangential stress acts along the flat chord at depth r cos θ2 below the axle.
+    Returns T′ [N·m].
+    """
+    return np.asarray(radius) * np.cos(theta2) * firm_drawbar_pull(
+        theta2, radius, width, max_shear_stress, slip, shear_modulus)
+
+
+def tire_resistance_coefficient(rigid_ground_coefficient, ratio, law=DEFAULT_LAW,
+                                k=DEFAULT_EXPONENT):
+    r"""Coefficient of rolling resistance from tire deformation, f′, Fujimoto (1977), eq. 29.
+
+    .. math:: f' = \frac{a_1 a_2 W}{2 (p_0 + p_i)^\alpha}\, g\!\left(\frac{p_0+p_i}{q}\right)
+              = \frac{R_0}{W}\, g(x)
+
+    Parameters
+    ----------
+    rigid_ground_coefficient : array_like
+        R0/W on rigid ground at this load and pressure (eq. 16) [-].
+    ratio, law, k
+        As :func:`deformation_factor`.
+
+    Returns
+    -------
+    ndarray
+        f′ [-]; 0 when p0 + pi ≥ q, R0/W as q → ∞.
+    """
+    return np.asarray(rigid_ground_coefficient) * deformation_factor(ratio, law, k)
+
+
+def rolling_resistance(rut_resistance, tire_resistance_coefficient, load):
+    r"""Total rolling resistance, R′, Fujimoto (1977), eq. 30.
+
+    .. math:: R' = R'_1 + f' W
+
+    Returns R′ [N].
+    """
+    return np.asarray(rut_resistance) + np.asarray(tire_resistance_coefficient) * load
+
+
+def _residual(theta1, theta2, radius, xi, slip, shear_modulus, load_scale):
+    """W(θ1)/W − 1 and its slope in θ1, with load_scale = W / (b τm)."""
+    theta0 = theta1 - theta2
+    half = 0.5 * theta0
+    sin_half = np.sin(half)
+    r_prime = radius * np.sin(half + theta2) / sin_half
+    dr = -0.5 * radius * np.sin(theta2) / sin_half ** 2
+    lam = slip * r_prime / shear_modulus
+    value, d_theta, d_lam = _load_terms(theta0, xi, lam)
+    slope = dr * value + r_prime * (d_theta + d_lam * slip * dr / shear_modulus)
+    return r_prime * value / load_scale - 1.0, slope / load_scale
+
+
+def entry_angle(load, theta2, radius, width, radial_stress, max_shear_stress, slip,
+                shear_modulus):
+    """Entry angle θ1 carrying ``load``: eq. 19 solved on θ2 < θ1 ≤ π/2.
+
+    Returns
+    -------
+    theta1 : ndarray
+        θ1 [rad]; θ2 where the load is at or below :func:`firm_load` (no rut), NaN
+        where it exceeds the capacity (immobilised).
+    capacity : ndarray
+        W(θ1 = π/2) [N], the largest load the soil carries within the model.
+    """
+    args = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (
+        load, theta2, radius, width, radial_stress, max_shear_stress, slip, shear_modulus)))
+    load, theta2, radius, width, radial_stress, max_shear_stress, slip, shear_modulus = args
+    capacity = supported_load(HALF_PI, theta2, radius, width, radial_stress, max_shear_stress,
+                              slip, shear_modulus)
+    firm = load <= firm_load(theta2, radius, width, radial_stress)
+    scale = width * max_shear_stress
+    xi = radial_stress / max_shear_stress
+    # The towed tire's exact root (sin θ1 = W/(b q r) − sin θ2) bounds the slipping one above.
+    guess = np.arcsin(np.clip(load / (width * radial_stress * radius) - np.sin(theta2), 0, 1))
+    lo = np.nextafter(theta2, np.inf)
+    solvable = ~firm & (load <= capacity)
+    theta1, _ = increasing_root(
+        _residual, lo, HALF_PI, np.where(solvable, guess, HALF_PI),
+        args=(theta2, radius, xi, slip, shear_modulus, np.where(solvable, load, capacity) / scale))
+    theta1 = theta1.reshape(load.shape)
+    theta1 = np.where(firm, theta2, np.where(solvable, theta1, np.nan))
+    return theta1, capacity

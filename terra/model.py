@@ -1,0 +1,290 @@
+"""One call from a tire, a soil, a load and a slip to the whole Fujimoto (1977) result.
+
+This layer wires the equation modules together and names each result's state; it holds
+no equation of its own.
+"""
+
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+from . import elastic_tire, hard_ground, soil as soil_strength
+from .elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
+
+#: The named states of a result, in the order a reader meets them.
+STATES = ("rigid", "elastic", "firm", "immobilised")
+STATE_MEANING = {
+    "rigid": "p0 + pi ≥ q: the tire does not deform and acts as a rigid wheel (eqs. 7–11)",
+    "elastic": "p0 + pi < q: tire and soil both deform; rigid wheel of radius r′ (eqs. 17–30)",
+    "firm": "load ≤ 2 r b q sin θ2: no rut forms, the tire deforms as on rigid ground",
+    "immobilised": "load > the soil's capacity with the entry point at axle level: no equilibrium",
+}
+
+
+@dataclass(frozen=True)
+class Tire:
+    """A pneumatic tire. SI base units; arrays broadcast against each other.
+
+    Its behaviour on rigid ground is given either by the constants of eqs. 12–16
+    (δ0, a1, α and a2) or directly by ``deflection`` and
+    ``rigid_rolling_resistance_coefficient`` at the load and pressure in use; a direct
+    value, where given (not NaN), takes precedence over the constants.
+    """
+
+    diameter: Any                              #: D [m]
+    width: Any                                 #: b [m]
+    inflation_pressure: Any                    #: pi [Pa]
+    carcass_pressure: Any                      #: p0 [Pa]
+    deflection_offset: Any = np.nan            #: δ0 [m], eq. 12
+    deflection_coefficient: Any = np.nan       #: a1 [m·Pa^α/N], eq. 13
+    deflection_exponent: Any = np.nan          #: α [-], eq. 13
+    hysteresis: Any = np.nan                   #: a2 [1/m], eq. 15
+    deflection: Any = np.nan                   #: δ on rigid ground [m]
+    rigid_rolling_resistance_coefficient: Any = np.nan  #: R0/W on rigid ground [-]
+
+
+@dataclass(frozen=True)
+class Soil:
+    """A cohesive soil and its contact with rubber. SI base units."""
+
+    radial_stress: Any                         #: q [Pa]
+    adhesion: Any                              #: c′ [Pa]
+    friction_angle: Any                        #: φ′ [rad]
+    shear_modulus: Any                         #: K [m]
+
+
+def _unit(unit, symbol, text):
+    return field(metadata={"unit": unit, "symbol": symbol, "description": text})
+
+
+@dataclass(frozen=True)
+class Result:
+    """Everything :func:`predict` gives for each case; ``units()`` names each field's unit."""
+
+    state: Any = _unit("", "", "rigid, elastic, firm or immobilised (see STATE_MEANING)")
+    sinkage: Any = _unit("m", "z′0", "rut depth, eq. 23 (eq. 11 when rigid)")
+    rut_resistance: Any = _unit("N", "R′1", "rolling resistance from rut formation, eq. 22")
+    tire_resistance: Any = _unit("N", "f′W", "rolling resistance from tire deformation")
+    rolling_resistance: Any = _unit("N", "R′", "total rolling resistance, eq. 30")
+    drawbar_pull: Any = _unit("N", "P′", "drawbar pull, eq. 21 (eq. 8 when rigid)")
+    torque: Any = _unit("N*m", "T′", "driving torque about the axle, eq. 28 (eq. 10)")
+    theta0: Any = _unit("rad", "θ0", "central angle of the contact arc at O′, eq. 20")
+    theta1: Any = _unit("rad", "θ1", "entry angle at the axle O")
+    theta2: Any = _unit("rad", "θ2", "exit angle at the axle O, eq. 17")
+    deformed_radius: Any = _unit("m", "r′", "radius of the contact arc, eq. 18")
+    contact_half_angle: Any = _unit("rad", "θm", "half contact angle on rigid ground")
+    deflection: Any = _unit("m", "δ", "deflection on rigid ground at this load, eq. 14")
+    tire_resistance_coefficient: Any = _unit("", "f′", "eq. 29")
+    stiffness_ratio: Any = _unit("", "x", "(p0 + pi)/q")
+    critical_pressure: Any = _unit("Pa", "q − p0", "inflation pressure above which the tire is rigid")
+    load_capacity: Any = _unit("N", "W(π/2)", "largest load carried with the entry at axle level")
+    law: Any = _unit("", "g", "law g(x) used in eqs. 17 and 29")
+    k: Any = _unit("", "k", "exponent of the law g(x)")
+
+    @classmethod
+    def units(cls):
+        """{field name: unit string} (empty for dimensionless or text)."""
+        return {f.name: f.metadata["unit"] for f in fields(cls)}
+
+    @classmethod
+    def symbols(cls):
+        return {f.name: f.metadata["symbol"] for f in fields(cls)}
+
+    @classmethod
+    def descriptions(cls):
+        return {f.name: f.metadata["description"] for f in fields(cls)}
+
+    def as_dict(self):
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One input outside the model's domain."""
+
+    field: str
+    index: tuple
+    value: float
+    allowed: str
+
+    def __str__(self):
+        where = f"[{', '.join(map(str, self.index))}]" if self.index else ""
+        return f"{self.field}{where} = {self.value!r} is not allowed; allowed: {self.allowed}"
+
+
+# (lower, lower inclusive, upper, upper inclusive, unit): the model's validity table.
+DOMAIN = {
+    "diameter": (0.0, False, np.inf, False, "m"),
+    "width": (0.0, False, np.inf, False, "m"),
+    "inflation_pressure": (0.0, True, np.inf, False, "Pa"),
+    "carcass_pressure": (0.0, True, np.inf, False, "Pa"),
+    "load": (0.0, False, np.inf, False, "N"),
+    "slip": (0.0, True, 1.0, True, ""),
+    "radial_stress": (0.0, False, np.inf, False, "Pa"),
+    "adhesion": (0.0, True, np.inf, False, "Pa"),
+    "friction_angle": (0.0, True, 0.5 * np.pi, False, "rad"),
+    "shear_modulus": (0.0, False, np.inf, False, "m"),
+    "k": (0.0, False, np.inf, False, ""),
+    "deflection_offset": (0.0, True, np.inf, False, "m"),
+    "deflection_coefficient": (0.0, False, np.inf, False, "m*Pa**alpha/N"),
+    "deflection_exponent": (0.0, False, np.inf, False, ""),
+    "hysteresis": (0.0, True, np.inf, False, "1/m"),
+    "deflection": (0.0, True, np.inf, False, "m"),
+    "rigid_rolling_resistance_coefficient": (0.0, True, 1.0, False, ""),
+}
+
+
+def describe_domain(name):
+    lo, lo_in, hi, hi_in, unit = DOMAIN[name]
+    unit = f" {unit}" if unit else ""
+    low = f"{'≥' if lo_in else '>'} {lo:g}{unit}"
+    if np.isinf(hi):
+        return low
+    return f"{low} and {'≤' if hi_in else '<'} {hi:g}{unit}"
+
+
+def _outside(name, values):
+    lo, lo_in, hi, hi_in, _ = DOMAIN[name]
+    above = values >= lo if lo_in else values > lo
+    below = values <= hi if hi_in else values < hi
+    return ~(above & below)
+
+
+def check_inputs(tire, soil, load, slip, k=DEFAULT_EXPONENT, law=DEFAULT_LAW):
+    """Every input outside the model's domain, as a list of :class:`Problem`.
+
+    NaN in one of the tire's optional rigid-ground fields means "not given"; each case
+    needs either ``deflection`` or (δ0, a1, α), and either
+    ``rigid_rolling_resistance_coefficient`` or a2 with a1 and α.
+    """
+    problems = []
+    if law not in LAWS:
+        problems.append(Problem("law", (), law, ", ".join(map(repr, LAWS))))
+    given = {f.name: getattr(tire, f.name) for f in fields(tire)}
+    given.update({f.name: getattr(soil, f.name) for f in fields(soil)})
+    given.update(load=load, slip=slip, k=k)
+    arrays = dict(zip(given, np.broadcast_arrays(*(np.asarray(v, dtype=float)
+                                                   for v in given.values()))))
+    optional = {"deflection_offset", "deflection_coefficient", "deflection_exponent",
+                "hysteresis", "deflection", "rigid_rolling_resistance_coefficient"}
+
+    def report(name, mask, allowed):
+        for index in zip(*np.nonzero(np.atleast_1d(mask))):
+            value = np.atleast_1d(arrays[name])[index]
+            problems.append(Problem(name, index if np.ndim(mask) else (), float(value), allowed))
+
+    for name, values in arrays.items():
+        bad = _outside(name, values)
+        if name in optional:
+            bad &= ~np.isnan(values)
+        report(name, bad, describe_domain(name))
+    report("inflation_pressure", arrays["inflation_pressure"] + arrays["carcass_pressure"] <= 0,
+           "p0 + pi > 0")
+    constants = ~np.isnan(arrays["deflection_coefficient"]) & ~np.isnan(arrays["deflection_exponent"])
+    report("deflection", np.isnan(arrays["deflection"])
+           & ~(constants & ~np.isnan(arrays["deflection_offset"])),
+           "a value, or all of deflection_offset, deflection_coefficient, deflection_exponent")
+    report("rigid_rolling_resistance_coefficient",
+           np.isnan(arrays["rigid_rolling_resistance_coefficient"])
+           & ~(constants & ~np.isnan(arrays["hysteresis"])),
+           "a value, or all of hysteresis, deflection_coefficient, deflection_exponent")
+    return problems
+
+
+def _hard_ground(tire, load):
+    """δ and R0/W on rigid ground: the direct values where given, else eqs. 14 and 16."""
+    with np.errstate(all="ignore"):
+        consts = (tire.deflection_coefficient, tire.deflection_exponent, tire.carcass_pressure,
+                  tire.inflation_pressure)
+        deflection = np.where(np.isnan(tire.deflection),
+                              hard_ground.deflection(load, tire.deflection_offset, *consts),
+                              tire.deflection)
+        coefficient = np.where(
+            np.isnan(tire.rigid_rolling_resistance_coefficient),
+            hard_ground.rolling_resistance(load, *consts, tire.hysteresis) / load,
+            tire.rigid_rolling_resistance_coefficient)
+    return deflection, coefficient
+
+
+def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
+    """Performance of a pneumatic tire on yielding cohesive soil, Fujimoto (1977).
+
+    Parameters
+    ----------
+    tire : Tire
+    soil : Soil
+    load : array_like
+        Vertical wheel load, W [N].
+    slip : array_like
+        s [-], 0 (towed) to 1 (100 % slip).
+    law : str
+        g(x) of eqs. 17 and 29, a key of :data:`terra.elastic_tire.LAWS`.
+    k : array_like
+        Exponent of the law [-].
+
+    Returns
+    -------
+    Result
+        Arrays of the broadcast shape of the inputs (scalars for scalar inputs). Where
+        the state is ``immobilised`` the rut and force fields are NaN; where it is
+        ``firm`` θ0 = 0, r′ = inf and the rut fields are 0.
+
+    Raises
+    ------
+    ValueError
+        For any input outside the model's domain, naming it (see :func:`check_inputs`).
+    """
+    problems = check_inputs(tire, soil, load, slip, k, law)
+    if problems:
+        raise ValueError(str(problems[0]) + (f" (and {len(problems) - 1} more problems)"
+                                             if len(problems) > 1 else ""))
+    radius = 0.5 * np.asarray(tire.diameter, dtype=float)
+    q = soil.radial_stress
+    tau_m = soil_strength.max_shear_stress(q, soil.adhesion, soil.friction_angle)
+    deflection, rigid_coefficient = _hard_ground(tire, load)
+    too_deep = ~(deflection < radius)
+    if np.any(too_deep):
+        raise ValueError(f"deflection = {np.asarray(deflection)[too_deep].flat[0]!r} m on rigid "
+                         f"ground is not allowed; allowed: below the radius D/2 (check load, "
+                         f"pressures and the deflection constants)")
+    half_angle = hard_ground.contact_half_angle(deflection, radius)
+    ratio = elastic_tire.stiffness_ratio(tire.carcass_pressure, tire.inflation_pressure, q)
+    theta2 = elastic_tire.exit_angle(half_angle, ratio, law, k)
+    f_prime = elastic_tire.tire_resistance_coefficient(rigid_coefficient, ratio, law, k)
+    contact = (radius, tire.width)
+    shear = (tau_m, slip, soil.shear_modulus)
+    theta1, capacity = elastic_tire.entry_angle(load, theta2, *contact, q, *shear)
+
+    firm = theta1 == theta2
+    stuck = np.isnan(theta1)
+    state = np.select([stuck, np.asarray(ratio >= 1.0), firm], ["immobilised", "rigid", "firm"],
+                      "elastic")
+    with np.errstate(all="ignore"):
+        rut = elastic_tire.rut_resistance(theta1, theta2, *contact, q)
+        values = dict(
+            sinkage=np.where(firm, 0.0, elastic_tire.sinkage(theta1, theta2, radius)),
+            rut_resistance=np.where(firm, 0.0, rut),
+            drawbar_pull=np.where(firm, elastic_tire.firm_drawbar_pull(theta2, *contact, *shear),
+                                  elastic_tire.drawbar_pull(theta1, theta2, *contact, q, *shear)),
+            torque=np.where(firm, elastic_tire.firm_axle_torque(theta2, *contact, *shear),
+                            elastic_tire.axle_torque(theta1, theta2, *contact, *shear)),
+            deformed_radius=np.where(firm, np.inf,
+                                     elastic_tire.deformed_radius(theta1, theta2, radius)),
+        )
+    values["rolling_resistance"] = elastic_tire.rolling_resistance(
+        values["rut_resistance"], f_prime, load)
+    values["tire_resistance"] = elastic_tire.rolling_resistance(0.0, f_prime, load)
+    shape = state.shape
+    out = dict(values, theta0=elastic_tire.contact_angle(theta1, theta2), theta1=theta1,
+               theta2=theta2, contact_half_angle=half_angle, deflection=deflection,
+               tire_resistance_coefficient=f_prime, stiffness_ratio=ratio,
+               critical_pressure=elastic_tire.critical_pressure(q, tire.carcass_pressure),
+               load_capacity=capacity, k=k)
+    out = {name: _shaped(value, shape) for name, value in out.items()}
+    return Result(state=str(state) if not shape else state, law=law, **out)
+
+
+def _shaped(value, shape):
+    value = np.broadcast_to(np.asarray(value, dtype=float), shape)
+    return float(value) if not shape else np.array(value)
