@@ -14,8 +14,11 @@ TEMP_SUFFIX = ".tmp"
 
 
 def temp_sibling(path: Path) -> Path:
-    """Return a fresh hidden temporary path next to *path* (``.name.<random>.tmp``)."""
-    return path.with_name(f".{path.name}.{secrets.token_hex(4)}{TEMP_SUFFIX}")
+    """Return a fresh hidden temporary path next to *path*: ``.<name>.<random>.tmp<suffix>``.
+
+    The suffix is kept because some writers (papermill, openpyxl) check it.
+    """
+    return path.with_name(f".{path.name}.{secrets.token_hex(4)}{TEMP_SUFFIX}{path.suffix}")
 
 
 def atomic_write(path: Path, data: bytes | str) -> None:
@@ -33,5 +36,5 @@ def atomic_write(path: Path, data: bytes | str) -> None:
 
 def remove_stale_temps(directory: Path) -> None:
     """Delete temporary files left in *directory* by a killed build."""
-    for stale in directory.glob(f".*{TEMP_SUFFIX}"):
+    for stale in directory.glob(f".*{TEMP_SUFFIX}*"):
         stale.unlink(missing_ok=True)

@@ -1,0 +1,315 @@
+"""Build many parameterised notebook reports in parallel, incrementally and atomically.
+
+Layout of ``out_dir``::
+
+    <key>/<key>.ipynb  executed notebook (kept for failed jobs too, error visible)
+    <key>/<key>.html   self-contained HTML report
+    <key>/<key>.pdf    PDF report (when PDF is on and the job succeeded)
+    <key>/fingerprint.json   written last, only for a complete successful report
+    summary.csv, summary.xlsx, index.html
+
+A job is *cached* (not run) when its manifest's fingerprint matches and all its outputs
+exist. The fingerprint covers the notebook's bytes, the parameters, title and subtitle,
+the caller's ``extra_fingerprint`` (data files, versions), the templates and this
+package's code, and whether a PDF is built.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import multiprocessing
+import os
+import re
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from datetime import date
+from pathlib import Path
+
+from . import render
+from .worker import MANIFEST, Outcome, Task, output_paths, read_manifest
+
+FORMAT = 1  # bump to invalidate every cached report when the layout changes
+_KEY = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One report to build: a notebook run with *parameters*.
+
+    Parameters
+    ----------
+    key : str
+        Unique name; also the report's folder and file names (letters, digits, ``._-``).
+    notebook : Path
+        The parameterised notebook (a cell tagged ``parameters``).
+    parameters : dict
+        Injected by papermill; must be JSON-serialisable (they are fingerprinted).
+    title, subtitle : str
+        Shown in the report's title block and in the index.
+    """
+
+    key: str
+    notebook: Path
+    parameters: dict
+    title: str
+    subtitle: str = ""
+
+
+@dataclass
+class JobResult:
+    """The state of one report after a build."""
+
+    key: str
+    title: str
+    subtitle: str
+    status: str  # "built", "cached" or "failed"
+    reason: str = ""  # one line, for failed jobs
+    ipynb: Path | None = None
+    html: Path | None = None
+    pdf: Path | None = None
+    summary: dict = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds (built jobs)
+
+
+@dataclass
+class BuildResult:
+    """Outcome of ``build``: one ``JobResult`` per job, in the order given."""
+
+    out_dir: Path
+    jobs: list[JobResult]
+    pdf: bool  # whether PDFs were built (False when requested but unavailable)
+    seconds: float = 0.0
+
+    def by_status(self, status: str) -> list[JobResult]:
+        return [j for j in self.jobs if j.status == status]
+
+    @property
+    def failed(self) -> list[JobResult]:
+        return self.by_status("failed")
+
+    @property
+    def ok(self) -> bool:
+        """True when no job failed (the CLI exits non-zero otherwise)."""
+        return not self.failed
+
+    def summary_line(self) -> str:
+        counts = ", ".join(f"{len(self.by_status(s))} {s}" for s in ("built", "cached", "failed"))
+        index = self.out_dir / "index.html"
+        where = f" (see {index})" if index.exists() else ""
+        return f"{len(self.jobs)} reports: {counts}{where}"
+
+
+@dataclass(frozen=True)
+class IndexSpec:
+    """How ``build`` writes ``index.html`` (see ``terra.reporting.index.write_index``).
+
+    ``columns`` of None shows every summary field under its own name.
+    """
+
+    title: str = "Reports"
+    columns: Sequence[tuple] | None = None
+    extra_links: Sequence[tuple[str, str]] = ()
+
+
+def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bool = True,
+          progress: bool = True, extra_fingerprint: str = "", *,
+          index: IndexSpec | None = IndexSpec(), version: str | None = None,
+          kernel_name: str | None = "python3", cell_timeout: float | None = None,
+          template_dir: Path = render.TEMPLATES_DIR) -> BuildResult:
+    """Execute and render every job that is not up to date, in parallel.
+
+    Parameters
+    ----------
+    jobs : sequence of Job
+    out_dir : Path
+        Reports folder (created).
+    n_jobs : int, optional
+        Worker processes; default ``os.cpu_count()``.
+    pdf : bool
+        Build PDFs too. Turned off, with one message, when xelatex/pandoc are missing.
+    progress : bool
+        Progress bar and final one-line summary on stderr.
+    extra_fingerprint : str
+        Anything else the reports depend on (data-file hashes, library version).
+    index : IndexSpec or None
+        Write ``index.html`` as specified; None skips it.
+    version : str, optional
+        Version printed in the title blocks; default ``terra.__version__``.
+    kernel_name : str or None
+        Jupyter kernel; default "python3", the interpreter running the batch.
+        None uses each notebook's own kernelspec.
+    cell_timeout : float, optional
+        Per-cell execution limit [s]; default none.
+    template_dir : Path
+        Folder with the ``terra_html`` and ``terra_latex`` templates.
+
+    Returns
+    -------
+    BuildResult
+        Never raises for a failing notebook: check ``result.ok``.
+    """
+    start = time.perf_counter()
+    out_dir = Path(out_dir)
+    _check_jobs(jobs)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if pdf and not render.pdf_available():
+        print(render.pdf_unavailable_message(), file=sys.stderr)
+        pdf = False
+    version = version or _default_version()
+    static = _static_fingerprint(template_dir)
+
+    results: dict[str, JobResult] = {}
+    tasks: list[Task] = []
+    for job in jobs:
+        fp = fingerprint(job, extra_fingerprint, static, pdf, version)
+        job_dir = out_dir / job.key
+        cached = _cached(job, job_dir, fp)
+        if cached:
+            results[job.key] = cached
+            continue
+        (job_dir / MANIFEST).unlink(missing_ok=True)  # a rebuild in progress is not complete
+        meta = {"title": job.title, "subtitle": job.subtitle, "version": version,
+                "date": date.today().isoformat()}
+        tasks.append(Task(job.key, Path(job.notebook).resolve(), dict(job.parameters), job_dir,
+                          meta, fp, pdf, Path(template_dir), kernel_name, cell_timeout))
+
+    if tasks:
+        jobs_by_key = {j.key: j for j in jobs}
+        for outcome in _run_all(tasks, n_jobs, progress, len(jobs), len(results)):
+            results[outcome.key] = _from_outcome(jobs_by_key[outcome.key], out_dir, outcome)
+
+    result = BuildResult(out_dir, [results[j.key] for j in jobs], pdf)
+    from .summary import write_summary_tables
+
+    write_summary_tables(result.jobs, out_dir)
+    if index is not None:
+        from .index import write_index
+
+        write_index(result, out_dir, index.columns, index.title, index.extra_links)
+    result.seconds = time.perf_counter() - start
+    if progress:
+        print(result.summary_line(), file=sys.stderr)
+    return result
+
+
+# --- fingerprints and cache ----------------------------------------------------------
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _static_fingerprint(template_dir: Path) -> str:
+    """Hash of the templates and of this package's code (both shape every report)."""
+    h = hashlib.sha256()
+    roots = [Path(template_dir) / render.HTML_TEMPLATE, Path(template_dir) / render.LATEX_TEMPLATE,
+             Path(__file__).parent]
+    for root in roots:
+        for path in sorted(p for p in root.rglob("*") if p.is_file() and p.suffix != ".pyc"):
+            h.update(str(path.relative_to(root.parent)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+_NOTEBOOK_HASHES: dict[tuple[str, int, int], str] = {}
+
+
+def _notebook_hash(path: Path) -> str:
+    """sha256 of a notebook's bytes, memoised by (path, size, mtime) for big batches."""
+    st = path.stat()
+    memo = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    if memo not in _NOTEBOOK_HASHES:
+        _NOTEBOOK_HASHES[memo] = _sha256(path.read_bytes())
+    return _NOTEBOOK_HASHES[memo]
+
+
+def fingerprint(job: Job, extra: str, static: str, pdf: bool, version: str) -> str:
+    """sha256 identifying everything a report's content depends on."""
+    try:
+        params = json.dumps(job.parameters, sort_keys=True, separators=(",", ":"))
+    except TypeError as exc:
+        raise ValueError(f"job {job.key!r}: parameters must be JSON-serialisable "
+                         f"(str, numbers, bool, None, lists, dicts): {exc}") from None
+    doc = {"format": FORMAT, "notebook": _notebook_hash(Path(job.notebook)), "parameters": params,
+           "title": job.title, "subtitle": job.subtitle, "extra": extra, "static": static,
+           "pdf": pdf, "version": version}
+    return _sha256(json.dumps(doc, sort_keys=True).encode())
+
+
+def _cached(job: Job, job_dir: Path, fp: str) -> JobResult | None:
+    """The job's JobResult if its report is complete and current, else None."""
+    manifest = read_manifest(job_dir)
+    if not manifest or manifest.get("fingerprint") != fp:
+        return None
+    paths = {kind: job_dir / name for kind, name in manifest.get("outputs", {}).items() if name}
+    if not paths or not all(p.exists() for p in paths.values()):
+        return None
+    return JobResult(job.key, job.title, job.subtitle, "cached", "", paths.get("ipynb"),
+                     paths.get("html"), paths.get("pdf"), manifest.get("summary", {}))
+
+
+def _from_outcome(job: Job, out_dir: Path, outcome: Outcome) -> JobResult:
+    final = output_paths(out_dir / job.key, job.key)
+    paths = {kind: final[kind] for kind in outcome.outputs}
+    return JobResult(job.key, job.title, job.subtitle, "built" if outcome.ok else "failed",
+                     outcome.reason, paths.get("ipynb"), paths.get("html"), paths.get("pdf"),
+                     outcome.summary, outcome.timings)
+
+
+# --- running --------------------------------------------------------------------------
+
+
+def _run_all(tasks: list[Task], n_jobs: int | None, progress: bool, total: int, done: int):
+    """Yield an Outcome per task, running them in a pool of worker processes."""
+    from tqdm import tqdm
+
+    from .worker import init_worker, run_task
+
+    workers = max(1, min(n_jobs or os.cpu_count() or 1, len(tasks)))
+    # spawn: workers must not inherit the parent's threads, locks or event loops.
+    ctx = multiprocessing.get_context("spawn")
+    bar = tqdm(total=total, initial=done, unit="report", file=sys.stderr,
+               disable=not progress, dynamic_ncols=True)
+    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
+    try:
+        futures = {pool.submit(run_task, t): t for t in tasks}
+        failed = 0
+        for future in as_completed(futures):
+            task = futures[future]
+            try:
+                outcome = future.result()
+            except Exception as exc:  # noqa: BLE001 - worker process died (e.g. OOM)
+                outcome = Outcome(task.key, ok=False,
+                                  reason=f"worker process failed: {type(exc).__name__}: {exc}")
+            failed += not outcome.ok
+            bar.set_postfix_str(f"{failed} failed" if failed else task.key, refresh=False)
+            bar.update()
+            yield outcome
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+        bar.close()
+
+
+def _check_jobs(jobs: Sequence[Job]) -> None:
+    seen: set[str] = set()
+    for job in jobs:
+        if not _KEY.match(job.key):
+            raise ValueError(f"job key {job.key!r} must be letters, digits, '.', '_' or '-' "
+                             "(it names the report's folder and files)")
+        if job.key in seen:
+            raise ValueError(f"job key {job.key!r} appears twice; keys must be unique")
+        seen.add(job.key)
+        if not Path(job.notebook).is_file():
+            raise FileNotFoundError(f"job {job.key!r}: notebook {job.notebook} does not exist")
+
+
+def _default_version() -> str:
+    try:
+        from terra import __version__
+    except ImportError:
+        return "unknown"
+    return __version__

@@ -1,0 +1,176 @@
+"""What runs inside a batch worker process: execute one notebook, render it, record it.
+
+Each worker imports papermill and nbconvert once (``init_worker``) and then runs many
+tasks. Every output goes to a temporary sibling first and is renamed into place; the
+manifest (``fingerprint.json``) is written last and only for a successful report, so a
+report directory with a manifest is always complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ._atomic import atomic_write, remove_stale_temps, temp_sibling
+
+MANIFEST = "fingerprint.json"
+
+
+@dataclass(frozen=True)
+class Task:
+    """Everything a worker needs to build one report (picklable)."""
+
+    key: str
+    notebook: Path
+    parameters: dict
+    job_dir: Path
+    metadata: dict  # nb.metadata["terra"]: title, subtitle, version, date
+    fingerprint: str
+    pdf: bool
+    template_dir: Path
+    kernel_name: str | None
+    cell_timeout: float | None
+
+
+@dataclass
+class Outcome:
+    """What a worker reports back for one task."""
+
+    key: str
+    ok: bool
+    reason: str = ""
+    outputs: dict[str, str | None] = field(default_factory=dict)  # kind -> file name
+    summary: dict = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds
+
+
+def init_worker() -> None:
+    """Pool initializer: pay papermill's and nbconvert's import cost once per worker."""
+    import nbconvert  # noqa: F401
+    import papermill  # noqa: F401
+
+
+def output_paths(job_dir: Path, key: str) -> dict[str, Path]:
+    """Final paths of a report's files, by kind."""
+    return {kind: job_dir / f"{key}.{kind}" for kind in ("ipynb", "html", "pdf")}
+
+
+def one_line(text: str, limit: int = 300) -> str:
+    """First non-empty line of *text*, shortened to *limit* characters."""
+    line = next((ln.strip() for ln in str(text).splitlines() if ln.strip()), "")
+    return line if len(line) <= limit else line[: limit - 1] + "…"
+
+
+def run_task(task: Task) -> Outcome:
+    """Build one report; never raises (an unexpected error becomes a failed Outcome)."""
+    try:
+        return _run_task(task)
+    except Exception as exc:  # noqa: BLE001 - a job's failure must not stop the batch
+        traceback.print_exc()  # the full story on the worker's stderr
+        return Outcome(task.key, ok=False,
+                       reason=f"internal error: {type(exc).__name__}: {one_line(str(exc))}")
+
+
+def _execute(task: Task, executed_path: Path) -> tuple[str, dict[str, float]]:
+    """Run the notebook with papermill into *executed_path*; return (failure reason, timings)."""
+    import nbformat
+    import papermill
+    from papermill.exceptions import PapermillExecutionError
+
+    from .kernel import IsolatedKernelManager
+
+    nb = nbformat.read(task.notebook, as_version=4)
+    nb.metadata["title"] = task.metadata.get("title", task.key)
+    nb.metadata["terra"] = dict(task.metadata)
+    reason = ""
+    start = time.perf_counter()
+    try:
+        papermill.execute_notebook(
+            nb, str(executed_path),
+            parameters=task.parameters,
+            kernel_name=task.kernel_name,
+            cwd=str(task.notebook.parent),  # notebooks run in their own folder, as in Jupyter
+            progress_bar=False,
+            request_save_on_cell_execute=False,  # one write at the end, not one per cell
+            execution_timeout=task.cell_timeout,
+            kernel_manager_class=IsolatedKernelManager,
+            shutdown_kernel="immediate",  # graceful shutdown can wait ~2.6 s for nothing
+        )
+    except PapermillExecutionError as exc:
+        reason = f"{exc.ename}: {one_line(exc.evalue)} (cell [{exc.exec_count}])"
+    except Exception as exc:  # noqa: BLE001 - kernel died, timeout, bad parameters...
+        reason = f"{type(exc).__name__}: {one_line(str(exc))}"
+    timings = {"execute": time.perf_counter() - start}
+    if not executed_path.exists():
+        # papermill only writes the output itself for cell errors; keep the failure visible.
+        nb.cells.insert(0, nbformat.v4.new_markdown_cell(
+            f"**This report failed before it could run:** `{reason}`"))
+        nbformat.write(nb, str(executed_path))
+    return reason, timings
+
+
+def _run_task(task: Task) -> Outcome:
+    import nbformat
+
+    from . import render
+    from .summary import read_summary
+
+    task.job_dir.mkdir(parents=True, exist_ok=True)
+    remove_stale_temps(task.job_dir)
+    final = output_paths(task.job_dir, task.key)
+    executed_tmp = temp_sibling(final["ipynb"])
+    try:
+        reason, timings = _execute(task, executed_tmp)
+        executed = nbformat.read(str(executed_tmp), as_version=4)
+        cells = [c.metadata.get("papermill", {}).get("duration") or 0.0 for c in executed.cells]
+        timings["cells"] = float(sum(cells))
+
+        start = time.perf_counter()
+        atomic_write(final["html"], render.render_html(executed, task.key, task.template_dir))
+        timings["html"] = time.perf_counter() - start
+
+        if task.pdf and not reason:
+            start = time.perf_counter()
+            try:
+                atomic_write(final["pdf"], render.render_pdf(executed, task.key, task.template_dir))
+            except Exception as exc:  # noqa: BLE001 - keep the HTML, report the PDF failure
+                reason = f"PDF: {one_line(str(exc))}"
+            timings["pdf"] = time.perf_counter() - start
+        if reason or not task.pdf:
+            final["pdf"].unlink(missing_ok=True)  # never leave a PDF of an older run
+
+        os.replace(executed_tmp, final["ipynb"])
+    finally:
+        executed_tmp.unlink(missing_ok=True)
+
+    outputs = {kind: path.name for kind, path in final.items() if path.exists()}
+    outcome = Outcome(task.key, ok=not reason, reason=reason, outputs=outputs,
+                      summary=read_summary(executed), timings=timings)
+    if outcome.ok:
+        write_manifest(task, outcome)  # last: its presence certifies the outputs above
+    return outcome
+
+
+def write_manifest(task: Task, outcome: Outcome) -> None:
+    """Record a complete report: fingerprint, output names, summary, timings."""
+    manifest = {
+        "fingerprint": task.fingerprint,
+        "key": task.key,
+        "outputs": outcome.outputs,
+        "summary": outcome.summary,
+        "timings": outcome.timings,
+        "built": task.metadata.get("date", ""),
+    }
+    atomic_write(task.job_dir / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
+
+
+def read_manifest(job_dir: Path) -> dict | None:
+    """Return a report's manifest, or None when absent or unreadable."""
+    try:
+        return json.loads((job_dir / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
