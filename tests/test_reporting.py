@@ -1,0 +1,402 @@
+"""Tests of terra.reporting through the real machinery (papermill, nbconvert, xelatex).
+
+One module-scoped build of a small test notebook (two good jobs, one forced failure,
+MPLBACKEND=Agg in the parent environment) feeds most tests; rebuild tests work on copies.
+PDF and browser tests are skipped only when xelatex/pandoc or chromium are absent.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from terra.reporting import Job, build, pdf_available, render, write_index
+from terra.reporting.kernel import INLINE_BACKEND, IsolatedKernelManager, kernel_env
+from terra.reporting.notebook import SUMMARY_MIME, summary_bundle, table_bundle
+from terra.reporting.summary import read_summary
+
+DATA = Path(__file__).parent / "data"
+NOTEBOOK = DATA / "reporting_basic.ipynb"
+EMPTY = Path(__file__).parents[1] / "notebooks" / "_empty.ipynb"
+VERSION = "9.9.9-test"
+HAS_PDF = pdf_available()
+needs_pdf = pytest.mark.skipif(
+    not HAS_PDF, reason=f"PDF tools missing: apt-get install {' '.join(render.pdf_missing_packages())}")
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
+needs_pdftools = pytest.mark.skipif(shutil.which("pdftotext") is None,
+                                    reason="pdftotext/pdfimages missing (apt-get install poppler-utils)")
+
+
+def make_jobs(alpha_load=2.5):
+    return [
+        Job("alpha", NOTEBOOK, {"load": alpha_load, "label": "alpha"}, "Tire Alpha", "on soil A"),
+        Job("beta", NOTEBOOK, {"load": 7.25, "label": "beta"}, "Tire Beta", "on soil B"),
+        Job("broken", NOTEBOOK, {"load": 1.0, "label": "gamma", "fail": True}, "Tire Gamma"),
+    ]
+
+
+COLUMNS = [("peak_kN", "Peak [kN]", ".3f"), ("load", "Load [-]"), ("label", "Label")]
+
+
+@pytest.fixture(scope="module")
+def reporting_built(tmp_path_factory):
+    """The reference build, run with MPLBACKEND=Agg to prove figures still appear."""
+    out = tmp_path_factory.mktemp("reports")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MPLBACKEND", "Agg")
+        result = build(make_jobs(), out, n_jobs=2, pdf=True, progress=False, version=VERSION,
+                       extra_fingerprint="data-v1")
+    return result
+
+
+def by_key(result):
+    return {j.key: j for j in result.jobs}
+
+
+def html_text(path: Path) -> str:
+    """Visible text of an HTML file (script and style contents dropped)."""
+
+    class Text(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.parts, self.skip = [], 0
+
+        def handle_starttag(self, tag, attrs):
+            self.skip += tag in ("script", "style")
+
+        def handle_endtag(self, tag):
+            self.skip -= tag in ("script", "style")
+
+        def handle_data(self, data):
+            if not self.skip:
+                self.parts.append(data)
+
+    parser = Text()
+    parser.feed(path.read_text(encoding="utf-8") if isinstance(path, Path) else path)
+    return " ".join(parser.parts)
+
+
+def pdf_text(path: Path) -> str:
+    return subprocess.run(["pdftotext", "-layout", str(path), "-"], capture_output=True,
+                          text=True, check=True).stdout
+
+
+# --- the build ------------------------------------------------------------------------
+
+
+def test_statuses_and_failure_isolated(reporting_built):
+    jobs = by_key(reporting_built)
+    assert jobs["alpha"].status == jobs["beta"].status == "built"
+    assert jobs["broken"].status == "failed"
+    assert jobs["broken"].reason.startswith("ValueError: forced failure for gamma")
+    assert not reporting_built.ok
+    assert reporting_built.summary_line().startswith("3 reports: 2 built, 0 cached, 1 failed")
+
+
+def test_parameters_appear_in_html(reporting_built):
+    text = html_text(by_key(reporting_built)["alpha"].html)
+    assert "peak value 2.5000 for alpha" in text
+    assert "Tire Alpha" in text and "on soil A" in text and f"terra {VERSION}" in text
+
+
+def test_code_and_removed_cells_hidden_in_html(reporting_built):
+    html = by_key(reporting_built)["alpha"].html.read_text()
+    for marker in ("CODE_MARKER_SHOULD_NOT_APPEAR", "REMOVED_MARKER_SHOULD_NOT_APPEAR",
+                   "n_points = 50", "Parameters", "In&nbsp;[", "display_summary"):
+        assert marker not in html
+
+
+def test_figure_embedded_in_html_despite_agg(reporting_built):
+    html = by_key(reporting_built)["alpha"].html.read_text()
+    assert re.search(r'<img [^>]*src="data:image/png;base64,', html)
+
+
+def test_table_in_html(reporting_built):
+    html = by_key(reporting_built)["alpha"].html.read_text()
+    assert 'class="dataframe"' in html and "<caption>Sampled points &amp; values</caption>" in html
+
+
+@needs_pdf
+@needs_pdftools
+def test_pdf_text_figure_table(reporting_built):
+    job = by_key(reporting_built)["beta"]
+    assert job.pdf and job.pdf.exists()
+    text = pdf_text(job.pdf)
+    assert "peak value 7.2500 for beta" in text
+    assert "Tire Beta" in text and "on soil B" in text and f"terra {VERSION}" in text
+    assert "Sampled points & values" in text and "p_1%" in text  # the booktabs table
+    for marker in ("CODE_MARKER_SHOULD_NOT_APPEAR", "REMOVED_MARKER_SHOULD_NOT_APPEAR",
+                   "n_points = 50"):
+        assert marker not in text
+    images = subprocess.run(["pdfimages", "-list", str(job.pdf)], capture_output=True,
+                            text=True, check=True).stdout.splitlines()[2:]
+    assert any(" image " in line for line in images)
+
+
+def test_summary_read_back(reporting_built):
+    alpha = by_key(reporting_built)["alpha"]
+    assert alpha.summary == {"label": "alpha", "load": 2.5, "peak_kN": 2.5, "n_points": 50,
+                             "ok": True}
+    assert read_summary(nbformat.read(alpha.ipynb, as_version=4)) == alpha.summary
+
+
+def test_summary_tables(reporting_built):
+    import csv
+
+    from openpyxl import load_workbook
+
+    out = reporting_built.out_dir
+    with open(out / "summary.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["key"] for r in rows] == ["alpha", "beta", "broken"]
+    assert rows[1]["peak_kN"] == "7.25" and rows[2]["status"] == "failed"
+    assert "forced failure" in rows[2]["reason"]
+    ws = load_workbook(out / "summary.xlsx").active
+    values = list(ws.values)
+    assert values[0][:5] == ("key", "title", "subtitle", "status", "reason")
+    assert values[1][0] == "alpha" and values[1][values[0].index("peak_kN")] == 2.5
+
+
+def test_failed_job_keeps_readable_outputs(reporting_built):
+    job = by_key(reporting_built)["broken"]
+    nb = nbformat.read(job.ipynb, as_version=4)
+    assert nb.metadata.papermill.exception is True
+    assert "forced failure for gamma" in html_text(job.html)
+    assert job.pdf is None and not (job.ipynb.parent / "broken.pdf").exists()
+    assert not (job.ipynb.parent / "fingerprint.json").exists()  # never cached
+
+
+def test_index_marks_failure(reporting_built):
+    page = (reporting_built.out_dir / "index.html").read_text()
+    assert '<tr class="failed" id="broken">' in page
+    assert "ValueError: forced failure for gamma" in page
+    assert 'href="alpha/alpha.html"' in page
+    if HAS_PDF:
+        assert 'href="alpha/alpha.pdf"' in page
+
+
+def test_no_temp_files_left(reporting_built):
+    leftovers = [p for p in reporting_built.out_dir.rglob("*") if ".tmp" in p.name]
+    assert leftovers == []
+
+
+class Refs(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.refs = []
+
+    def handle_starttag(self, tag, attrs):
+        self.refs += [(tag, k, v) for k, v in attrs if k in ("src", "href") and v]
+
+
+def external_refs(path: Path) -> list:
+    """src/href values that leave the report: web URLs or files outside its folder."""
+    parser = Refs()
+    text = path.read_text(encoding="utf-8")
+    parser.feed(text)
+    bad = []
+    root = path.parent.parent.resolve()  # the reports folder
+    for tag, attr, value in parser.refs:
+        if value.startswith(("#", "data:")):
+            continue
+        if "://" in value or value.startswith("//"):
+            bad.append((tag, attr, value))
+        elif not (path.parent / value).resolve().is_relative_to(root):
+            bad.append((tag, attr, value))
+    if "url(http" in text or "@import" in text:
+        bad.append(("css", "url", "http"))
+    return bad
+
+
+def test_html_self_contained(reporting_built):
+    for job in reporting_built.jobs:
+        assert external_refs(job.html) == []
+    assert external_refs(reporting_built.out_dir / "index.html") == []
+    html = by_key(reporting_built)["alpha"].html.read_text()
+    assert "require.js" not in html and "cdnjs" not in html and "jsdelivr" not in html
+    assert "renderMathInElement" in html  # KaTeX inlined because the notebook has math
+
+
+# --- rebuilds -------------------------------------------------------------------------
+
+
+def copy_reports(result, tmp_path) -> Path:
+    out = tmp_path / "reports"
+    shutil.copytree(result.out_dir, out)
+    return out
+
+
+def test_no_change_rebuild_is_cached_and_fast(reporting_built, tmp_path):
+    out = copy_reports(reporting_built, tmp_path)
+    mtimes = {p: p.stat().st_mtime_ns for p in out.rglob("*.html")}
+    start = time.perf_counter()
+    result = build(make_jobs()[:2], out, n_jobs=2, progress=False, version=VERSION,
+                   extra_fingerprint="data-v1")
+    elapsed = time.perf_counter() - start
+    assert [j.status for j in result.jobs] == ["cached", "cached"]
+    assert by_key(result)["alpha"].summary["peak_kN"] == 2.5  # summary from the manifest
+    assert elapsed < 1.5
+    assert all(p.stat().st_mtime_ns == t for p, t in mtimes.items() if "index" not in p.name)
+
+
+def test_failed_job_reruns(reporting_built, tmp_path):
+    out = copy_reports(reporting_built, tmp_path)
+    result = build(make_jobs()[2:], out, n_jobs=1, pdf=False, progress=False, version=VERSION,
+                   extra_fingerprint="data-v1")
+    assert result.jobs[0].status == "failed" and result.jobs[0].timings["execute"] > 0
+
+
+def test_one_parameter_change_reruns_one_job(reporting_built, tmp_path):
+    out = copy_reports(reporting_built, tmp_path)
+    result = build(make_jobs(alpha_load=3.0)[:2], out, n_jobs=2, progress=False,
+                   version=VERSION, extra_fingerprint="data-v1")
+    assert [j.status for j in result.jobs] == ["built", "cached"]
+    assert "peak value 3.0000 for alpha" in html_text(result.jobs[0].html)
+
+
+def test_extra_fingerprint_change_reruns(reporting_built, tmp_path):
+    out = copy_reports(reporting_built, tmp_path)
+    jobs = make_jobs()[:1]
+    result = build(jobs, out, pdf=HAS_PDF, progress=False, version=VERSION,
+                   extra_fingerprint="data-v2")
+    assert result.jobs[0].status == "built"
+
+
+def test_interrupted_job_is_rebuilt(reporting_built, tmp_path):
+    """A kill between the outputs and the manifest leaves no manifest: the job reruns."""
+    out = copy_reports(reporting_built, tmp_path)
+    (out / "beta" / "fingerprint.json").unlink()
+    stale = out / "beta" / ".beta.html.deadbeef.tmp.html"
+    stale.write_text("half-written")
+    result = build(make_jobs()[:2], out, n_jobs=2, progress=False, version=VERSION,
+                   extra_fingerprint="data-v1")
+    assert [j.status for j in result.jobs] == ["cached", "built"]
+    assert not stale.exists()
+    manifest = json.loads((out / "beta" / "fingerprint.json").read_text())
+    assert all((out / "beta" / name).exists() for name in manifest["outputs"].values())
+
+
+def test_missing_output_invalidates_cache(reporting_built, tmp_path):
+    out = copy_reports(reporting_built, tmp_path)
+    (out / "alpha" / "alpha.html").unlink()
+    result = build(make_jobs()[:1], out, progress=False, version=VERSION,
+                   extra_fingerprint="data-v1")
+    assert result.jobs[0].status == "built" and result.jobs[0].html.exists()
+
+
+def test_pdf_unavailable_builds_html_only(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(render, "pdf_available", lambda: False)
+    monkeypatch.setattr(render, "pdf_missing_packages", lambda: ("texlive-xetex", "pandoc"))
+    result = build([Job("floor", EMPTY, {}, "Floor")], tmp_path, pdf=True, progress=False)
+    assert result.pdf is False and result.jobs[0].status == "built"
+    assert result.jobs[0].pdf is None and result.jobs[0].html.exists()
+    assert "apt-get install --no-install-recommends texlive-xetex pandoc" in capsys.readouterr().err
+
+
+# --- browser --------------------------------------------------------------------------
+
+
+def chromium(args, tmp_path, url) -> subprocess.CompletedProcess:
+    profile = tmp_path / f"chromium-{time.monotonic_ns()}"
+    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+           "--no-first-run", "--disable-background-networking", "--disable-component-update",
+           "--disable-sync", f"--user-data-dir={profile}", *args, url]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=90)
+
+
+@needs_chromium
+@pytest.mark.parametrize("page", ["index.html", "alpha/alpha.html"])
+def test_page_renders_in_browser(reporting_built, tmp_path, page):
+    import matplotlib.image
+
+    url = (reporting_built.out_dir / page).as_uri()
+    png = tmp_path / "shot.png"
+    chromium([f"--screenshot={png}", "--window-size=1200,1600", "--virtual-time-budget=5000"],
+             tmp_path, url)
+    pixels = matplotlib.image.imread(png)[..., :3]
+    assert pixels.std() > 0.02 and (pixels < 0.5).mean() > 0.002  # not blank: dark text, lines
+
+    dom = chromium(["--dump-dom", "--virtual-time-budget=5000"], tmp_path, url).stdout
+    assert "</html>" in dom
+    text = html_text(dom)
+    assert "$$" not in text and "$x^2$" not in text  # typeset, delimiters consumed
+    if page != "index.html":
+        assert 'class="katex-display"' in dom and 'class="katex"' in dom
+
+
+# --- units ----------------------------------------------------------------------------
+
+
+def test_kernel_manager_uses_private_ipc_dir():
+    import asyncio
+
+    async def run():
+        km = IsolatedKernelManager(kernel_name="python3")
+        assert km.transport == "ipc"
+        assert Path(km.connection_file).parent == Path(km.private_dir)
+        assert km.ip.startswith(km.private_dir)
+        await km.start_kernel()
+        try:
+            assert (Path(km.private_dir) / "kernel.json").exists()
+        finally:
+            await km.shutdown_kernel(now=True)
+        return km.private_dir
+
+    assert not Path(asyncio.run(run())).exists()
+
+
+def test_kernel_env_overrides_mplbackend():
+    env = kernel_env({"MPLBACKEND": "Agg", "PYTHONPATH": "/x"})
+    assert env["MPLBACKEND"] == INLINE_BACKEND
+    assert env["PYTHONPATH"].split(os.pathsep)[-1] == "/x"
+
+
+def test_summary_bundle_validates():
+    bundle = summary_bundle({"a": 1, "b": float("nan"), "c": "x", "d": True})
+    assert bundle[SUMMARY_MIME] == {"a": 1, "b": None, "c": "x", "d": True}
+    np = pytest.importorskip("numpy")
+    assert summary_bundle({"f": np.float64(2.5)})[SUMMARY_MIME]["f"] == 2.5
+    with pytest.raises(TypeError, match="'lst' is a list"):
+        summary_bundle({"lst": [1, 2]})
+
+
+def test_table_bundle_latex_and_html():
+    pd = pytest.importorskip("pandas")
+    df = pd.DataFrame({"W [kN]": [1.23456, math.pi], "note": ["50%", "a_b"]})
+    bundle = table_bundle(df, caption="Loads & notes", index=False)
+    latex = bundle["text/latex"]
+    assert "\\begin{longtable}" in latex and "\\toprule" in latex and "\\bottomrule" in latex
+    assert "50\\%" in latex and "a\\_b" in latex and "Loads \\& notes" in latex
+    assert "1.235" in latex and "3.142" in latex
+    assert "<caption>Loads &amp; notes</caption>" in bundle["text/html"]
+    assert "1.235" in bundle["text/html"]
+
+
+def test_job_validation(tmp_path):
+    with pytest.raises(ValueError, match="appears twice"):
+        build([Job("a", EMPTY, {}, "A"), Job("a", EMPTY, {}, "A")], tmp_path, progress=False)
+    with pytest.raises(ValueError, match="letters, digits"):
+        build([Job("a/b", EMPTY, {}, "A")], tmp_path, progress=False)
+    with pytest.raises(ValueError, match="JSON-serialisable"):
+        build([Job("a", EMPTY, {"x": object()}, "A")], tmp_path, progress=False)
+    with pytest.raises(FileNotFoundError):
+        build([Job("a", tmp_path / "missing.ipynb", {}, "A")], tmp_path, progress=False)
+
+
+def test_write_index_columns_and_links(reporting_built, tmp_path):
+    path = write_index(reporting_built, reporting_built.out_dir, COLUMNS, title="Fleet",
+                       extra_links=[("Validation report", "validation/validation.html")])
+    page = path.read_text()
+    assert "<th>Peak [kN]</th>" in page and ">2.500<" in page and 'data-sort="2.5"' in page
+    assert 'href="validation/validation.html">Validation report</a>' in page
