@@ -68,6 +68,8 @@ def unit_for(name, alpha=1.0, system="si"):
     """The unit string of an input in the SI or the paper's system, α substituted."""
     spec = INPUTS[name]
     unit = spec.si if system == "si" else spec.paper
+    if float(alpha) == 1.0:
+        return unit.replace("**alpha", "")
     return unit.replace("alpha", f"{float(alpha):g}")
 
 

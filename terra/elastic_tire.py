@@ -289,15 +289,21 @@ def rolling_resistance(rut_resistance, tire_resistance_coefficient, load):
     return np.asarray(rut_resistance) + np.asarray(tire_resistance_coefficient) * load
 
 
-def _residual(theta1, theta2, radius, xi, slip, shear_modulus, load_scale):
-    """W(θ1)/W − 1 and its slope in θ1, with load_scale = W / (b τm)."""
-    theta0 = theta1 - theta2
-    half = 0.5 * theta0
-    sin_half = np.sin(half)
-    r_prime = radius * np.sin(half + theta2) / sin_half
-    dr = -0.5 * radius * np.sin(theta2) / sin_half ** 2
+def _residual(theta1, theta2, radius, sin2, cos2, xi, slip, shear_modulus, load_scale):
+    """W(θ1)/W − 1 and its slope in θ1, with load_scale = W / (b τm).
+
+    Written for speed: one sine, one square root and one exponential per evaluation,
+    using r′ = r (sin θ2 cot(θ0/2) + cos θ2), which is eq. 18 expanded.
+    """
+    sin_half = np.sin(0.5 * (theta1 - theta2))
+    cos_half = np.sqrt(1.0 - sin_half * sin_half)
+    r_prime = radius * (sin2 * cos_half / sin_half + cos2)
+    dr = -0.5 * radius * sin2 / (sin_half * sin_half)
     lam = slip * r_prime / shear_modulus
-    value, d_theta, d_lam = _load_terms(theta0, xi, lam)
+    theta0 = theta1 - theta2
+    sin0 = 2.0 * sin_half * cos_half
+    vers = 2.0 * sin_half * sin_half
+    value, d_theta, d_lam = _load_terms(theta0, xi, lam, sin0, vers)
     slope = dr * value + r_prime * (d_theta + d_lam * slip * dr / shear_modulus)
     return r_prime * value / load_scale - 1.0, slope / load_scale
 
@@ -328,7 +334,8 @@ def entry_angle(load, theta2, radius, width, radial_stress, max_shear_stress, sl
     solvable = ~firm & (load <= capacity)
     theta1, _ = increasing_root(
         _residual, lo, HALF_PI, np.where(solvable, guess, HALF_PI),
-        args=(theta2, radius, xi, slip, shear_modulus, np.where(solvable, load, capacity) / scale))
+        args=(theta2, radius, np.sin(theta2), np.cos(theta2), xi, slip, shear_modulus,
+              np.where(solvable, load, capacity) / scale))
     theta1 = theta1.reshape(load.shape)
     theta1 = np.where(firm, theta2, np.where(solvable, theta1, np.nan))
     return theta1, capacity

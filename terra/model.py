@@ -245,7 +245,7 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     deflection, rigid_coefficient = _hard_ground(tire, load)
     too_deep = ~(deflection < radius)
     if np.any(too_deep):
-        raise ValueError(f"deflection = {np.asarray(deflection)[too_deep].flat[0]!r} m on rigid "
+        raise ValueError(f"deflection = {float(np.asarray(deflection)[too_deep].flat[0]):.6g} m on rigid "
                          f"ground is not allowed; allowed: below the radius D/2 (check load, "
                          f"pressures and the deflection constants)")
     half_angle = hard_ground.contact_half_angle(deflection, radius)

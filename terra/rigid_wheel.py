@@ -32,11 +32,15 @@ def _shear_loss(x):
     return np.where(small, series, direct)
 
 
-def _load_terms(theta0, xi, lam):
-    """Bracket of eq. 7 and its derivatives with respect to θ0 and λ."""
-    sin, cos = np.sin(theta0), np.cos(theta0)
+def _load_terms(theta0, xi, lam, sin=None, vers=None):
+    """Bracket of eq. 7 and its derivatives with respect to θ0 and λ.
+
+    ``sin`` and ``vers`` (sin θ0, 1 − cos θ0) may be passed in when already known.
+    """
+    sin = np.sin(theta0) if sin is None else sin
+    vers = _versine(theta0) if vers is None else vers
+    cos = 1.0 - vers
     em1 = np.expm1(-lam * theta0)
-    vers = _versine(theta0)
     d = 1.0 + lam * lam
     g = lam * sin + em1 + vers                      # λ sin θ0 − cos θ0 + e^(−λθ0)
     value = xi * sin + vers - g / d

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Sets up everything terra needs on a fresh machine (Python 3.11 + pip; apt as root for
+# the PDF and browser tools). Safe to run again: it only does what is missing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# Debian packages: TeX and pandoc for the PDF reports, Chromium and poppler for the tests.
+declare -A need=([xelatex]="texlive-xetex texlive-fonts-recommended texlive-plain-generic lmodern"
+                 [pandoc]="pandoc" [chromium]="chromium" [pdftotext]="poppler-utils")
+missing=()
+for tool in "${!need[@]}"; do
+  command -v "$tool" >/dev/null 2>&1 || missing+=(${need[$tool]})
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo=""
+  [ "$(id -u)" -ne 0 ] && command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null && sudo="sudo -n"
+  if command -v apt-get >/dev/null 2>&1 && { [ "$(id -u)" -eq 0 ] || [ -n "$sudo" ]; }; then
+    echo "setup: installing Debian packages: ${missing[*]}" >&2
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
+      "${missing[@]}" >/dev/null
+  else
+    echo "setup: cannot install Debian packages (not root, no sudo): ${missing[*]}" >&2
+    echo "setup: HTML reports will still build; PDFs need: ${missing[*]}" >&2
+  fi
+fi
+
+# The Python environment, rebuilt only when the pins change.
+stamp=.venv/.terra-installed
+want=$(cat environment.txt pyproject.toml | sha256sum | cut -d' ' -f1)
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
+  echo "setup: installing Python packages from environment.txt" >&2
+  .venv/bin/python -m pip install -q --disable-pip-version-check -r environment.txt
+  .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+  echo "$want" > "$stamp"
+fi

@@ -1,0 +1,187 @@
+"""Figures for the design report, in the paper's units with SI on a second axis.
+
+Each function takes a :class:`terra.design.Design` and returns a matplotlib Figure.
+"""
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Arc, Circle
+
+from . import design as D
+
+KGF = 9.80665
+STATE_COLOURS = {"rigid": "#1f77b4", "elastic": "#2ca02c", "firm": "#9467bd",
+                 "immobilised": "#d62728"}
+
+
+def _si_axis(ax, factor, label):
+    """A right-hand axis in SI: value_SI = value_paper × factor."""
+    sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda v: v / factor))
+    sec.set_ylabel(label)
+    return sec
+
+
+def tire_in_rut(d, result=None, ax=None):
+    """The tire in its rut, to scale (Fig. 14 geometry): circle, arc AB of radius r′, O, O′."""
+    res = d.towed if result is None else result
+    r = 50.0 * d.value("diameter")                       # cm
+    fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(7.5, 5.5))
+    ax.add_patch(Circle((0, 0), r, fill=False, ls="--", lw=1, color="0.5",
+                        label="undeformed tire"))
+    ax.plot(0, 0, "ko")
+    ax.annotate("O", (0, 0), xytext=(6, 6), textcoords="offset points")
+    span = 1.6 * r
+    soil = dict(color="#c8a97e", alpha=0.55, lw=0)
+    if res.state == "immobilised":
+        ax.fill_between([-span, span], -1.15 * r, -r, **soil)
+        ax.text(0, -0.35 * r, "immobilised:\nno equilibrium\nwithin the model",
+                ha="center", va="center", color=STATE_COLOURS["immobilised"], fontsize=12)
+    else:
+        t1, t2 = res.theta1, res.theta2
+        ax_, ay_ = -r * np.sin(t2), -r * np.cos(t2)      # A, exit at the rut bottom
+        bx, by = r * np.sin(t1), -r * np.cos(t1)         # B, entry at the soil surface
+        bottom = min(ay_, by) - 0.25 * r
+        if res.state == "firm":
+            ax.fill_between([-span, span], bottom, ay_, **soil)
+            ax.plot([ax_, -ax_], [ay_, ay_], color="k", lw=2.5, label="flat contact (no rut)")
+        else:
+            rp = 100.0 * res.deformed_radius
+            ox, oy = ax_, ay_ + rp                       # O′ above A at distance r′
+            th = np.linspace(0.0, res.theta0, 200)
+            arc_x, arc_y = ox + rp * np.sin(th), oy - rp * np.cos(th)
+            ax.fill_between(np.r_[-span, arc_x, span], bottom,
+                            np.r_[ay_, arc_y, by], **soil)
+            ax.plot(arc_x, arc_y, color="k", lw=2.5, label="contact arc AB, radius r′")
+            if res.theta2 > 0:
+                ax.plot(ox, oy, "ks")
+                ax.annotate("O′", (ox, oy), xytext=(6, 6), textcoords="offset points")
+                ax.plot([ox, ax_], [oy, ay_], color="0.3", lw=0.8, ls=":")
+                ax.plot([ox, bx], [oy, by], color="0.3", lw=0.8, ls=":")
+                ax.annotate(f"r′ = {rp:.1f} cm", ((ox + bx) / 2, (oy + by) / 2),
+                            xytext=(8, 0), textcoords="offset points", fontsize=9)
+            ax.plot([0, ax_], [0, ay_], color="0.5", lw=0.6)
+            ax.plot([0, bx], [0, by], color="0.5", lw=0.6)
+            ax.annotate("", (span * 0.92, ay_), (span * 0.92, by),
+                        arrowprops=dict(arrowstyle="<->", color="k"))
+            ax.text(span * 0.94, (ay_ + by) / 2, f"z′0 = {100 * res.sinkage:.2f} cm",
+                    va="center", fontsize=9)
+        for name, (x, y) in {"A": (ax_, ay_), "B": (bx, by)}.items():
+            ax.plot(x, y, "o", color="k", ms=4)
+            ax.annotate(name, (x, y), xytext=(-12 if name == "A" else 6, -14),
+                        textcoords="offset points")
+        ax.text(-span * 0.95, ay_ + 0.03 * r, "rut", fontsize=9, va="bottom")
+        ax.text(span * 0.55, by + 0.03 * r, "soil surface", fontsize=9, va="bottom")
+        ax.add_patch(Arc((0, 0), 0.5 * r, 0.5 * r, theta1=-90, theta2=-90 + np.degrees(t1),
+                         color="0.3", lw=0.8))
+        ax.annotate(f"θ1 = {np.degrees(t1):.1f}°\nθ2 = {np.degrees(t2):.1f}°",
+                    (0, -0.3 * r), xytext=(-span * 0.95, -0.25 * r), fontsize=9)
+    ax.set_aspect("equal")
+    ax.set_xlim(-span, span * 1.35)
+    top = max(1.1 * r, 100 * (res.deformed_radius if np.isfinite(res.deformed_radius) else 0)
+              - r + 0.1 * r) if res.state not in ("firm", "immobilised") else 1.1 * r
+    ax.set_ylim(-1.3 * r, top)
+    ax.set_xlabel("horizontal position [cm] (travel to the right)")
+    ax.set_ylabel("height above the axle [cm]")
+    ax.set_title(f"Tire in its rut, to scale, towed — state: {res.state}")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.2)
+    return fig
+
+
+def slip_curves(d):
+    """Drawbar pull, torque and sinkage against slip 0–1."""
+    sweep = D.slip_sweep(d)
+    s = sweep.index.values * 100
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8), sharex=True)
+    specs = [("drawbar_pull", 1 / KGF, "drawbar pull P′ [kgf]", KGF / 1000, "[kN]"),
+             ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
+             ("sinkage", 100.0, "sinkage z′0 [cm]", 10.0, "[mm]")]
+    for ax, (col, scale, label, si, si_label) in zip(axes, specs):
+        ax.plot(s, sweep[col].values * scale, color="k")
+        _mark_states(ax, s, sweep["state"].values)
+        ax.set_ylabel(label)
+        _si_axis(ax, si, si_label)
+        ax.grid(alpha=0.3)
+    axes[0].axhline(0, color="0.5", lw=0.8)
+    axes[-1].set_xlabel("slip s [%]")
+    axes[0].set_title("Against slip (s = 100 %: maximum pull and torque)")
+    fig.tight_layout()
+    return fig
+
+
+def _mark_states(ax, x, states):
+    """Shade the x ranges by state when more than one occurs."""
+    states = np.asarray(states)
+    if len(set(states)) < 2:
+        return
+    start = 0
+    for i in range(1, len(states) + 1):
+        if i == len(states) or states[i] != states[start]:
+            ax.axvspan(x[start], x[min(i, len(x) - 1)], color=STATE_COLOURS[states[start]],
+                       alpha=0.08, lw=0)
+            ax.text(x[start], ax.get_ylim()[1], states[start], fontsize=7, va="top",
+                    color=STATE_COLOURS[states[start]])
+            start = i
+
+
+def pressure_curve(d):
+    """Towed R′ split into R′1 and f′W against inflation pressure, critical and best marked."""
+    sweep = D.pressure_sweep(d)
+    p = sweep.index.values / 98066.5
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    r1 = np.nan_to_num(sweep["rut_resistance"].values / KGF)
+    fw = np.nan_to_num(sweep["tire_resistance"].values / KGF)
+    ok = np.isfinite(sweep["rolling_resistance"].values)
+    ax.fill_between(p, 0, np.where(ok, r1, np.nan), color="#c8a97e", alpha=0.7,
+                    label="R′1 (rut formation)")
+    ax.fill_between(p, np.where(ok, r1, np.nan), np.where(ok, r1 + fw, np.nan),
+                    color="#7aa6c2", alpha=0.7, label="f′W (tire deformation)")
+    ax.plot(p, sweep["rolling_resistance"].values / KGF, color="k", lw=1.5, label="R′ total")
+    crit = d.towed.critical_pressure / 98066.5
+    if crit > 0:
+        ax.axvline(crit, color=STATE_COLOURS["rigid"], ls="--", lw=1)
+        ax.text(crit, ax.get_ylim()[1] * 0.97, f" critical q − p0 = {crit:.2f}", fontsize=8,
+                va="top", color=STATE_COLOURS["rigid"])
+    best_p, best_r = D.least_resistance_pressure(d)
+    if best_p is not None:
+        ax.plot(best_p / 98066.5, best_r / KGF, "v", color="#d62728", ms=9,
+                label=f"least R′: {best_r / KGF:.0f} kgf at {best_p / 98066.5:.2f} kgf/cm²")
+    own = d.value("inflation_pressure") / 98066.5
+    ax.axvline(own, color="0.3", ls=":", lw=1)
+    ax.text(own, ax.get_ylim()[1] * 0.85, " this tire", fontsize=8, va="top")
+    if (~ok).any():
+        ax.text(0.02, 0.02, "blank: immobilised", transform=ax.transAxes, fontsize=8,
+                color=STATE_COLOURS["immobilised"])
+    ax.set_xlabel("inflation pressure pi [kgf/cm²]")
+    ax.set_ylabel("towed rolling resistance [kgf]")
+    _si_axis(ax, KGF / 1000, "[kN]")
+    ax.set_xlim(p[0], p[-1])
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(alpha=0.3)
+    ax.set_title("Rolling resistance against inflation pressure (towed)")
+    fig.tight_layout()
+    return fig
+
+
+def load_curve(d):
+    """Towed sinkage against load, the case's load and the soil's capacity marked."""
+    sweep = D.load_sweep(d)
+    w = sweep.index.values / KGF
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    ax.plot(w, sweep["sinkage"].values * 100, color="k")
+    _mark_states(ax, w, sweep["state"].values)
+    ax.axvline(d.value("load") / KGF, color="0.3", ls=":", lw=1)
+    ax.text(d.value("load") / KGF, 0, " this load", fontsize=8, va="bottom")
+    cap = d.towed.load_capacity / KGF
+    if cap < w[-1]:
+        ax.axvline(cap, color=STATE_COLOURS["immobilised"], ls="--", lw=1)
+        ax.text(cap, ax.get_ylim()[1] * 0.9, f" capacity {cap:.0f} kgf", fontsize=8,
+                color=STATE_COLOURS["immobilised"])
+    ax.set_xlabel("load W [kgf]")
+    ax.set_ylabel("towed sinkage z′0 [cm]")
+    _si_axis(ax, 10.0, "[mm]")
+    ax.grid(alpha=0.3)
+    ax.set_title("Sinkage against load (towed)")
+    fig.tight_layout()
+    return fig
