@@ -1,0 +1,59 @@
+"""Shared helpers for the physics, solver, property and benchmark suites.
+
+Unit factors are MODEL.md's own: 1 kgf = 9.80665 N, 1 kgf/cm² = 98.0665 kPa.
+"""
+
+from dataclasses import fields
+
+import numpy as np
+import pytest
+
+from terra import Soil, Tire
+
+KGF = 9.80665                 # N
+KGF_CM2 = 98066.5             # Pa
+CM = 0.01                     # m
+
+
+def random_cases(rng, n):
+    """``n`` valid random cases as (Tire, Soil, load, slip), every state well represented.
+
+    Sizes, pressures and soils span and exceed the paper's Tables 1–2; the hard-ground
+    constants are the torus estimate of MODEL.md (α = 1, δ0 = 0, a1 = 1/(π√(Db))) with
+    R0/W on rigid ground given directly. The load is drawn relative to the soil's scale
+    r b q, so some cases are firm and some immobilised, and capped so δ < r/2.
+    """
+    diameter = rng.uniform(0.6, 2.0, n)
+    width = diameter * rng.uniform(0.15, 0.7, n)
+    radius = 0.5 * diameter
+    inflation = rng.uniform(0.3, 4.0, n) * KGF_CM2
+    carcass = rng.uniform(0.0, 1.0, n) * KGF_CM2
+    q = rng.uniform(0.4, 4.0, n) * KGF_CM2
+    adhesion = rng.uniform(0.0, 0.5, n) * KGF_CM2
+    friction = np.radians(rng.uniform(0.0, 40.0, n))
+    modulus = rng.uniform(0.3, 3.0, n) * CM
+    a1 = 1.0 / (np.pi * np.sqrt(diameter * width))
+    load = radius * width * q * np.exp(rng.uniform(np.log(0.01), np.log(4.0), n))
+    load = np.minimum(load, 0.5 * radius * (carcass + inflation) / a1)
+    slip = np.where(rng.random(n) < 0.3, 0.0, np.where(rng.random(n) < 0.3, 1.0,
+                                                       rng.random(n)))
+    tire = Tire(diameter, width, inflation, carcass, deflection_offset=np.zeros(n),
+                deflection_coefficient=a1, deflection_exponent=np.ones(n),
+                rigid_rolling_resistance_coefficient=rng.uniform(0.01, 0.05, n))
+    soil = Soil(q, adhesion, friction, modulus)
+    return tire, soil, load, slip
+
+
+def take(tire, soil, load, slip, index):
+    """The cases ``index`` (an int gives scalars) of arrays built by :func:`random_cases`."""
+    shape = np.shape(load)
+
+    def pick(obj):
+        return type(obj)(*(np.broadcast_to(getattr(obj, f.name), shape)[index]
+                           for f in fields(obj)))
+    return pick(tire), pick(soil), np.asarray(load)[index], np.asarray(slip)[index]
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(19770191)
