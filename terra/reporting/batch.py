@@ -208,6 +208,10 @@ def _static_fingerprint(template_dir: Path) -> str:
     h = hashlib.sha256()
     roots = [Path(template_dir) / render.HTML_TEMPLATE, Path(template_dir) / render.LATEX_TEMPLATE,
              Path(__file__).parent]
+    for root in roots[:2]:
+        if not (root / "conf.json").is_file():
+            raise FileNotFoundError(f"report template {root} not found; pass template_dir= "
+                                    "the folder holding terra_html/ and terra_latex/")
     for root in roots:
         for path in sorted(p for p in root.rglob("*") if p.is_file() and p.suffix != ".pyc"):
             h.update(str(path.relative_to(root.parent)).encode())

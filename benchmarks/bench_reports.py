@@ -1,0 +1,99 @@
+"""Benchmark the report batch: N notebooks of a kind vs the floor, and a no-change rebuild.
+
+Usage::
+
+    python benchmarks/bench_reports.py                      # the test notebook, N=8
+    python benchmarks/bench_reports.py --n 104 --no-pdf
+    python benchmarks/bench_reports.py --jobs-from terra.reports:default_jobs
+    python benchmarks/bench_reports.py --serial             # also n_jobs=1, for the speedup
+
+The floor is ``notebooks/_empty.ipynb`` (one parameters cell) through the same machinery:
+it measures pool start-up, kernel start/stop and rendering with nothing to compute.
+``--jobs-from module:function`` takes real jobs: the function returns a list of
+``terra.reporting.Job``; the first N are used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from terra.reporting import Job, build  # noqa: E402
+
+
+def test_notebook_jobs(n: int) -> list[Job]:
+    """Default kind: the reporting test notebook (numpy, pandas, one figure, one table)."""
+    nb = ROOT / "tests" / "data" / "reporting_basic.ipynb"
+    return [Job(f"basic{i:03d}", nb, {"load": 1.0 + i, "label": f"case {i}"}, f"Case {i}",
+                "benchmark") for i in range(n)]
+
+
+def floor_jobs(n: int) -> list[Job]:
+    nb = ROOT / "notebooks" / "_empty.ipynb"
+    return [Job(f"floor{i:03d}", nb, {"index": i}, f"Floor {i}") for i in range(n)]
+
+
+def jobs_from(spec: str) -> list[Job]:
+    module, _, func = spec.partition(":")
+    if not func:
+        raise SystemExit(f"--jobs-from wants 'module:function', got {spec!r}")
+    return list(getattr(importlib.import_module(module), func)())
+
+
+def timed_build(jobs, out: Path, n_jobs, pdf: bool):
+    start = time.perf_counter()
+    result = build(jobs, out, n_jobs=n_jobs, pdf=pdf, progress=False)
+    return time.perf_counter() - start, result
+
+
+def stage_medians(result) -> str:
+    stages = {}
+    for j in result.jobs:
+        for stage, seconds in j.timings.items():
+            stages.setdefault(stage, []).append(seconds)
+    return "  ".join(f"{s} {statistics.median(v):.2f}s" for s, v in stages.items())
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=8, help="number of notebooks (default 8)")
+    ap.add_argument("--jobs-from", help="module:function returning a list of Job")
+    ap.add_argument("--n-jobs", type=int, default=None, help="worker processes (default: cores)")
+    ap.add_argument("--no-pdf", dest="pdf", action="store_false", help="HTML only")
+    ap.add_argument("--serial", action="store_true", help="also time n_jobs=1 for the speedup")
+    args = ap.parse_args(argv)
+
+    jobs = jobs_from(args.jobs_from)[: args.n] if args.jobs_from else test_notebook_jobs(args.n)
+    n = len(jobs)
+    with tempfile.TemporaryDirectory(prefix="bench-reports-") as tmp:
+        tmp = Path(tmp)
+        t_floor, r_floor = timed_build(floor_jobs(n), tmp / "floor", args.n_jobs, args.pdf)
+        t_kind, r_kind = timed_build(jobs, tmp / "kind", args.n_jobs, args.pdf)
+        t_again, r_again = timed_build(jobs, tmp / "kind", args.n_jobs, args.pdf)
+        print(f"{n} notebooks, pdf={r_kind.pdf}, workers={args.n_jobs or 'cores'}")
+        print(f"  floor  (_empty.ipynb): {t_floor:6.2f} s   {t_floor / n:.2f} s/notebook"
+              f"   [{stage_medians(r_floor)}]")
+        print(f"  kind   ({jobs[0].notebook.name}): {t_kind:6.2f} s   {t_kind / n:.2f} s/notebook"
+              f"   [{stage_medians(r_kind)}]")
+        print(f"  ratio kind/floor: {t_kind / t_floor:.2f}")
+        print(f"  no-change rebuild: {t_again:.3f} s "
+              f"({len(r_again.by_status('cached'))}/{n} cached)")
+        failed = r_kind.failed + r_floor.failed
+        if args.serial:
+            t_serial, _ = timed_build(jobs, tmp / "serial", 1, args.pdf)
+            print(f"  serial (1 worker): {t_serial:.2f} s   speedup {t_serial / t_kind:.2f}x")
+    for j in failed:
+        print(f"  FAILED {j.key}: {j.reason}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
