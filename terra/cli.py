@@ -58,10 +58,19 @@ def build_parser():
     r.set_defaults(run=_reports)
 
     c = sub.add_parser("calibrate", help="fit uncertain constants to measured data")
-    c.add_argument("measured", help="measured-data CSV")
+    c.add_argument("measured", nargs="?", default=None,
+                   help="measured-data CSV (docs/measured-data.md); may be left out when "
+                        "only the hard-ground law is fitted from --deflection")
     c.add_argument("--fit", required=True,
-                   help="comma-separated constants to fit, e.g. shear_modulus,k")
+                   help="comma-separated constants to fit, e.g. shear_modulus,k; allowed: "
+                        "shear_modulus, shear_modulus_shared, k, carcass_pressure, "
+                        "carcass_pressure_shared, eq31, deflection_offset, "
+                        "deflection_coefficient, deflection_exponent")
     c.add_argument("-o", "--output", required=True, help="overrides file to write (.yaml)")
+    c.add_argument("--deflection", help="load–deflection CSV on rigid ground (tire, load, "
+                                        "inflation_pressure, deflection, source) for the "
+                                        "hard-ground law δ0, a1, α")
+    c.add_argument("--overrides", help="overrides file to start from (a previous calibration)")
     c.set_defaults(run=_calibrate)
     return parser
 
