@@ -98,6 +98,8 @@ def _has_math(nb) -> bool:
             data = out.get("data", {})
             if "text/latex" in data and not {"text/html", "image/png", "image/svg+xml"} & set(data):
                 return True
+            if "text/markdown" in data and _MATH.search(data["text/markdown"]):
+                return True
     return False
 
 
