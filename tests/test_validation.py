@@ -1,0 +1,208 @@
+"""Tests of terra.validation.
+
+Every measured value in this file is SYNTHETIC: written by hand or generated here from
+terra itself with known constants. None of it is, or stands for, a real measurement.
+"""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pandas as pd
+import pytest
+from numpy.testing import assert_allclose
+
+from terra import cases, paper, validation
+from terra.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+from terra.validation import MeasuredDataError, read_measured
+
+TIRE, SOIL = "10.00-20-10PR-FG", "volcanic-clay-w75.5"
+HEADER = ("test_id,source,tire,soil,load [kgf],sinkage [cm],rolling_resistance [kgf],"
+          "max_drawbar_pull [kgf],max_torque [kgf*m]")
+
+
+def write(tmp_path, text, name="measured.csv"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def good_rows():
+    return [HEADER,
+            f"s1,SYNTHETIC test data,{TIRE},{SOIL},2600,10.0,800,,",
+            f"s2,SYNTHETIC test data,{TIRE},sandy-loam-w6.9,,,,1500,900"]
+
+
+# ---------------------------------------------------------------- reading
+
+def test_read_good_file_converts_to_si(tmp_path):
+    m = read_measured(write(tmp_path, "\n".join(good_rows())))
+    assert list(m["test_id"]) == ["s1", "s2"]
+    assert_allclose(m.loc[0, "sinkage"], 0.10)
+    assert_allclose(m.loc[0, "rolling_resistance"], 800 * 9.80665)
+    assert np.isnan(m.loc[0, "max_drawbar_pull"])
+    assert_allclose(m.loc[1, "max_torque"], 900 * 9.80665)
+    assert m.loc[0, "case"] == {"tire": TIRE, "soil": SOIL, "load": (2600.0, "kgf")}
+
+
+def test_template_has_header_only_and_is_rejected_as_empty():
+    from importlib import resources
+    text = resources.files("terra.data").joinpath("measured_template.csv").read_text()
+    assert len(text.strip().splitlines()) == 1
+    path = resources.files("terra.data").joinpath("measured_template.csv")
+    with pytest.raises(MeasuredDataError, match="no tests"):
+        read_measured(path)
+
+
+@pytest.mark.parametrize("change, row, column, words", [
+    (lambda r: r[:1] + [r[1].replace(",10.0,", ",ten,")] + r[2:], 1, "sinkage [cm]",
+     "not a number"),
+    (lambda r: r[:2] + [r[2].replace("s2,", "s1,", 1)], 2, "test_id", "duplicate"),
+    (lambda r: r[:2] + [r[2].replace("SYNTHETIC test data", "")], 2, "source", "blank"),
+    (lambda r: r[:1] + [r[1].replace("s1,", ",", 1)] + r[2:], 1, "test_id", "blank"),
+    (lambda r: r[:1] + [r[1].replace(f",{SOIL},", ",no-such-soil,")] + r[2:], 1, "soil",
+     "not allowed"),
+    (lambda r: r + [f"s3,SYNTHETIC,{TIRE},{SOIL},,,,,"], 3, None, "no measured value"),
+])
+def test_bad_cell_names_row_and_column(tmp_path, change, row, column, words):
+    path = write(tmp_path, "\n".join(change(good_rows())))
+    with pytest.raises(MeasuredDataError) as err:
+        read_measured(path)
+    text = str(err.value)
+    assert f"row {row} (line {row + 1})" in text and words in text
+    if column:
+        assert repr(column) in text
+
+
+@pytest.mark.parametrize("header, words", [
+    (HEADER.replace("sinkage [cm]", "sinkge [cm]"), "unknown column 'sinkge'"),
+    (HEADER.replace("sinkage [cm]", "sinkage [kgf]"), "not a unit of sinkage"),
+    (HEADER.replace("sinkage [cm]", "sinkage [furlongz]"), "not understood"),
+    (HEADER.replace("sinkage [cm]", "sinkage"), "no unit"),
+    (HEADER.replace("source,", ""), "no 'source' column"),
+    (HEADER + ",slip [-]", "terra predicts s = 0 and s = 1 itself"),
+])
+def test_bad_header_names_column(tmp_path, header, words):
+    rows = good_rows()
+    body = rows[1:]
+    if header.count(",") != HEADER.count(","):
+        body = [r.replace("SYNTHETIC test data,", "") if "source" not in header else r + ","
+                for r in body]
+    path = write(tmp_path, "\n".join([header] + body))
+    with pytest.raises(MeasuredDataError, match=words.replace("(", r"\(")):
+        read_measured(path)
+
+
+def test_no_rows_and_empty_file(tmp_path):
+    with pytest.raises(MeasuredDataError, match="no tests"):
+        read_measured(write(tmp_path, HEADER + "\n"))
+    with pytest.raises(MeasuredDataError, match="empty file"):
+        read_measured(write(tmp_path, ""))
+    with pytest.raises(MeasuredDataError, match="no such file"):
+        read_measured(tmp_path / "missing.csv")
+
+
+# ---------------------------------------------------------------- predictions
+
+def test_predictions_match_terra_predict_and_state(tmp_path):
+    m = read_measured(write(tmp_path, "\n".join(good_rows())))
+    comp = validation.predict_for_tests(m)
+    towed = cases.predict_case({"tire": TIRE, "soil": SOIL, "load": "2600 kgf"})
+    driven = cases.predict_case({"tire": TIRE, "soil": SOIL, "load": "2600 kgf", "slip": 1})
+    assert comp.loc[0, "state"] == towed.state
+    assert_allclose(comp.loc[0, "predicted_sinkage"], towed.sinkage * 100)
+    assert_allclose(comp.loc[0, "predicted_rolling_resistance"],
+                    towed.rolling_resistance / 9.80665)
+    assert_allclose(comp.loc[0, "predicted_max_drawbar_pull"], driven.drawbar_pull / 9.80665)
+    assert_allclose(comp.loc[0, "predicted_max_torque"], driven.torque / 9.80665)
+    assert_allclose(comp.loc[0, "measured_sinkage"], 10.0)
+
+
+def test_overrides_change_predictions(tmp_path):
+    m = read_measured(write(tmp_path, "\n".join(good_rows())))
+    base = validation.predict_for_tests(m)
+    stiff = validation.predict_for_tests(m, {"all": {"shear_modulus": "0.5 cm"}})
+    assert stiff.loc[1, "predicted_max_drawbar_pull"] > base.loc[1, "predicted_max_drawbar_pull"]
+    assert_allclose(stiff["predicted_sinkage"], base["predicted_sinkage"])  # s = 0: K-free
+
+
+def test_paper_combinations_carry_no_measurements():
+    comp = validation.predict_paper_combinations()
+    assert len(comp) == len(paper.tire_ids()) * len(paper.soil_ids())
+    for q in validation.QUANTITIES:
+        assert comp[f"measured_{q}"].isna().all()
+    assert set(comp["state"]) <= {"rigid", "elastic", "firm", "immobilised"}
+
+
+# ---------------------------------------------------------------- statistics
+
+def test_statistics_by_hand():
+    # SYNTHETIC: m = 2, 4, 6, 8 (one pair with a NaN, dropped); p = 1, 5, 6, 6
+    m = [2.0, 4.0, 6.0, 8.0, np.nan]
+    p = [1.0, 5.0, 6.0, 6.0, 3.0]
+    # e = 1, -1, 0, 2 → bias 2/4 = 0.5; RMSE sqrt(6/4); ratios 2, 0.8, 1, 4/3
+    # SS_res = 6, mean m = 5, SS_tot = 9 + 1 + 1 + 9 = 20 → R² = 1 − 6/20 = 0.7
+    s = validation.statistics(m, p)
+    assert s["n"] == 4
+    assert_allclose(s["mean_bias"], 0.5)
+    assert_allclose(s["rmse"], np.sqrt(1.5))
+    assert_allclose(s["mean_ratio"], (2 + 0.8 + 1 + 4 / 3) / 4)
+    assert_allclose(s["r2"], 0.7)
+
+
+def test_statistics_degenerate():
+    s = validation.statistics([1.0], [2.0])
+    assert s["n"] == 1 and np.isnan(s["r2"])
+    assert validation.statistics([], [])["n"] == 0
+
+
+def test_statistics_table_groups_by_state():
+    comp = pd.DataFrame({"state": ["rigid", "rigid", "elastic"],
+                         **{f"measured_{q}": [1.0, 2.0, 3.0] for q in validation.QUANTITIES},
+                         **{f"predicted_{q}": [1.0, 1.0, 1.0] for q in validation.QUANTITIES}})
+    table = validation.statistics_table(comp, total=True)
+    assert list(dict.fromkeys(table.index.get_level_values(0))) == ["rigid", "elastic", "all"]
+    assert table.loc[("rigid", "sinkage"), "n"] == 2
+    assert_allclose(table.loc[("rigid", "sinkage"), "mean_bias"], 0.5)
+    assert table.loc[("all", "max_torque"), "n"] == 3
+
+
+# ---------------------------------------------------------------- Fig. 20
+
+def test_fig20_fit_reproduces_eq31():
+    """Table 2 gives back eq. (31) as printed.
+
+    The paper prints 0.7 and −0.6, one decimal each, so its fit lies within half a unit
+    of that decimal, 0.05, of the printed values; our OLS fit must round to the same
+    numbers. This is tighter than the fit's own standard errors (≈0.10 and ≈0.37 from
+    eight points), which the test also checks the printed values lie inside (1σ).
+    """
+    fit = validation.fig20_fit()
+    assert fit.n == 8
+    assert abs(fit.slope - PAPER_SLOPE) <= 0.05
+    assert abs(fit.intercept - PAPER_INTERCEPT_KGF_CM2) <= 0.05
+    assert abs(fit.slope - PAPER_SLOPE) < fit.slope_stderr
+    assert abs(fit.intercept - PAPER_INTERCEPT_KGF_CM2) < fit.intercept_stderr
+    assert_allclose(fit.residuals["residual"].sum(), 0.0, atol=1e-12)  # OLS with intercept
+    assert list(fit.residuals.index) == paper.soil_ids()
+    table = fit.table()
+    assert table.loc["slope [-]", "paper, eq. (31)"] == PAPER_SLOPE
+
+
+def test_figures_draw(tmp_path):
+    import matplotlib.pyplot as plt
+    m = read_measured(write(tmp_path, "\n".join(good_rows())))
+    comp = validation.predict_for_tests(m)
+    for state in ("rigid", "elastic"):
+        plt.close(validation.plot_measured_vs_predicted(comp, state))
+    preds = validation.predict_paper_combinations()
+    fig = validation.plot_predictions_by_state(preds, "rigid")
+    assert "PREDICTIONS ONLY" in fig._suptitle.get_text()
+    plt.close(fig)
+    plt.close(validation.plot_fig20())
+
+
+def test_axis_widens_only_when_data_need():
+    assert validation._axis_limit("sinkage", [5.0, 12.0]) == 30.0
+    assert validation._axis_limit("max_torque", [3500.0]) > 3500.0
