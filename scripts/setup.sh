@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # Debian packages: TeX and pandoc for the PDF reports, Chromium and poppler for the tests.
-declare -A need=([xelatex]="texlive-xetex texlive-fonts-recommended texlive-plain-generic lmodern"
+declare -A need=([xelatex]="texlive-xetex texlive-fonts-recommended texlive-plain-generic lmodern fonts-dejavu-core"
                  [pandoc]="pandoc" [chromium]="chromium" [pdftotext]="poppler-utils")
 missing=()
 for tool in "${!need[@]}"; do

@@ -45,9 +45,9 @@ INPUTS = {
     "deflection": Input("m", "cm", "δ", "deflection on rigid ground at this load and pressure"),
     "rigid_rolling_resistance_coefficient": Input("", "", "R0/W", "rolling-resistance coefficient on rigid ground"),
     "deflection_offset": Input("m", "cm", "δ0", "deflection at zero load, eq. 12"),
-    "deflection_coefficient": Input("m*Pa**alpha/N", "cm*(kgf/cm**2)**alpha/kgf", "a1", "eq. 13"),
-    "deflection_exponent": Input("", "", "α", "eq. 13"),
-    "hysteresis": Input("1/m", "1/cm", "a2", "eq. 15"),
+    "deflection_coefficient": Input("m*Pa**alpha/N", "cm*(kgf/cm**2)**alpha/kgf", "a1", "deflection coefficient, eq. 13"),
+    "deflection_exponent": Input("", "", "α", "pressure exponent of the deflection, eq. 13"),
+    "hysteresis": Input("1/m", "1/cm", "a2", "hysteresis constant, eq. 15"),
     "k": Input("", "", "k", "exponent of the law g(x), eqs. 17 and 29"),
 }
 TEXT_INPUTS = ("tire", "soil", "law")
@@ -56,12 +56,20 @@ SOURCE_DEFAULT = "default"
 SOURCE_EQ31 = "eq. (31) from the cone index"
 
 
-class CaseError(ValueError):
+class InputError(ValueError):
+    """Bad input from a user. In a notebook it shows as one line, not a traceback."""
+
+    def _render_traceback_(self):
+        return [f"{type(self).__name__}: {self}"]
+
+
+class CaseError(InputError):
     """A case that cannot be run; ``field`` names the input at fault."""
 
     def __init__(self, field, value, allowed):
         self.field, self.value, self.allowed = field, value, allowed
-        super().__init__(f"{field} = {value!r} is not allowed; allowed: {allowed}")
+        what = "missing" if value is None else f"{value!r} is not allowed"
+        super().__init__(f"{field}: {what}; allowed: {allowed}")
 
 
 def unit_for(name, alpha=1.0, system="si"):

@@ -32,12 +32,103 @@ class Design:
         return self.inputs[name].value
 
 
+def build_case(tire=None, soil=None, load=None, inflation_pressure=None, inputs=None,
+               overrides=None, law=None, k=None):
+    """A case from a report's parameters: ids, then overrides, then explicit inputs.
+
+    Values are strings with units (``"3000 kgf"``), pint Quantities, or numbers in SI.
+    """
+    case = {"tire": tire, "soil": soil}
+    for group, values in (("overrides", overrides or {}), ("inputs", inputs or {})):
+        if not isinstance(values, dict):
+            raise cases.InputError(f"{group} = {values!r} is not allowed; allowed: a dict of "
+                                   "input names to values with units")
+        case.update(values)
+    for name, value in (("load", load), ("inflation_pressure", inflation_pressure),
+                        ("law", law), ("k", k)):
+        if value is not None:
+            case[name] = value
+    return {n: v for n, v in case.items() if v is not None}
+
+
 def design(case):
-    """Resolve a case (see :mod:`terra.cases`) and predict it towed, at 100 % slip and at its slip."""
+    """Resolve a case (see :mod:`terra.cases`) and predict it towed, at 100 % slip and at its slip.
+
+    Raises :class:`terra.cases.InputError` with one clear line for bad input.
+    """
     inputs = cases.resolve(case)
-    towed = _predict(inputs, slip=0.0)
-    spinning = _predict(inputs, slip=1.0)
-    return Design(inputs, towed, spinning, _predict(inputs))
+    try:
+        towed = _predict(inputs, slip=0.0)
+        spinning = _predict(inputs, slip=1.0)
+        at_slip = _predict(inputs)
+    except cases.InputError:
+        raise
+    except ValueError as err:
+        raise cases.InputError(str(err)) from None
+    return Design(inputs, towed, spinning, at_slip)
+
+
+def title(d, case):
+    """Report title: the tire and the soil, by their table labels or as given."""
+    tire = paper.tire_label(case["tire"]) if "tire" in case else \
+        f"tire D = {100 * d.value('diameter'):.0f} cm, b = {100 * d.value('width'):.0f} cm"
+    soil = paper.soil_label(case["soil"]) if "soil" in case else \
+        f"soil q = {paper_value(d.value('q'), 'Pa')[0]:.3g} kgf/cm²"
+    return f"{tire} on {soil}"
+
+
+def result_notes(d):
+    """One line per result that needs a word: immobilised or firm."""
+    notes = []
+    for label, r in (("towed", d.towed), ("at 100 % slip", d.spinning)):
+        if r.state == "immobilised":
+            notes.append(f"- {label.capitalize()}: **immobilised** — the soil carries at most "
+                         f"{paper_value(r.load_capacity, 'N')[0]:.4g} kgf "
+                         f"({r.load_capacity / 1000:.4g} kN) {label}; the results are blank.")
+        elif r.state == "firm":
+            notes.append(f"- {label.capitalize()}: **firm** — no rut forms; R′ = f′W and P′, T′ "
+                         "are the flat-contact limits.")
+    return "\n".join(notes) or "All results are within the model's range."
+
+
+def show_or_explain(plot, d, *args):
+    """Show a figure, or one line saying why it cannot be drawn for this case."""
+    import matplotlib.pyplot as plt
+    from IPython.display import Markdown, display
+
+    try:
+        plot(d, *args)
+    except ValueError as err:
+        display(Markdown(f"*Not drawn: {err}.*"))
+        return
+    plt.show()
+
+
+def summary(d, case):
+    """The flat record the batch reads back from the report (paper units in the names)."""
+    kgf = lambda v: paper_value(v, "N")[0]  # noqa: E731
+    best_p, best_r = least_resistance_pressure(d)
+    return {
+        "tire": case.get("tire", ""), "soil": case.get("soil", ""),
+        "title": title(d, case),
+        "state": d.towed.state, "state_full_slip": d.spinning.state, "law": d.law,
+        "k": d.value("k"),
+        "load_kgf": kgf(d.value("load")),
+        "inflation_pressure_kgf_cm2": paper_value(d.value("inflation_pressure"), "Pa")[0],
+        "critical_pressure_kgf_cm2": paper_value(d.towed.critical_pressure, "Pa")[0],
+        "sinkage_cm": paper_value(d.towed.sinkage, "m")[0],
+        "rut_resistance_kgf": kgf(d.towed.rut_resistance),
+        "tire_resistance_kgf": kgf(d.towed.tire_resistance),
+        "rolling_resistance_kgf": kgf(d.towed.rolling_resistance),
+        "max_drawbar_pull_kgf": kgf(d.spinning.drawbar_pull),
+        "max_torque_kgf_m": paper_value(d.spinning.torque, "N*m")[0],
+        "load_capacity_kgf": kgf(d.towed.load_capacity),
+        "least_resistance_pressure_kgf_cm2": None if best_p is None else best_p / 98066.5,
+        "sinkage_m": d.towed.sinkage, "rolling_resistance_N": d.towed.rolling_resistance,
+        "max_drawbar_pull_N": d.spinning.drawbar_pull, "max_torque_N_m": d.spinning.torque,
+        "estimated_inputs": ", ".join(n for n, v in d.inputs.items()
+                                      if v.source in ("estimate", "assumption")),
+    }
 
 
 def _predict(inputs, **si_values):
@@ -52,9 +143,13 @@ def _predict(inputs, **si_values):
                    si_values.get("k", k))
 
 
-def slip_sweep(d, n=51):
-    """P′, T′ and z′0 for slip 0–1 (DataFrame in SI, index slip [-])."""
-    slip = np.linspace(0.0, 1.0, n)
+def slip_sweep(d, slip_range=(0.0, 1.0), n=51):
+    """P′, T′ and z′0 over a slip range, 0–1 by default (DataFrame in SI, index slip [-])."""
+    lo, hi = (float(s) for s in slip_range)
+    if not 0.0 <= lo < hi <= 1.0:
+        raise cases.InputError(f"slip_range = {list(slip_range)!r} is not allowed; allowed: "
+                               "[low, high] with 0 ≤ low < high ≤ 1")
+    slip = np.linspace(lo, hi, n)
     r = _predict(d.inputs, slip=slip)
     return pd.DataFrame({"drawbar_pull": r.drawbar_pull, "torque": r.torque,
                          "sinkage": r.sinkage, "state": r.state},
@@ -135,10 +230,26 @@ def paper_value(value, unit):
     return float(ureg.Quantity(value, unit).to(target).magnitude), target
 
 
+#: Short source labels for the inputs table; the long form goes in its notes.
+SHORT_SOURCE = {paper.SOURCE_TABLE1: "Table 1", paper.SOURCE_TABLE2: "Table 2"}
+
+
+#: SI units as shown in tables (prefixed so that the numbers read easily).
+SI_DISPLAY = {"Pa": "kPa", "N": "kN", "N*m": "kN*m"}
+
+
+def _num(value):
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
 def inputs_table(d):
-    """Every input: symbol, value in the paper's units, in SI, and its source."""
+    """Every input: symbol, value in the paper's units and in SI, and a short source.
+
+    Returns (table, notes): the notes say how each estimate or assumption was made,
+    numbered as the table's source column refers to them.
+    """
     alpha = d.inputs.get("deflection_exponent", paper.Value(1.0, "")).value
-    rows = []
+    rows, notes = [], []
     for name, spec in INPUTS.items():
         if name not in d.inputs:
             continue
@@ -146,14 +257,25 @@ def inputs_table(d):
         si_unit = cases.unit_for(name, alpha)
         p_unit = cases.unit_for(name, alpha, "paper")
         pv = ureg.Quantity(v.value, si_unit).to(p_unit).magnitude if p_unit and si_unit else v.value
-        rows.append({"input": spec.description, "symbol": spec.symbol,
-                     "value": pv, "unit": _pretty(p_unit),
-                     "SI value": v.value, "SI unit": _pretty(si_unit),
-                     "source": v.source + (f": {v.method}" if v.method else "")})
-    rows.append({"input": "law g(x) of eqs. 17 and 29", "symbol": "g", "value": d.law,
-                 "unit": "", "SI value": d.law, "SI unit": "",
+        shown_unit = SI_DISPLAY.get(si_unit, si_unit)
+        sv = ureg.Quantity(v.value, si_unit).to(shown_unit).magnitude if si_unit else v.value
+        source = SHORT_SOURCE.get(v.source, v.source)
+        if v.method:
+            if v.method not in notes:
+                notes.append(v.method)
+            source += f" [{notes.index(v.method) + 1}]"
+        rows.append({"symbol": spec.symbol, "input": spec.description, "value": _num(pv),
+                     "unit": _pretty(p_unit), "SI value": _num(sv),
+                     "SI unit": _pretty(shown_unit), "source": source})
+    rows.append({"symbol": "g", "input": "law of eqs. 17 and 29", "value": d.law,
+                 "unit": "–", "SI value": d.law, "SI unit": "–",
                  "source": d.inputs["law"].source})
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows), notes
+
+
+def inputs_notes(notes):
+    """The numbered notes of :func:`inputs_table` as Markdown."""
+    return "\n".join(f"{i}. {note}" for i, note in enumerate(notes, start=1))
 
 
 def _pretty(unit):

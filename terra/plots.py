@@ -88,9 +88,9 @@ def tire_in_rut(d, result=None, ax=None):
     return fig
 
 
-def slip_curves(d):
-    """Drawbar pull, torque and sinkage against slip 0–1."""
-    sweep = D.slip_sweep(d)
+def slip_curves(d, slip_range=(0.0, 1.0)):
+    """Drawbar pull, torque and sinkage against slip (0–1 by default)."""
+    sweep = D.slip_sweep(d, slip_range)
     s = sweep.index.values * 100
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 8), sharex=True)
     specs = [("drawbar_pull", 1 / KGF, "drawbar pull P′ [kgf]", KGF / 1000, "[kN]"),

@@ -1,0 +1,155 @@
+"""``terra reports``: one design report per tire/soil combination, the validation report,
+and the index — the glue between the bundled data or a cases file and the batch.
+"""
+
+import re
+import sys
+from pathlib import Path
+
+from . import __version__, paper
+from .cases import InputError
+
+ROOT = Path(__file__).resolve().parent.parent
+DESIGN_NOTEBOOK = ROOT / "notebooks" / "design_report.ipynb"
+VALIDATION_NOTEBOOK = ROOT / "notebooks" / "validation.ipynb"
+VALIDATION_KEY = "validation"
+
+#: Index columns: (summary field, header, format).
+INDEX_COLUMNS = [
+    ("tire", "Tire id", None),
+    ("soil", "Soil id", None),
+    ("state", "State (towed)", None),
+    ("critical_pressure_kgf_cm2", "Critical pressure q − p0 [kgf/cm²]", ".3g"),
+    ("inflation_pressure_kgf_cm2", "Inflation pressure pi [kgf/cm²]", ".3g"),
+    ("sinkage_cm", "Rut depth z′0 [cm]", ".3g"),
+    ("rolling_resistance_kgf", "Rolling resistance R′ [kgf]", ".4g"),
+    ("max_drawbar_pull_kgf", "Max pull P′ (s = 1) [kgf]", ".4g"),
+    ("max_torque_kgf_m", "Max torque T′ (s = 1) [kgf·m]", ".4g"),
+]
+
+
+def _slug(text):
+    return re.sub(r"[^A-Za-z0-9._-]+", "-", str(text)).strip("-") or "case"
+
+
+def default_jobs(overrides=None, law=None, k=None):
+    """Every Table 1 tire on every Table 2 soil at the tire's Table 1 load and pressure."""
+    from .reporting import Job
+
+    jobs = []
+    for tire in paper.tire_ids():
+        for soil in paper.soil_ids():
+            params = {"tire": tire, "soil": soil,
+                      "overrides": _overrides_for(overrides, tire, soil)}
+            params.update({n: v for n, v in (("law", law), ("k", k)) if v is not None})
+            jobs.append(Job(f"{tire}__{soil}", DESIGN_NOTEBOOK, params,
+                            title=paper.tire_label(tire), subtitle=paper.soil_label(soil)))
+    return jobs
+
+
+def _overrides_for(overrides, tire, soil):
+    """The flat overrides for one tire/soil from an overrides file's contents."""
+    if not overrides:
+        return {}
+    from . import calibration
+
+    case = calibration.apply_overrides({"tire": tire, "soil": soil}, overrides)
+    return {n: v for n, v in case.items() if n not in ("tire", "soil")}
+
+
+def case_jobs(path, overrides=None):
+    """One job per row of a cases file (CSV, XLSX or YAML; ``terra predict``'s headers)."""
+    from .reporting import Job
+    from .spreadsheet import parse_headers, read_table
+
+    frame = read_table(path)
+    headers = parse_headers(frame.columns)
+    jobs, seen = [], set()
+    for i, (_, row) in enumerate(frame.iterrows(), start=1):
+        inputs, ids = {}, {}
+        for column, (name, unit) in headers.items():
+            value = row[column]
+            if value is None or (isinstance(value, float) and value != value) or \
+                    (isinstance(value, str) and not value.strip()):
+                continue
+            if name in ("tire", "soil", "case", "law"):
+                ids[name] = str(value).strip()
+            else:
+                text = str(value).strip()
+                inputs[name] = f"{text} {unit}".strip() if unit and _is_number(text) else text
+        label = ids.pop("case", None) or f"row {i}"
+        key = _slug(f"{i:03d}-{label}")
+        if key in seen:
+            key = f"{key}-{i}"
+        seen.add(key)
+        params = {"tire": ids.get("tire"), "soil": ids.get("soil"), "inputs": inputs,
+                  "overrides": _overrides_for(overrides, ids.get("tire"), ids.get("soil"))
+                  if ids.get("tire") or ids.get("soil") else {}}
+        if "law" in ids:
+            params["law"] = ids["law"]
+        title = paper.tire_label(ids["tire"]) if ids.get("tire") in paper.tire_ids() else label
+        subtitle = paper.soil_label(ids["soil"]) if ids.get("soil") in paper.soil_ids() else \
+            f"{Path(path).name}, {label}"
+        jobs.append(Job(key, DESIGN_NOTEBOOK, params, title=title, subtitle=subtitle))
+    return jobs
+
+
+def _is_number(text):
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def validation_job(measured=None, overrides_path=None):
+    from .reporting import Job
+
+    return Job(VALIDATION_KEY, VALIDATION_NOTEBOOK,
+               {"measured_path": str(Path(measured).resolve()) if measured else None,
+                "overrides_path": str(Path(overrides_path).resolve()) if overrides_path else None},
+               title="Validation against measurements",
+               subtitle=f"measured data: {Path(measured).name}" if measured
+               else "no measured data supplied")
+
+
+def fingerprint_extra(*paths):
+    """What every report depends on beyond its notebook: data, terra's code and version."""
+    import hashlib
+
+    digest = hashlib.sha256(paper.data_fingerprint().encode())
+    digest.update(__version__.encode())
+    for source in sorted((ROOT / "terra").glob("*.py")):
+        digest.update(source.read_bytes())
+    for path in paths:
+        if path:
+            digest.update(Path(path).read_bytes())
+    return digest.hexdigest()
+
+
+def main(args):
+    """Entry point of ``terra reports``; returns the exit status."""
+    from .reporting import IndexSpec, build
+
+    overrides = None
+    if args.overrides:
+        from . import calibration
+
+        overrides = calibration.load_overrides(args.overrides)
+    try:
+        jobs = case_jobs(args.cases, overrides) if args.cases else default_jobs(overrides)
+    except InputError as err:
+        print(f"terra reports: error: {err}", file=sys.stderr)
+        return 2
+    extra_links = []
+    if VALIDATION_NOTEBOOK.exists():
+        jobs.append(validation_job(args.measured, args.overrides))
+        extra_links.append(("Validation report", f"{VALIDATION_KEY}/{VALIDATION_KEY}.html"))
+    out = Path(args.output)
+    result = build(jobs, out, n_jobs=args.jobs, pdf=not args.no_pdf,
+                   extra_fingerprint=fingerprint_extra(args.cases, args.measured, args.overrides),
+                   index=IndexSpec(title=f"terra {__version__} — design reports (Fujimoto 1977)",
+                                   columns=INDEX_COLUMNS, extra_links=extra_links))
+    for job in result.failed:
+        print(f"failed: {job.key}: {job.reason}", file=sys.stderr)
+    return 0 if result.ok else 1
