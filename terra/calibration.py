@@ -265,12 +265,38 @@ def _check_entry(where, entry):
         if name == "law":
             continue
         try:
-            a = cases.to_si("deflection_exponent", alpha) if name == "deflection_coefficient" \
-                else 1.0
-            cases.to_si(name, value, alpha=a)
+            if name == "deflection_coefficient":
+                _a1_to_si(value, cases.to_si("deflection_exponent", alpha))
+            else:
+                cases.to_si(name, value)
         except cases.CaseError as err:
             raise CalibrationError(f"{where}.{name}: {value!r} is not allowed; allowed: "
                                    f"{err.allowed}") from None
+
+
+def _a1_to_si(value, alpha):
+    """a1 [m·Pa^α/N] from an override (a number in SI or a string with its unit).
+
+    pint compares float exponents exactly, so a unit such as ``cm*(kgf/cm**2)**0.93/kgf``
+    may not convert to ``m*Pa**0.93/N`` by ``.to()``; reduced to base units (kg, m, s, in
+    which Pa and N are coherent) it gives the SI value directly, once its dimension is
+    checked to be that of m·Pa^α/N within rounding.
+    """
+    if not isinstance(value, str):
+        return cases.to_si("deflection_coefficient", value, alpha=alpha)
+    try:
+        quantity = ureg.Quantity(value.strip())
+        base = quantity.to_base_units()
+        target = ureg.Quantity(1.0, cases.unit_for("deflection_coefficient", alpha))
+        want = dict(target.to_base_units().dimensionality)
+        have = dict(base.dimensionality)
+    except Exception:
+        raise cases.CaseError("deflection_coefficient", value,
+                              "a number with a unit like cm*(kgf/cm**2)**alpha/kgf") from None
+    if set(want) != set(have) or any(abs(want[k] - have[k]) > 1e-6 for k in want):
+        raise cases.CaseError("deflection_coefficient", value,
+                              f"a quantity convertible to m*Pa**{alpha:g}/N (α = {alpha:g})")
+    return float(base.magnitude)
 
 
 def _eq31_coefficients(eq31):
@@ -321,6 +347,11 @@ def apply_overrides(case, overrides, keep_case_values=True):
     if "deflection_coefficient" in added and "deflection_exponent" not in out:
         raise CalibrationError("an override sets deflection_coefficient without "
                                "deflection_exponent; give both (its unit carries α)")
+    if "deflection_coefficient" in added and out["deflection_coefficient"] is added[
+            "deflection_coefficient"]:
+        # to SI here: see _a1_to_si (a plain number is read by terra.cases as SI)
+        alpha = cases.to_si("deflection_exponent", out["deflection_exponent"])
+        out["deflection_coefficient"] = _a1_to_si(out["deflection_coefficient"], alpha)
     if overrides.get("eq31") and "cone_index" in out and "q" not in out:
         slope, intercept = _eq31_coefficients(overrides["eq31"])
         ci = cases.to_si("cone_index", out.pop("cone_index"))
@@ -661,7 +692,9 @@ def _tire_start(tire, overrides):
     for name in ("deflection_offset", "deflection_coefficient", "deflection_exponent",
                  "carcass_pressure"):
         if name in case:
-            values[name] = Value(cases.to_si(name, case[name], alpha=alpha), "override")
+            convert = (_a1_to_si(case[name], alpha) if name == "deflection_coefficient"
+                       else cases.to_si(name, case[name]))
+            values[name] = Value(convert, "override")
     return {"deflection_offset": values["deflection_offset"].value * 100.0,
             "deflection_coefficient": _a1_display(values["deflection_coefficient"].value, alpha),
             "deflection_exponent": alpha,
