@@ -4,12 +4,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Debian packages: TeX and pandoc for the PDF reports, Chromium and poppler for the tests.
-declare -A need=([xelatex]="texlive-xetex texlive-fonts-recommended texlive-plain-generic lmodern fonts-dejavu-core"
-                 [pandoc]="pandoc" [chromium]="chromium" [pdftotext]="poppler-utils")
+# Debian packages: TeX, fonts and pandoc for the PDF reports; Chromium and poppler for the tests.
+packages=(texlive-xetex texlive-latex-extra texlive-fonts-recommended texlive-plain-generic
+          lmodern fonts-dejavu-core pandoc chromium poppler-utils)
 missing=()
-for tool in "${!need[@]}"; do
-  command -v "$tool" >/dev/null 2>&1 || missing+=(${need[$tool]})
+for pkg in "${packages[@]}"; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then
   sudo=""

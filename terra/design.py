@@ -238,6 +238,11 @@ SHORT_SOURCE = {paper.SOURCE_TABLE1: "Table 1", paper.SOURCE_TABLE2: "Table 2"}
 SI_DISPLAY = {"Pa": "kPa", "N": "kN", "N*m": "kN*m"}
 
 
+def _shown(value):
+    """A result for a table: 4 significant figures, a dash where the model gives none."""
+    return "—" if not np.isfinite(value) else f"{value:.4g}"
+
+
 def _num(value):
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
@@ -297,8 +302,8 @@ def results_table(d):
         pv, pu = paper_value(value, unit)
         si_v, si_u = (value / 1000.0, "kN" if unit == "N" else "kN·m") if unit in ("N", "N*m") \
             else (value, "m")
-        rows.append({"result": label, "symbol": symbol, "SI": si_v, "SI unit": si_u,
-                     "paper": pv, "paper unit": _pretty(pu)})
+        rows.append({"result": label, "symbol": symbol, "SI": _shown(si_v), "SI unit": si_u,
+                     "paper": _shown(pv), "paper unit": _pretty(pu)})
     return pd.DataFrame(rows)
 
 

@@ -14,6 +14,12 @@ STATE_COLOURS = {"rigid": "#1f77b4", "elastic": "#2ca02c", "firm": "#9467bd",
                  "immobilised": "#d62728"}
 
 
+def _require_finite(values, where):
+    """Refuse an empty figure: say why there is nothing to draw."""
+    if not np.isfinite(np.asarray(values, dtype=float)).any():
+        raise ValueError(f"the tire is immobilised {where}, so there is nothing to plot")
+
+
 def _si_axis(ax, factor, label):
     """A right-hand axis in SI: value_SI = value_paper × factor."""
     sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda v: v / factor))
@@ -91,6 +97,7 @@ def tire_in_rut(d, result=None, ax=None):
 def slip_curves(d, slip_range=(0.0, 1.0)):
     """Drawbar pull, torque and sinkage against slip (0–1 by default)."""
     sweep = D.slip_sweep(d, slip_range)
+    _require_finite(sweep["drawbar_pull"], "at every slip in the range")
     s = sweep.index.values * 100
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 8), sharex=True)
     specs = [("drawbar_pull", 1 / KGF, "drawbar pull P′ [kgf]", KGF / 1000, "[kN]"),
@@ -127,6 +134,7 @@ def _mark_states(ax, x, states):
 def pressure_curve(d):
     """Towed R′ split into R′1 and f′W against inflation pressure, critical and best marked."""
     sweep = D.pressure_sweep(d)
+    _require_finite(sweep["rolling_resistance"], "towed at every pressure in the range")
     p = sweep.index.values / 98066.5
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     r1 = np.nan_to_num(sweep["rut_resistance"].values / KGF)
@@ -167,6 +175,7 @@ def pressure_curve(d):
 def load_curve(d):
     """Towed sinkage against load, the case's load and the soil's capacity marked."""
     sweep = D.load_sweep(d)
+    _require_finite(sweep["sinkage"], "towed at every load in the range")
     w = sweep.index.values / KGF
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     ax.plot(w, sweep["sinkage"].values * 100, color="k")

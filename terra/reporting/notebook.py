@@ -67,6 +67,10 @@ def display_summary(fields: Mapping[str, Any]) -> None:
     display(summary_bundle(fields), raw=True)
 
 
+#: Tables with more rows than this break across pages (longtable) in the PDF.
+LONG_TABLE_ROWS = 30
+
+
 def table_bundle(df, caption: str | None = None, *, index: bool = True,
                  float_format: str = ".4g") -> dict[str, str]:
     """Return the text/html + text/latex + text/plain mimebundle for a DataFrame.
@@ -91,11 +95,18 @@ def table_bundle(df, caption: str | None = None, *, index: bool = True,
     styler = styler.format_index(escape="latex", axis=0).format_index(escape="latex", axis=1)
     if not index:
         styler = styler.hide(axis="index")
-    latex = styler.to_latex(
-        environment="longtable",  # breaks across pages and does not float away
-        hrules=True,  # booktabs \toprule, \midrule, \bottomrule
-        caption=_latex_escape(caption) if caption else None,
-    )
+    if len(df) > LONG_TABLE_ROWS:
+        latex = styler.to_latex(
+            environment="longtable",  # breaks across pages and does not float away
+            hrules=True,  # booktabs \toprule, \midrule, \bottomrule
+            caption=_latex_escape(caption) if caption else None,
+        )
+    else:
+        # A longtable's header takes its widths from the previous LaTeX pass, so with one
+        # pass a short table is set as a tabular, shrunk to the line width if it is wider.
+        cap = f"\\captionof{{table}}{{{_latex_escape(caption)}}}\n" if caption else ""
+        latex = ("\\begin{center}\n" + cap + "\\begin{adjustbox}{max width=\\linewidth}\n"
+                 + styler.to_latex(hrules=True) + "\\end{adjustbox}\n\\end{center}\n")
     return {
         "text/plain": df.to_string(index=index),
         "text/html": table_html,

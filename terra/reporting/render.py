@@ -41,6 +41,7 @@ _PDF_TEX_FILES = {
     "rsfs10.tfm": "texlive-fonts-recommended",
     "ulem.sty": "texlive-plain-generic",
     "soul.sty": "texlive-plain-generic",
+    "DejaVuSerif.ttf": "fonts-dejavu-core",
 }
 
 
