@@ -533,7 +533,7 @@ def plot_fig20(fit=None, ax=None):
     ax.plot(res["cone_index"], res["q"], "o", color="k", label="Table 2 (8 soils)")
     ci = np.linspace(0.0, 6.0, 2)
     ax.plot(ci, PAPER_SLOPE * ci + PAPER_INTERCEPT_KGF_CM2, "-", color="C0",
-            label=f"paper, eq. (31): q = {PAPER_SLOPE} CI {PAPER_INTERCEPT_KGF_CM2:+g}")
+            label=f"paper, eq. (31): q = {PAPER_SLOPE:g} CI − {abs(PAPER_INTERCEPT_KGF_CM2):g}")
     ax.plot(ci, fit.slope * ci + fit.intercept, "--", color="C3",
             label=(f"terra OLS: q = ({fit.slope:.3f} ± {fit.slope_stderr:.3f}) CI "
                    f"{'+' if fit.intercept >= 0 else '−'} ({abs(fit.intercept):.3f} ± "
