@@ -206,3 +206,41 @@ def test_figures_draw(tmp_path):
 def test_axis_widens_only_when_data_need():
     assert validation._axis_limit("sinkage", [5.0, 12.0]) == 30.0
     assert validation._axis_limit("max_torque", [3500.0]) > 3500.0
+
+
+# ---------------------------------------------------------------- notebook
+
+def test_validation_notebook_runs_with_synthetic_measured_data(tmp_path):
+    """Execute notebooks/validation.ipynb on a SYNTHETIC measured file (made here)."""
+    papermill = pytest.importorskip("papermill")
+    from pathlib import Path
+    import json
+
+    rows = [HEADER]
+    for i, soil in enumerate(paper.soil_ids()):
+        towed = cases.predict_case({"tire": TIRE, "soil": soil})
+        driven = cases.predict_case({"tire": TIRE, "soil": soil, "slip": 1.0})
+        if towed.state == "immobilised":
+            continue
+        rows.append(f"syn{i},SYNTHETIC (generated in this test),{TIRE},{soil},,"
+                    f"{1.1 * towed.sinkage * 100},{0.9 * towed.rolling_resistance / 9.80665},"
+                    f"{1.2 * driven.drawbar_pull / 9.80665},{driven.torque / 9.80665}")
+    measured = write(tmp_path, "\n".join(rows))
+    notebook = Path(__file__).parents[1] / "notebooks" / "validation.ipynb"
+    source = json.loads(notebook.read_text())
+    assert all(c.get("execution_count") is None and not c.get("outputs")
+               for c in source["cells"] if c["cell_type"] == "code"), "commit with outputs cleared"
+    assert "summary" in source["cells"][-1]["metadata"]["tags"]
+    out = tmp_path / "out.ipynb"
+    papermill.execute_notebook(str(notebook), str(out), kernel_name="python3",
+                               parameters={"measured_path": str(measured)}, progress_bar=False,
+                               cwd=str(tmp_path))
+    executed = json.loads(out.read_text())
+    summary = [o["data"]["application/vnd.terra.summary+json"]
+               for c in executed["cells"] for o in c.get("outputs", [])
+               if "application/vnd.terra.summary+json" in o.get("data", {})]
+    assert len(summary) == 1
+    s = summary[0]
+    assert s["measured_data"] == "measured.csv" and s["n_tests"] == len(rows) - 1
+    assert s["all_sinkage_ratio"] == pytest.approx(1.1, rel=1e-6)
+    assert s["all_max_torque_bias_kgfm"] == pytest.approx(0.0, abs=1e-6)
