@@ -189,6 +189,12 @@ def read_measured(path):
             records.append(_read_row(i, line, headers, by_name, first_row))
         except MeasuredDataError as err:
             raise MeasuredDataError(f"{path}: {err}") from None
+    resolved = [cases.resolve(r["case"]) for r in records]
+    for j, problem in sorted(cases.row_problems(resolved).items()):
+        name = {"radial_stress": "q"}.get(problem.field, problem.field)
+        column = by_name.get(name, f"{name} (from the tire/soil id)")
+        raise MeasuredDataError(f"{path}: {_where(j + 1, column)}: {problem.value:g} (SI) is "
+                                f"outside the model's domain; allowed: {problem.allowed}")
     out = pd.DataFrame.from_records(records)
     out.attrs["path"] = str(path)
     return out
