@@ -18,8 +18,9 @@ def increasing_root(fun, lo, hi, x0, args=(), tol=RESIDUAL_TOLERANCE, maxiter=MA
 
     Returns ``(x, residual)`` as 1-D arrays.
     """
-    lo, hi, x = (np.array(a, dtype=float).ravel() for a in np.broadcast_arrays(lo, hi, x0))
-    args = [np.broadcast_to(a, lo.shape).ravel() for a in np.broadcast_arrays(*args, lo)[:-1]]
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (lo, hi, x0, *args)))
+    lo, hi, x = (np.array(a).ravel() for a in arrays[:3])
+    args = [a.ravel() for a in arrays[3:]]
     x = np.clip(x, lo, hi)
     out = x.copy()
     residual = np.full(x.shape, np.inf)
@@ -37,8 +38,10 @@ def increasing_root(fun, lo, hi, x0, args=(), tol=RESIDUAL_TOLERANCE, maxiter=MA
         with np.errstate(divide="ignore", invalid="ignore"):
             step = x - f / df
         inside = (step > lo) & (step < hi)
-        x = np.where(inside, step, 0.5 * (lo + hi))
-        if done.any():
+        # Done elements stay put, so each answer is independent of what it is batched with.
+        x = np.where(done, x, np.where(inside, step, 0.5 * (lo + hi)))
+        # Compacting costs a copy of every argument: only worth it once many are done.
+        if done.sum() > 0.2 * done.size:
             keep = ~done
             index, x, lo, hi = index[keep], x[keep], lo[keep], hi[keep]
             args = [a[keep] for a in args]

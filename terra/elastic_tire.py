@@ -10,7 +10,7 @@ import numpy as np
 
 from . import rigid_wheel
 from ._solve import increasing_root
-from .rigid_wheel import HALF_PI, _load_terms, _shear_loss, _versine
+from .rigid_wheel import HALF_PI, _shear_loss, _shear_terms, _versine
 
 #: The laws g(x) of eqs. 17 and 29, by name; x = (p0 + pi)/q < 1 (g = 0 for x ≥ 1).
 #: Both are reconstructions (MODEL.md): the printed forms are illegible in the scan.
@@ -213,19 +213,58 @@ def axle_torque(theta1, theta2, radius, width, max_shear_stress, slip, shear_mod
         T′ [N·m]; 0 at s = 0.
     """
     theta0 = contact_angle(theta1, theta2)
-    r_prime = deformed_radius(theta1, theta2, radius)
+    return _axle_torque(theta0, deformed_radius(theta1, theta2, radius),
+                        np.asarray(radius) * np.sin(theta2), width, max_shear_stress, slip,
+                        shear_modulus)
+
+
+def _axle_torque(theta0, r_prime, arm, width, max_shear_stress, slip, shear_modulus):
+    """Eq. 28 from θ0, r′ and arm = r sin θ2.
+
+    The terms in r sin θ2 are summed exactly into
+    r sin θ2 [e^(−λ′θ0) − 1 + λ′ sin θ0 − λ′(e^(−λ′θ0) − cos θ0) cot(θ0/2) − 2λ′²]/(1 + λ′²),
+    using sin θ0 cot(θ0/2) = 1 + cos θ0, so T′ = 0 exactly at s = 0.
+    """
     lam = rigid_wheel.slip_number(slip, r_prime, shear_modulus)
-    arm = np.asarray(radius) * np.sin(theta2)
-    sin = np.sin(theta0)
+    theta0 = np.asarray(theta0, dtype=float)
     em1 = np.expm1(-lam * theta0)
     vers = _versine(theta0)
-    pull = sin - lam * (vers + em1)                  # λ′ cos θ0 + sin θ0 − λ′ e^(−λ′θ0)
-    load = lam * sin + em1 + vers                    # λ′ sin θ0 − cos θ0 + e^(−λ′θ0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        arm_terms = np.where(arm == 0.0, 0.0,
-                             arm * (pull / np.tan(0.5 * theta0) + load) / (1.0 + lam * lam))
-    bracket = r_prime * theta0 * _shear_loss(lam * theta0) - 2.0 * arm + arm_terms
+        arm_terms = np.where(
+            arm == 0.0, 0.0,
+            arm * (em1 + lam * np.sin(theta0) - lam * (vers + em1) / np.tan(0.5 * theta0)
+                   - 2.0 * lam * lam) / (1.0 + lam * lam))
+    bracket = r_prime * theta0 * _shear_loss(lam * theta0) + arm_terms
     return np.asarray(width) * r_prime * max_shear_stress * bracket
+
+
+def performance(theta1, theta2, radius, width, radial_stress, max_shear_stress, slip,
+                shear_modulus):
+    """Eqs. 18, 20–23 and 28 at once, the arc's geometry computed once.
+
+    Returns a dict: ``theta0`` [rad], ``deformed_radius`` [m], ``sinkage`` [m],
+    ``rut_resistance`` [N], ``drawbar_pull`` [N], ``torque`` [N·m]. Where θ1 = θ2
+    (the firm-ground limit) the values are the θ0 → 0 limits: r′ = inf, no rut, and
+    P′ and T′ from :func:`firm_drawbar_pull` and :func:`firm_axle_torque`.
+    """
+    theta0 = contact_angle(theta1, theta2)
+    firm = theta0 == 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r_prime = deformed_radius(theta1, theta2, radius)
+        shear = (max_shear_stress, slip, shear_modulus)
+        pull = rigid_wheel.drawbar_pull(theta0, r_prime, width, radial_stress, *shear)
+        torque = _axle_torque(theta0, r_prime, np.asarray(radius) * np.sin(theta2), width,
+                              *shear)
+        sinkage = rigid_wheel.sinkage(theta0, r_prime)
+        rut = rigid_wheel.rut_resistance(theta0, r_prime, width, radial_stress)
+    return {
+        "theta0": theta0,
+        "deformed_radius": np.where(firm, np.inf, r_prime),
+        "sinkage": np.where(firm, 0.0, sinkage),
+        "rut_resistance": np.where(firm, 0.0, rut),
+        "drawbar_pull": np.where(firm, firm_drawbar_pull(theta2, radius, width, *shear), pull),
+        "torque": np.where(firm, firm_axle_torque(theta2, radius, width, *shear), torque),
+    }
 
 
 def firm_load(theta2, radius, width, radial_stress):
@@ -289,8 +328,9 @@ def rolling_resistance(rut_resistance, tire_resistance_coefficient, load):
     return np.asarray(rut_resistance) + np.asarray(tire_resistance_coefficient) * load
 
 
-def _residual(theta1, theta2, radius, sin2, cos2, xi, slip, shear_modulus, load_scale):
-    """W(θ1)/W − 1 and its slope in θ1, with load_scale = W / (b τm).
+def _residual(theta1, theta2, radius, sin2, cos2, radial_stress, max_shear_stress, slip,
+              shear_modulus, load_scale):
+    """W(θ1)/W − 1 and its slope in θ1, with load_scale = W / b.
 
     Written for speed: one sine, one square root and one exponential per evaluation,
     using r′ = r (sin θ2 cot(θ0/2) + cos θ2), which is eq. 18 expanded.
@@ -303,8 +343,10 @@ def _residual(theta1, theta2, radius, sin2, cos2, xi, slip, shear_modulus, load_
     theta0 = theta1 - theta2
     sin0 = 2.0 * sin_half * cos_half
     vers = 2.0 * sin_half * sin_half
-    value, d_theta, d_lam = _load_terms(theta0, xi, lam, sin0, vers)
-    slope = dr * value + r_prime * (d_theta + d_lam * slip * dr / shear_modulus)
+    share, d_theta, d_lam = _shear_terms(theta0, lam, sin0, vers)
+    value = radial_stress * sin0 + max_shear_stress * share
+    slope = dr * value + r_prime * (radial_stress * (1.0 - vers) + max_shear_stress * (
+        d_theta + d_lam * slip * dr / shear_modulus))
     return r_prime * value / load_scale - 1.0, slope / load_scale
 
 
@@ -326,16 +368,14 @@ def entry_angle(load, theta2, radius, width, radial_stress, max_shear_stress, sl
     capacity = supported_load(HALF_PI, theta2, radius, width, radial_stress, max_shear_stress,
                               slip, shear_modulus)
     firm = load <= firm_load(theta2, radius, width, radial_stress)
-    scale = width * max_shear_stress
-    xi = radial_stress / max_shear_stress
     # The towed tire's exact root (sin θ1 = W/(b q r) − sin θ2) bounds the slipping one above.
     guess = np.arcsin(np.clip(load / (width * radial_stress * radius) - np.sin(theta2), 0, 1))
     lo = np.nextafter(theta2, np.inf)
     solvable = ~firm & (load <= capacity)
     theta1, _ = increasing_root(
         _residual, lo, HALF_PI, np.where(solvable, guess, HALF_PI),
-        args=(theta2, radius, np.sin(theta2), np.cos(theta2), xi, slip, shear_modulus,
-              np.where(solvable, load, capacity) / scale))
+        args=(theta2, radius, np.sin(theta2), np.cos(theta2), radial_stress, max_shear_stress,
+              slip, shear_modulus, np.where(solvable, load, capacity) / width))
     theta1 = theta1.reshape(load.shape)
     theta1 = np.where(firm, theta2, np.where(solvable, theta1, np.nan))
     return theta1, capacity

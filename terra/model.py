@@ -235,6 +235,9 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     ValueError
         For any input outside the model's domain, naming it (see :func:`check_inputs`).
     """
+    tire = Tire(*(np.asarray(getattr(tire, f.name), dtype=float) for f in fields(Tire)))
+    soil = Soil(*(np.asarray(getattr(soil, f.name), dtype=float) for f in fields(Soil)))
+    load, slip, k = (np.asarray(v, dtype=float) for v in (load, slip, k))
     problems = check_inputs(tire, soil, load, slip, k, law)
     if problems:
         raise ValueError(str(problems[0]) + (f" (and {len(problems) - 1} more problems)"
@@ -256,27 +259,15 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     shear = (tau_m, slip, soil.shear_modulus)
     theta1, capacity = elastic_tire.entry_angle(load, theta2, *contact, q, *shear)
 
-    firm = theta1 == theta2
     stuck = np.isnan(theta1)
-    state = np.select([stuck, np.asarray(ratio >= 1.0), firm], ["immobilised", "rigid", "firm"],
-                      "elastic")
-    with np.errstate(all="ignore"):
-        rut = elastic_tire.rut_resistance(theta1, theta2, *contact, q)
-        values = dict(
-            sinkage=np.where(firm, 0.0, elastic_tire.sinkage(theta1, theta2, radius)),
-            rut_resistance=np.where(firm, 0.0, rut),
-            drawbar_pull=np.where(firm, elastic_tire.firm_drawbar_pull(theta2, *contact, *shear),
-                                  elastic_tire.drawbar_pull(theta1, theta2, *contact, q, *shear)),
-            torque=np.where(firm, elastic_tire.firm_axle_torque(theta2, *contact, *shear),
-                            elastic_tire.axle_torque(theta1, theta2, *contact, *shear)),
-            deformed_radius=np.where(firm, np.inf,
-                                     elastic_tire.deformed_radius(theta1, theta2, radius)),
-        )
+    state = np.select([stuck, np.asarray(ratio >= 1.0), theta1 == theta2],
+                      ["immobilised", "rigid", "firm"], "elastic")
+    values = elastic_tire.performance(theta1, theta2, *contact, q, *shear)
     values["rolling_resistance"] = elastic_tire.rolling_resistance(
         values["rut_resistance"], f_prime, load)
     values["tire_resistance"] = elastic_tire.rolling_resistance(0.0, f_prime, load)
     shape = state.shape
-    out = dict(values, theta0=elastic_tire.contact_angle(theta1, theta2), theta1=theta1,
+    out = dict(values, theta1=theta1,
                theta2=theta2, contact_half_angle=half_angle, deflection=deflection,
                tire_resistance_coefficient=f_prime, stiffness_ratio=ratio,
                critical_pressure=elastic_tire.critical_pressure(q, tire.carcass_pressure),
@@ -286,5 +277,7 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
 
 
 def _shaped(value, shape):
-    value = np.broadcast_to(np.asarray(value, dtype=float), shape)
-    return float(value) if not shape else np.array(value)
+    value = np.asarray(value, dtype=float)
+    if not shape:
+        return float(value)
+    return value if value.shape == shape else np.array(np.broadcast_to(value, shape))

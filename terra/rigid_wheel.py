@@ -32,21 +32,25 @@ def _shear_loss(x):
     return np.where(small, series, direct)
 
 
-def _load_terms(theta0, xi, lam, sin=None, vers=None):
-    """Bracket of eq. 7 and its derivatives with respect to θ0 and λ.
+def _shear_terms(theta0, lam, sin=None, vers=None):
+    """The shear's share of eq. 7's bracket and its derivatives in θ0 and λ.
 
-    ``sin`` and ``vers`` (sin θ0, 1 − cos θ0) may be passed in when already known.
+    share = (1 − cos θ0) − (λ sin θ0 − cos θ0 + e^(−λθ0))/(1 + λ²), written as
+    (λ² (1 − cos θ0) − λ sin θ0 − expm1(−λθ0))/(1 + λ²) so that small λ keeps its digits;
+    W = r b (q sin θ0 + τm share). Its θ0-derivative is also the shear's share of eq. 8:
+    P = r b (τm d_theta − q (1 − cos θ0)). ``sin`` and ``vers`` (sin θ0, 1 − cos θ0) may
+    be passed in when already known. No division by τm, so τm = 0 is allowed.
     """
     sin = np.sin(theta0) if sin is None else sin
     vers = _versine(theta0) if vers is None else vers
-    cos = 1.0 - vers
     em1 = np.expm1(-lam * theta0)
-    d = 1.0 + lam * lam
+    lam2 = lam * lam
+    d = 1.0 + lam2
+    share = (lam2 * vers - lam * sin - em1) / d
+    d_theta = (lam2 * sin + lam * (vers + em1)) / d
     g = lam * sin + em1 + vers                      # λ sin θ0 − cos θ0 + e^(−λθ0)
-    value = xi * sin + vers - g / d
-    d_theta = xi * cos + sin - (sin - lam * (vers + em1)) / d
     d_lam = -((sin - theta0 * (1.0 + em1)) * d - 2.0 * lam * g) / (d * d)
-    return value, d_theta, d_lam
+    return share, d_theta, d_lam
 
 
 def supported_load(theta0, radius, width, radial_stress, max_shear_stress, slip, shear_modulus):
@@ -79,9 +83,11 @@ def supported_load(theta0, radius, width, radial_stress, max_shear_stress, slip,
     ndarray
         W [N].
     """
-    xi = np.asarray(radial_stress) / max_shear_stress
+    theta0 = np.asarray(theta0, dtype=float)
     lam = slip_number(slip, radius, shear_modulus)
-    return np.asarray(radius) * width * max_shear_stress * _load_terms(theta0, xi, lam)[0]
+    share = _shear_terms(theta0, lam)[0]
+    return np.asarray(radius) * width * (np.asarray(radial_stress) * np.sin(theta0)
+                                         + np.asarray(max_shear_stress) * share)
 
 
 def drawbar_pull(theta0, radius, width, radial_stress, max_shear_stress, slip, shear_modulus):
@@ -93,12 +99,11 @@ def drawbar_pull(theta0, radius, width, radial_stress, max_shear_stress, slip, s
 
     Parameters as :func:`supported_load`. Returns P [N]; at s = 0, P = −R.
     """
-    xi = np.asarray(radial_stress) / max_shear_stress
+    theta0 = np.asarray(theta0, dtype=float)
     lam = slip_number(slip, radius, shear_modulus)
-    sin = np.sin(theta0)
-    vers = _versine(theta0)
-    bracket = sin - xi * vers - (sin - lam * (vers + np.expm1(-lam * theta0))) / (1.0 + lam * lam)
-    return np.asarray(radius) * width * max_shear_stress * bracket
+    shear = _shear_terms(theta0, lam)[1]
+    return np.asarray(radius) * width * (np.asarray(max_shear_stress) * shear
+                                         - np.asarray(radial_stress) * _versine(theta0))
 
 
 def rut_resistance(theta0, radius, width, radial_stress):
@@ -133,9 +138,12 @@ def sinkage(theta0, radius):
     return np.asarray(radius) * _versine(theta0)
 
 
-def _residual(theta0, xi, lam, load_scale):
-    value, d_theta, _ = _load_terms(theta0, xi, lam)
-    return value / load_scale - 1.0, d_theta / load_scale
+def _residual(theta0, radial_stress, max_shear_stress, lam, load_scale):
+    """W(θ0)/W − 1 and its slope, with load_scale = W / (r b)."""
+    share, d_theta, _ = _shear_terms(theta0, lam)
+    value = radial_stress * np.sin(theta0) + max_shear_stress * share
+    slope = radial_stress * np.cos(theta0) + max_shear_stress * d_theta
+    return value / load_scale - 1.0, slope / load_scale
 
 
 def entry_angle(load, radius, width, radial_stress, max_shear_stress, slip, shear_modulus):
@@ -148,17 +156,16 @@ def entry_angle(load, radius, width, radial_stress, max_shear_stress, slip, shea
     capacity : ndarray
         W(π/2) [N], the largest load the soil carries within the model.
     """
-    shape = np.broadcast(load, radius, width, radial_stress, max_shear_stress, slip,
-                         shear_modulus).shape
-    scale = np.asarray(radius) * width * max_shear_stress
-    xi = np.asarray(radial_stress) / max_shear_stress
+    args = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (
+        load, radius, width, radial_stress, max_shear_stress, slip, shear_modulus)))
+    load, radius, width, radial_stress, max_shear_stress, slip, shear_modulus = args
     lam = slip_number(slip, radius, shear_modulus)
     capacity = supported_load(HALF_PI, radius, width, radial_stress, max_shear_stress, slip,
                               shear_modulus)
-    load_scale = np.asarray(load) / scale
+    load_scale = load / (radius * width)
     # The towed wheel's exact root (sin θ0 = W / (r b q)) bounds the slipping one from above.
-    guess = np.arcsin(np.clip(load_scale / xi, 0.0, 1.0))
-    theta0, _ = increasing_root(_residual, 0.0, HALF_PI, guess, args=(xi, lam, load_scale))
-    theta0 = theta0.reshape(shape)
-    return np.where(np.broadcast_to(load <= capacity, shape), theta0, np.nan), \
-        np.broadcast_to(capacity, shape)
+    guess = np.arcsin(np.clip(load_scale / radial_stress, 0.0, 1.0))
+    theta0, _ = increasing_root(_residual, 0.0, HALF_PI, guess,
+                                args=(radial_stress, max_shear_stress, lam, load_scale))
+    theta0 = theta0.reshape(load.shape)
+    return np.where(load <= capacity, theta0, np.nan), capacity

@@ -22,7 +22,7 @@ import pytest
 
 from terra.reporting import Job, build, pdf_available, render, write_index
 from terra.reporting.kernel import INLINE_BACKEND, IsolatedKernelManager, kernel_env
-from terra.reporting.notebook import SUMMARY_MIME, summary_bundle, table_bundle
+from terra.reporting.notebook import LONG_TABLE_ROWS, SUMMARY_MIME, summary_bundle, table_bundle
 from terra.reporting.summary import read_summary
 
 DATA = Path(__file__).parent / "data"
@@ -376,7 +376,11 @@ def test_table_bundle_latex_and_html():
     df = pd.DataFrame({"W [kN]": [1.23456, math.pi], "note": ["50%", "a_b"]})
     bundle = table_bundle(df, caption="Loads & notes", index=False)
     latex = bundle["text/latex"]
-    assert "\\begin{longtable}" in latex and "\\toprule" in latex and "\\bottomrule" in latex
+    # short tables are a tabular (right widths in one LaTeX pass), long ones a longtable
+    assert "\\begin{tabular}" in latex and "\\toprule" in latex and "\\bottomrule" in latex
+    assert "\\captionof{table}{Loads \\& notes}" in latex
+    long = table_bundle(pd.DataFrame({"x": range(LONG_TABLE_ROWS + 1)}), caption="Long")
+    assert "\\begin{longtable}" in long["text/latex"]
     assert "50\\%" in latex and "a\\_b" in latex and "Loads \\& notes" in latex
     assert "1.235" in latex and "3.142" in latex
     assert "<caption>Loads &amp; notes</caption>" in bundle["text/html"]
