@@ -275,28 +275,8 @@ def _check_entry(where, entry):
 
 
 def _a1_to_si(value, alpha):
-    """a1 [m·Pa^α/N] from an override (a number in SI or a string with its unit).
-
-    pint compares float exponents exactly, so a unit such as ``cm*(kgf/cm**2)**0.93/kgf``
-    may not convert to ``m*Pa**0.93/N`` by ``.to()``; reduced to base units (kg, m, s, in
-    which Pa and N are coherent) it gives the SI value directly, once its dimension is
-    checked to be that of m·Pa^α/N within rounding.
-    """
-    if not isinstance(value, str):
-        return cases.to_si("deflection_coefficient", value, alpha=alpha)
-    try:
-        quantity = ureg.Quantity(value.strip())
-        base = quantity.to_base_units()
-        target = ureg.Quantity(1.0, cases.unit_for("deflection_coefficient", alpha))
-        want = dict(target.to_base_units().dimensionality)
-        have = dict(base.dimensionality)
-    except Exception:
-        raise cases.CaseError("deflection_coefficient", value,
-                              "a number with a unit like cm*(kgf/cm**2)**alpha/kgf") from None
-    if set(want) != set(have) or any(abs(want[k] - have[k]) > 1e-6 for k in want):
-        raise cases.CaseError("deflection_coefficient", value,
-                              f"a quantity convertible to m*Pa**{alpha:g}/N (α = {alpha:g})")
-    return float(base.magnitude)
+    """a1 [m·Pa^α/N] from an override (a number in SI or a string with its unit)."""
+    return cases.to_si("deflection_coefficient", value, alpha=alpha)
 
 
 def _eq31_coefficients(eq31):

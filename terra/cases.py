@@ -104,7 +104,7 @@ def to_si(name, value, unit=None, alpha=1.0):
                                      if unit else target)
         if quantity.dimensionless and not target:
             return float(quantity.to("").magnitude)
-        return float(quantity.to(target).to_base_units().magnitude)
+        return _base_magnitude(quantity, target)
     except CaseError:
         raise
     except pint.DimensionalityError:
@@ -113,6 +113,20 @@ def to_si(name, value, unit=None, alpha=1.0):
     except (pint.errors.PintError, ValueError, TypeError, AttributeError):
         raise CaseError(name, value, f"a number, with a unit convertible to {target or '[-]'}") \
             from None
+
+
+def _base_magnitude(quantity, target):
+    """The quantity's value in SI base units, once its dimension is checked to be target's.
+
+    pint compares float exponents exactly, so a1 in ``cm*(kgf/cm**2)**0.93/kgf`` will not
+    ``.to()`` ``m*Pa**0.93/N``; base units (kg, m, s, rad) are coherent with every SI
+    target used here, so the base magnitude is the SI value.
+    """
+    have = dict(quantity.to_base_units().dimensionality)
+    want = dict(ureg.Quantity(1.0, target).to_base_units().dimensionality)
+    if set(have) != set(want) or any(abs(have[k] - want[k]) > 1e-9 for k in want):
+        raise pint.DimensionalityError(quantity.units, target)
+    return float(quantity.to_base_units().magnitude)
 
 
 def resolve(case):
