@@ -14,7 +14,7 @@ import pint
 
 from . import cone_index, paper
 from .elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
-from .model import Result, Soil, Tire, check_inputs, predict
+from .model import DOMAIN, Result, Soil, Tire, check_inputs, describe_domain, predict
 from .paper import Value
 from .units import ureg
 
@@ -54,6 +54,8 @@ TEXT_INPUTS = ("tire", "soil", "law")
 SOURCE_USER = "user"
 SOURCE_DEFAULT = "default"
 SOURCE_EQ31 = "eq. (31) from the cone index"
+#: Sources that mark a value as not measured (see terra/data/estimates.csv).
+ESTIMATED = ("estimate", "assumption")
 
 
 class InputError(ValueError):
@@ -163,6 +165,7 @@ def resolve(case):
     for name in INPUTS:
         if name in case:
             values[name] = Value(to_si(name, case[name], alpha=alpha), SOURCE_USER)
+            _check_domain(name, values[name].value, case[name])
     if "q" in case and "cone_index" in case:
         raise CaseError("cone_index", case["cone_index"], "blank when q is given (give one)")
     if "cone_index" in case or ("q" not in values and "cone_index" in values):
@@ -182,6 +185,40 @@ def resolve(case):
             raise CaseError(name, None, "a value (or a tire/soil id that supplies it)")
     values["law"] = Value(np.nan, SOURCE_USER if "law" in case else SOURCE_DEFAULT, law)
     return values
+
+
+def _check_domain(name, si_value, given):
+    """A user's value outside the model's domain, reported as the user wrote it."""
+    field = {"q": "radial_stress"}.get(name, name)
+    if field not in DOMAIN:
+        return
+    lo, lo_in, hi, hi_in, _ = DOMAIN[field]
+    inside = (si_value >= lo if lo_in else si_value > lo) and \
+        (si_value <= hi if hi_in else si_value < hi)
+    if not inside:
+        number, unit = given if isinstance(given, tuple) else (given, None)
+        if isinstance(number, str):
+            try:
+                parsed = ureg.Quantity(number.strip())
+                unit = f"{parsed.units:~}" if isinstance(parsed, ureg.Quantity) else unit
+            except Exception:
+                pass
+        shown = " ".join(str(v) for v in (number, unit) if v) if isinstance(given, tuple) \
+            else given
+        raise CaseError(name, shown, _domain_in(field, unit))
+
+
+def _domain_in(field, unit):
+    """The domain of an input, in the user's unit where it has one."""
+    lo, lo_in, hi, hi_in, si = DOMAIN[field]
+    if not unit or not si or "alpha" in si:
+        return describe_domain(field)
+    try:
+        show = lambda v: f"{ureg.Quantity(v, si).to(unit).magnitude:.6g} {unit}"  # noqa: E731
+        text = f"{'≥' if lo_in else '>'} {show(lo)}"
+        return text + (f" and {'≤' if hi_in else '<'} {show(hi)}" if np.isfinite(hi) else "")
+    except pint.errors.PintError:
+        return describe_domain(field)
 
 
 def _given_alpha(case, values):
@@ -254,6 +291,9 @@ def result_frame(result, resolved_rows=None, system="si"):
                 vals = [r[name].value if name in r else np.nan for r in resolved_rows]
                 data.update(_column(name, vals, alpha, system))
         data["law [-]"] = [r["law"].method for r in resolved_rows]
+        # which inputs are not measured: an engineer must see it beside every result
+        data["estimated_inputs [-]"] = [
+            " ".join(n for n, v in r.items() if v.source in ESTIMATED) for r in resolved_rows]
     units = Result.units()
     for name, unit in units.items():
         value = getattr(result, name)

@@ -1,0 +1,141 @@
+"""The design reports through the real machinery: papermill, nbconvert, xelatex, Chromium.
+
+Three cases from a cases file: an elastic tire, an immobilised one, and a row with a bad
+input that must fail alone. Slow (about a minute on two cores); everything else in the
+suite stays independent of it.
+"""
+
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from terra import reports
+from terra.cases import predict_case
+from terra.reporting import IndexSpec, build, pdf_available
+
+CHROMIUM = shutil.which("chromium")
+KGF = 9.80665
+
+CASES = """case,tire,soil,inflation_pressure [kgf/cm**2],shear_modulus [cm]
+elastic,64x31-25-12PR-G29,volcanic-clay-w115.5,0.3,
+immobilised,10.00-20-10PR-FG,volcanic-clay-w115.5,,
+broken,10.00-20-10PR-FG,sandy-loam-w6.9,,-1
+"""
+ELASTIC = {"tire": "64x31-25-12PR-G29", "soil": "volcanic-clay-w115.5",
+           "inflation_pressure": "0.3 kgf/cm**2"}
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    root = tmp_path_factory.mktemp("design")
+    cases = root / "cases.csv"
+    cases.write_text(CASES)
+    jobs = reports.case_jobs(cases)
+    spec = IndexSpec(title="test", columns=reports.INDEX_COLUMNS)
+    result = build(jobs, root / "reports", n_jobs=2, pdf=pdf_available(), progress=False,
+                   extra_fingerprint=reports.fingerprint_extra(cases), index=spec)
+    return result, jobs, spec, cases
+
+
+def _job(result, label):
+    return next(j for j in result.jobs if j.key.endswith(label))
+
+
+def _text(path):
+    return re.sub(r"\s+", " ", path.read_text(encoding="utf-8"))
+
+
+def _pdf_text(path):
+    out = subprocess.run(["pdftotext", "-layout", str(path), "-"], capture_output=True,
+                         text=True, check=True).stdout
+    return re.sub(r"\s+", " ", out)
+
+
+def test_a_bad_row_fails_alone_and_the_index_says_why(built):
+    result, *_ = built
+    assert [j.status for j in result.jobs] == ["built", "built", "failed"]
+    broken = _job(result, "broken")
+    assert "shear_modulus" in broken.reason and "-1" in broken.reason
+    assert broken.ipynb.exists() and broken.html.exists()     # the error stays readable
+    index = _text(result.out_dir / "index.html")
+    assert "failed" in index and "shear_modulus" in index
+
+
+def test_summary_is_terras_own(built):
+    result, *_ = built
+    summary = _job(result, "elastic").summary
+    r0, r1 = predict_case(ELASTIC), predict_case(dict(ELASTIC, slip=1.0))
+    assert summary["state"] == r0.state == "elastic"
+    np.testing.assert_allclose(summary["sinkage_m"], r0.sinkage, rtol=1e-12)
+    np.testing.assert_allclose(summary["rolling_resistance_N"], r0.rolling_resistance,
+                               rtol=1e-12)
+    np.testing.assert_allclose(summary["max_drawbar_pull_N"], r1.drawbar_pull, rtol=1e-12)
+    np.testing.assert_allclose(summary["max_torque_N_m"], r1.torque, rtol=1e-12)
+    immobilised = _job(result, "immobilised").summary
+    assert immobilised["state"] == "immobilised" and immobilised["sinkage_cm"] is None
+    assert immobilised["load_capacity_kgf"] > 0
+
+
+def _expected_numbers():
+    r0, r1 = predict_case(ELASTIC), predict_case(dict(ELASTIC, slip=1.0))
+    return [f"{100 * r0.sinkage:.4g}", f"{r0.rolling_resistance / KGF:.4g}",
+            f"{r1.drawbar_pull / KGF:.4g}", f"{r1.torque / KGF:.4g}"]
+
+
+def test_html_shows_terras_numbers_and_figures(built):
+    result, *_ = built
+    html = _text(_job(result, "elastic").html)
+    for number in _expected_numbers():
+        assert f">{number}<" in html.replace(" <", "<").replace("> ", ">"), number
+    assert html.count('src="data:image/png;base64,') >= 5     # rut, slip, pressure, load …
+    assert not re.search(r"""(src|href)=["']https?://""", html)
+
+
+@pytest.mark.skipif(not pdf_available(), reason="xelatex/pandoc missing")
+def test_pdf_shows_terras_numbers_and_figures(built):
+    result, *_ = built
+    job = _job(result, "elastic")
+    text = _pdf_text(job.pdf)
+    for number in _expected_numbers():
+        assert f" {number} " in text, number
+    assert "$$" not in text and "\\frac" not in text
+    images = subprocess.run(["pdfimages", "-list", str(job.pdf)], capture_output=True,
+                            text=True, check=True).stdout.splitlines()[2:]
+    assert len(images) >= 5
+    assert "immobilised" in _pdf_text(_job(result, "immobilised").pdf)
+
+
+def test_rerun_with_nothing_changed_executes_nothing(built):
+    result, jobs, spec, cases = built
+    again = build(jobs, result.out_dir, n_jobs=2, pdf=result.pdf, progress=False,
+                  extra_fingerprint=reports.fingerprint_extra(cases), index=spec)
+    assert [j.status for j in again.jobs] == ["cached", "cached", "failed"]
+    assert again.seconds < 30    # only the failed one ran again
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium missing (apt-get install chromium)")
+@pytest.mark.parametrize("page", ["index.html", "report"])
+def test_pages_render_in_chromium(built, tmp_path, page):
+    import matplotlib.image
+
+    result, *_ = built
+    path = result.out_dir / page if page == "index.html" else _job(result, "elastic").html
+    flags = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+             "--no-first-run", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", f"--user-data-dir={tmp_path}/p",
+             "--virtual-time-budget=10000"]
+    png = tmp_path / "shot.png"
+    subprocess.run(flags + [f"--screenshot={png}", "--window-size=1200,1600", path.as_uri()],
+                   capture_output=True, timeout=120)
+    pixels = matplotlib.image.imread(png)[..., :3]
+    assert pixels.std() > 0.05 and (pixels < 0.5).mean() > 0.005       # not blank
+    dom = subprocess.run(flags + ["--dump-dom", path.as_uri()], capture_output=True,
+                         text=True, timeout=120).stdout
+    visible = re.sub(r"<(script|style)[^>]*>.*?</\1>", "", dom, flags=re.S)
+    visible = re.sub(r"<annotation[^>]*>.*?</annotation>", "", visible, flags=re.S)
+    assert "$$" not in visible and "\\frac" not in re.sub(r"<[^>]+>", "", visible)
+    if page == "report":
+        assert 'class="katex' in dom
