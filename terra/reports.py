@@ -16,15 +16,13 @@ VALIDATION_KEY = "validation"
 
 #: Index columns: (summary field, header, format).
 INDEX_COLUMNS = [
-    ("tire", "Tire id", None),
-    ("soil", "Soil id", None),
     ("state", "State (towed)", None),
-    ("critical_pressure_kgf_cm2", "Critical pressure q − p0 [kgf/cm²]", ".3g"),
-    ("inflation_pressure_kgf_cm2", "Inflation pressure pi [kgf/cm²]", ".3g"),
+    ("inflation_pressure_kgf_cm2", "pi [kgf/cm²]", ".3g"),
+    ("critical_pressure_kgf_cm2", "Critical q − p0 [kgf/cm²]", ".3g"),
     ("sinkage_cm", "Rut depth z′0 [cm]", ".3g"),
-    ("rolling_resistance_kgf", "Rolling resistance R′ [kgf]", ".4g"),
-    ("max_drawbar_pull_kgf", "Max pull P′ (s = 1) [kgf]", ".4g"),
-    ("max_torque_kgf_m", "Max torque T′ (s = 1) [kgf·m]", ".4g"),
+    ("rolling_resistance_kgf", "Rolling resist. R′ [kgf]", ".4g"),
+    ("max_drawbar_pull_kgf", "Max pull P′ [kgf]", ".4g"),
+    ("max_torque_kgf_m", "Max torque T′ [kgf·m]", ".4g"),
 ]
 
 

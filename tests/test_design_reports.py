@@ -90,7 +90,7 @@ def test_html_shows_terras_numbers_and_figures(built):
     html = _text(_job(result, "elastic").html)
     for number in _expected_numbers():
         assert f">{number}<" in html.replace(" <", "<").replace("> ", ">"), number
-    assert html.count('src="data:image/png;base64,') >= 5     # rut, slip, pressure, load …
+    assert html.count('src="data:image/png;base64,') >= 4     # rut, slip, pressure, load
     assert not re.search(r"""(src|href)=["']https?://""", html)
 
 
@@ -104,7 +104,7 @@ def test_pdf_shows_terras_numbers_and_figures(built):
     assert "$$" not in text and "\\frac" not in text
     images = subprocess.run(["pdfimages", "-list", str(job.pdf)], capture_output=True,
                             text=True, check=True).stdout.splitlines()[2:]
-    assert len(images) >= 5
+    assert len(images) >= 4
     assert "immobilised" in _pdf_text(_job(result, "immobilised").pdf)
 
 

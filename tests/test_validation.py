@@ -65,7 +65,7 @@ def test_template_has_header_only_and_is_rejected_as_empty():
      "not allowed"),
     (lambda r: r + [f"s3,SYNTHETIC,{TIRE},{SOIL},,,,,"], 3, None, "no measured value"),
     (lambda r: r[:1] + [r[1].replace(",2600,", ",-5,")] + r[2:], 1, "load [kgf]",
-     "outside the model's domain"),
+     "allowed: > 0 kgf"),
 ])
 def test_bad_cell_names_row_and_column(tmp_path, change, row, column, words):
     path = write(tmp_path, "\n".join(change(good_rows())))

@@ -75,7 +75,7 @@ document.querySelectorAll("table.sortable").forEach(function (table) {
 def _fmt(value, spec: str | None) -> tuple[str, str, bool]:
     """Return (display text, sort key, is_number) for a summary value."""
     if value is None:
-        return "", "", False
+        return "—", "", False
     if isinstance(value, bool):
         return ("yes" if value else "no"), str(int(value)), False
     if isinstance(value, numbers.Real):
