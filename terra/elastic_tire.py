@@ -368,14 +368,15 @@ def entry_angle(load, theta2, radius, width, radial_stress, max_shear_stress, sl
     capacity = supported_load(HALF_PI, theta2, radius, width, radial_stress, max_shear_stress,
                               slip, shear_modulus)
     firm = load <= firm_load(theta2, radius, width, radial_stress)
-    # The towed tire's exact root (sin θ1 = W/(b q r) − sin θ2) bounds the slipping one above.
-    guess = np.arcsin(np.clip(load / (width * radial_stress * radius) - np.sin(theta2), 0, 1))
-    lo = np.nextafter(theta2, np.inf)
     solvable = ~firm & (load <= capacity)
-    theta1, _ = increasing_root(
-        _residual, lo, HALF_PI, np.where(solvable, guess, HALF_PI),
-        args=(theta2, radius, np.sin(theta2), np.cos(theta2), radial_stress, max_shear_stress,
-              slip, shear_modulus, np.where(solvable, load, capacity) / width))
-    theta1 = theta1.reshape(load.shape)
-    theta1 = np.where(firm, theta2, np.where(solvable, theta1, np.nan))
+    theta1 = np.where(firm, theta2, np.nan)
+    if solvable.any():
+        # only the cases with a rut go to the solver; the others are settled already
+        w, t2, r, b, q, tau, s, k = (a[solvable] for a in (
+            load, theta2, radius, width, radial_stress, max_shear_stress, slip, shear_modulus))
+        # the towed tire's exact root (sin θ1 = W/(b q r) − sin θ2) bounds the slipping one above
+        guess = np.arcsin(np.clip(w / (b * q * r) - np.sin(t2), 0.0, 1.0))
+        theta1[solvable], _ = increasing_root(
+            _residual, np.nextafter(t2, np.inf), HALF_PI, guess,
+            args=(t2, r, np.sin(t2), np.cos(t2), q, tau, s, k, w / b))
     return theta1, capacity
