@@ -2,9 +2,9 @@
 
 Usage::
 
-    python benchmarks/bench_reports.py                      # the test notebook, N=8
-    python benchmarks/bench_reports.py --n 104 --no-pdf
-    python benchmarks/bench_reports.py --jobs-from terra.reports:default_jobs
+    python benchmarks/bench_reports.py                      # the 13 × 8 design reports
+    python benchmarks/bench_reports.py --n 8 --no-pdf
+    python benchmarks/bench_reports.py --jobs-from test     # the reporting test notebook
     python benchmarks/bench_reports.py --serial             # also n_jobs=1, for the speedup
 
 The floor is ``notebooks/_empty.ipynb`` (one parameters cell) through the same machinery:
@@ -64,14 +64,17 @@ def stage_medians(result) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=8, help="number of notebooks (default 8)")
-    ap.add_argument("--jobs-from", help="module:function returning a list of Job")
+    ap.add_argument("--n", type=int, default=104, help="number of notebooks (default 104)")
+    ap.add_argument("--jobs-from", default="terra.reports:default_jobs",
+                    help="module:function returning a list of Job (default: the 13 × 8 design "
+                         "reports); 'test' for the reporting test notebook")
     ap.add_argument("--n-jobs", type=int, default=None, help="worker processes (default: cores)")
     ap.add_argument("--no-pdf", dest="pdf", action="store_false", help="HTML only")
     ap.add_argument("--serial", action="store_true", help="also time n_jobs=1 for the speedup")
     args = ap.parse_args(argv)
 
-    jobs = jobs_from(args.jobs_from)[: args.n] if args.jobs_from else test_notebook_jobs(args.n)
+    jobs = test_notebook_jobs(args.n) if args.jobs_from == "test" \
+        else jobs_from(args.jobs_from)[: args.n]
     n = len(jobs)
     with tempfile.TemporaryDirectory(prefix="bench-reports-") as tmp:
         tmp = Path(tmp)
@@ -83,9 +86,11 @@ def main(argv=None) -> int:
               f"   [{stage_medians(r_floor)}]")
         print(f"  kind   ({jobs[0].notebook.name}): {t_kind:6.2f} s   {t_kind / n:.2f} s/notebook"
               f"   [{stage_medians(r_kind)}]")
-        print(f"  ratio kind/floor: {t_kind / t_floor:.2f}")
+        ratio = t_kind / t_floor
+        print(f"  ratio kind/floor: {ratio:.2f}   target <= 1.3  {'PASS' if ratio <= 1.3 else 'MISS'}")
         print(f"  no-change rebuild: {t_again:.3f} s "
-              f"({len(r_again.by_status('cached'))}/{n} cached)")
+              f"({len(r_again.by_status('cached'))}/{n} cached)   target <= 3 s  "
+              f"{'PASS' if t_again <= 3 else 'MISS'}")
         failed = r_kind.failed + r_floor.failed
         if args.serial:
             t_serial, _ = timed_build(jobs, tmp / "serial", 1, args.pdf)
