@@ -8,6 +8,9 @@ The numbers are the model's own (inputs from the design, angles and results from
 import numpy as np
 
 from .cases import unit_for
+from .elastic_tire import firm_load
+from .rigid_wheel import slip_number
+from .soil import max_shear_stress
 from .design import paper_value
 from .units import ureg
 
@@ -46,7 +49,7 @@ def calculation_sheet(d):
     r, b, W = cm(0.5 * v("diameter")), cm(v("width")), kgf(v("load"))
     q, c, phi = ksc(v("q")), ksc(v("adhesion")), v("friction_angle")
     pi, p0, K = ksc(v("inflation_pressure")), ksc(v("carcass_pressure")), cm(v("shear_modulus"))
-    tau = q * np.tan(phi) + c
+    tau = float(max_shear_stress(q, c, phi))            # the model's own, in kgf/cm²
     out = ["**Units:** kgf, cm, kgf/cm², degrees (the paper's); r = D/2 = "
            f"{_f(r)} cm, b = {_f(b)} cm, W = {_f(W)} kgf.", ""]
     out.append("**1. Soil strength on the contact** (Mohr–Coulomb at normal stress q)")
@@ -103,7 +106,7 @@ def calculation_sheet(d):
                    rf"{_f(paper_value(s1.torque, 'N*m')[0])}\ \mathrm{{kgf\,m}} $$")
     elif s1.state != "immobilised":
         rp, th0 = cm(s1.deformed_radius), s1.theta0
-        lam = rp / K
+        lam = float(slip_number(1.0, rp, K))
         out.append(rf"$$ \lambda' = \frac{{s r'}}{{K}} = \frac{{1\times{_f(rp)}}}{{{_f(K)}}} = {_f(lam)} $$")
         out.append(_eq(_n(s1, 21, 8), rf"P' = r' b \tau_m\left[\sin\theta_0 + \xi(\cos\theta_0 - 1) - "
                            rf"\frac{{\lambda'\cos\theta_0 + \sin\theta_0 - \lambda' e^{{-\lambda'\theta_0}}}}"
@@ -123,7 +126,7 @@ def _entry(res, r, b, q, W, towed, K=None):
                      rf"{_f(paper_value(res.load_capacity, 'N')[0])}\ \mathrm{{kgf}}"
                      r"\;\Rightarrow\;\text{immobilised: no equilibrium} $$")
         return lines
-    firm = 2 * r * b * q * np.sin(res.theta2)
+    firm = float(firm_load(res.theta2, r, b, q))
     if res.theta2 > 0:
         relation = r"\le" if res.state == "firm" else ">"
         lines.append(rf"$$ W = {_f(W)}\ {relation}\ 2 r b q \sin\theta_2 = 2\times{_f(r)}\times"
