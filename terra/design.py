@@ -168,21 +168,20 @@ def pressure_sweep(d, n=121, low=None, high=None):
     low = 0.1 * min(own, critical) if critical > 0 else 0.1 * own if low is None else low
     high = 1.5 * top if high is None else high
     pressure = np.linspace(max(low, 1.0), high, n)
-    r = _predict(d.inputs, inflation_pressure=pressure, slip=0.0,
-                 **_hard_ground_at(d, inflation_pressure=pressure))
+    _require_constants(d)
+    r = _predict(d.inputs, inflation_pressure=pressure, slip=0.0)
     return pd.DataFrame({"rut_resistance": r.rut_resistance, "tire_resistance": r.tire_resistance,
                          "rolling_resistance": r.rolling_resistance, "sinkage": r.sinkage,
                          "state": r.state}, index=pd.Index(pressure, name="inflation_pressure"))
 
 
-def _hard_ground_at(d, **si_values):
+def _require_constants(d):
     """Direct rigid-ground values hold at one load and pressure only: refuse to sweep them."""
     direct = [n for n in ("deflection", "rigid_rolling_resistance_coefficient") if n in d.inputs]
     if direct:
         raise ValueError(f"{', '.join(direct)} given directly hold at one load and pressure; "
                          "a sweep needs the constants of eqs. 12–16 (deflection_offset, "
                          "deflection_coefficient, deflection_exponent, hysteresis)")
-    return {}
 
 
 def least_resistance_pressure(d):
@@ -216,7 +215,7 @@ def least_resistance_pressure(d):
 def load_sweep(d, n=61):
     """Towed sinkage and rolling resistance against load, up to 1.5× the case's load."""
     load = np.linspace(0.05, 1.5, n) * d.value("load")
-    _hard_ground_at(d)
+    _require_constants(d)
     r = _predict(d.inputs, load=load, slip=0.0)
     return pd.DataFrame({"sinkage": r.sinkage, "rolling_resistance": r.rolling_resistance,
                          "state": r.state}, index=pd.Index(load, name="load"))
