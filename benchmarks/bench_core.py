@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import terra  # noqa: E402
-from terra import elastic_tire, hard_ground, rigid_wheel, soil as soil_strength  # noqa: E402
+from terra.equations import elastic_tire, hard_ground, rigid_wheel, soil as soil_strength  # noqa: E402
 from conftest import random_cases, take  # noqa: E402
 
 TARGET_RATE = 1e6          # cases/s, vectorised

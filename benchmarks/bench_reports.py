@@ -26,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from terra.reporting import Job, build  # noqa: E402
+from terra.batch import Job, build  # noqa: E402
 
 
 def test_notebook_jobs(n: int) -> list[Job]:

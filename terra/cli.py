@@ -7,7 +7,7 @@ from . import __version__
 
 
 def _predict(args):
-    from . import spreadsheet
+    from .io import spreadsheet
 
     frame = spreadsheet.read_table(args.cases)
     out, errors = spreadsheet.run_cases(frame, system=args.units)
@@ -21,13 +21,13 @@ def _predict(args):
 
 
 def _reports(args):
-    from . import reports
+    from .reports import build
 
-    return reports.main(args)
+    return build.main(args)
 
 
 def _calibrate(args):
-    from . import calibration
+    from .analysis import calibration
 
     return calibration.main(args)
 

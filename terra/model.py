@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from . import elastic_tire, hard_ground, soil as soil_strength
-from .elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
+from .equations import elastic_tire, hard_ground, soil as soil_strength
+from .equations.elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
 
 #: The named states of a result, in the order a reader meets them.
 STATES = ("rigid", "elastic", "firm", "immobilised")

@@ -13,8 +13,9 @@ import pytest
 import yaml
 from numpy.testing import assert_allclose
 
-from terra import calibration, cases, paper, validation
-from terra.calibration import CalibrationError, apply_overrides, calibrate, load_overrides
+from terra.analysis import calibration, validation
+from terra.io import cases, paper
+from terra.analysis.calibration import CalibrationError, apply_overrides, calibrate, load_overrides
 
 KGF, CM, KGF_CM2 = 9.80665, 0.01, 98066.5
 TIRES = ["10.00-20-10PR-FG", "13.5-20-10PR-FG", "18-20-10PR-FG", "14.00-24-12PR-Y67A",

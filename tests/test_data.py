@@ -3,7 +3,8 @@
 import numpy as np
 from numpy.testing import assert_allclose
 
-from terra import hard_ground, paper
+from terra.equations import hard_ground
+from terra.io import paper
 
 
 def test_torus_estimates_follow_from_table1():

@@ -12,9 +12,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from terra import reports
-from terra.cases import predict_case
-from terra.reporting import IndexSpec, build, pdf_available
+from terra.reports import build as reports
+from terra.io.cases import predict_case
+from terra.batch import IndexSpec, build, pdf_available
 
 CHROMIUM = shutil.which("chromium")
 KGF = 9.80665

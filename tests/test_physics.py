@@ -12,7 +12,8 @@ from numpy.testing import assert_allclose
 from scipy.integrate import quad
 
 import terra
-from terra import Soil, Tire, cone_index, elastic_tire, rigid_wheel
+from terra import Soil, Tire
+from terra.equations import cone_index, elastic_tire, rigid_wheel
 
 from conftest import CM, KGF, KGF_CM2, random_cases, take
 

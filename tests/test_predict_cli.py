@@ -18,7 +18,7 @@ from numpy.testing import assert_allclose
 
 import terra
 from terra import Soil, Tire
-from terra.cases import predict_case
+from terra.io.cases import predict_case
 from terra.cli import main
 
 from conftest import CM, KGF, KGF_CM2

@@ -14,6 +14,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import terra
+import terra.equations.elastic_tire
 from terra import Soil, Tire
 
 from conftest import CM, KGF, KGF_CM2
@@ -55,7 +56,7 @@ def cases(draw):
     assume(soil.adhesion > 0 or soil.friction_angle > 0)
     load = draw(_log(1.0, 1e6))
     slip = draw(st.one_of(st.sampled_from([0.0, 1.0]), _floats(0.0, 1.0)))
-    law = draw(st.sampled_from(sorted(terra.elastic_tire.LAWS)))
+    law = draw(st.sampled_from(sorted(terra.equations.elastic_tire.LAWS)))
     k = draw(_floats(0.2, 4.0))
     return tire, soil, load, slip, law, k
 

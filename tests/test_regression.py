@@ -18,8 +18,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from terra import paper
-from terra.cases import predict_case
+from terra.io import paper
+from terra.io.cases import predict_case
 
 PINS = Path(__file__).with_name("data") / "regression_paper_matrix.csv"
 SLIPS = (0.0, 1.0)

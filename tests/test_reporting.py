@@ -20,10 +20,10 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from terra.reporting import Job, build, pdf_available, render, write_index
-from terra.reporting.kernel import INLINE_BACKEND, IsolatedKernelManager, kernel_env
-from terra.reporting.notebook import LONG_TABLE_ROWS, SUMMARY_MIME, summary_bundle, table_bundle
-from terra.reporting.summary import read_summary
+from terra.batch import Job, build, pdf_available, render, write_index
+from terra.batch.kernel import INLINE_BACKEND, IsolatedKernelManager, kernel_env
+from terra.batch.notebook import LONG_TABLE_ROWS, SUMMARY_MIME, summary_bundle, table_bundle
+from terra.batch.summary import read_summary
 
 DATA = Path(__file__).parent / "data"
 NOTEBOOK = DATA / "reporting_basic.ipynb"

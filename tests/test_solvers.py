@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from terra import elastic_tire, rigid_wheel
+from terra.equations import elastic_tire, rigid_wheel
 
 HALF_PI = 0.5 * np.pi
 N = 200_000

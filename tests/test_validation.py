@@ -13,9 +13,10 @@ import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
-from terra import cases, paper, validation
-from terra.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
-from terra.validation import MeasuredDataError, read_measured
+from terra.analysis import validation
+from terra.io import cases, paper
+from terra.equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+from terra.analysis.validation import MeasuredDataError, read_measured
 
 TIRE, SOIL = "10.00-20-10PR-FG", "volcanic-clay-w75.5"
 HEADER = ("test_id,source,tire,soil,load [kgf],sinkage [cm],rolling_resistance [kgf],"

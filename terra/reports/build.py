@@ -6,12 +6,13 @@ import re
 import sys
 from pathlib import Path
 
-from . import __version__, paper
-from .cases import InputError
+from .. import __version__
+from ..resources import notebook
+from ..io import paper
+from ..io.cases import InputError
 
-ROOT = Path(__file__).resolve().parent.parent
-DESIGN_NOTEBOOK = ROOT / "notebooks" / "design_report.ipynb"
-VALIDATION_NOTEBOOK = ROOT / "notebooks" / "validation.ipynb"
+DESIGN_NOTEBOOK = notebook("design_report.ipynb")
+VALIDATION_NOTEBOOK = notebook("validation.ipynb")
 VALIDATION_KEY = "validation"
 
 #: Index columns: (summary field, header, format).
@@ -32,7 +33,7 @@ def _slug(text):
 
 def default_jobs(overrides=None, law=None, k=None):
     """Every Table 1 tire on every Table 2 soil at the tire's Table 1 load and pressure."""
-    from .reporting import Job
+    from ..batch import Job
 
     jobs = []
     for tire in paper.tire_ids():
@@ -49,7 +50,7 @@ def _overrides_for(overrides, tire, soil):
     """The flat overrides for one tire/soil from an overrides file's contents."""
     if not overrides:
         return {}
-    from . import calibration
+    from ..analysis import calibration
 
     case = calibration.apply_overrides({"tire": tire, "soil": soil}, overrides)
     return {n: v for n, v in case.items() if n not in ("tire", "soil")}
@@ -57,8 +58,8 @@ def _overrides_for(overrides, tire, soil):
 
 def case_jobs(path, overrides=None):
     """One job per row of a cases file (CSV, XLSX or YAML; ``terra predict``'s headers)."""
-    from .reporting import Job
-    from .spreadsheet import parse_headers, read_table
+    from ..batch import Job
+    from ..io.spreadsheet import parse_headers, read_table
 
     frame = read_table(path)
     headers = parse_headers(frame.columns)
@@ -101,7 +102,7 @@ def _is_number(text):
 
 
 def validation_job(measured=None, overrides_path=None):
-    from .reporting import Job
+    from ..batch import Job
 
     return Job(VALIDATION_KEY, VALIDATION_NOTEBOOK,
                {"measured_path": str(Path(measured).resolve()) if measured else None,
@@ -117,7 +118,7 @@ def fingerprint_extra(*paths):
 
     digest = hashlib.sha256(paper.data_fingerprint().encode())
     digest.update(__version__.encode())
-    for source in sorted((ROOT / "terra").glob("*.py")):
+    for source in sorted(Path(__file__).resolve().parents[1].rglob("*.py")):
         digest.update(source.read_bytes())
     for path in paths:
         if path:
@@ -127,11 +128,11 @@ def fingerprint_extra(*paths):
 
 def main(args):
     """Entry point of ``terra reports``; returns the exit status."""
-    from .reporting import IndexSpec, build
+    from ..batch import IndexSpec, build
 
     overrides = None
     if args.overrides:
-        from . import calibration
+        from ..analysis import calibration
 
         overrides = calibration.load_overrides(args.overrides)
     try:

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .units import ureg
+from ..units import KGF_CM2
 
 #: Eq. 31 in the paper's units: q = 0.7 CI − 0.6 [kgf/cm²].
 PAPER_SLOPE = 0.7
@@ -10,11 +10,9 @@ PAPER_INTERCEPT_KGF_CM2 = -0.6
 #: The cone indices of the soils the fit was made on (Table 2) [kgf/cm²].
 FIT_RANGE_KGF_CM2 = (2.5, 4.7)
 
-_KGF_CM2 = ureg.Quantity(1.0, "kgf/cm**2").to("Pa").magnitude
-
 
 def radial_stress_from_cone_index(cone_index, slope=PAPER_SLOPE,
-                                  intercept=PAPER_INTERCEPT_KGF_CM2 * _KGF_CM2):
+                                  intercept=PAPER_INTERCEPT_KGF_CM2 * KGF_CM2):
     r"""Radial stress on the contact from the cone index, Fujimoto (1977), eq. 31.
 
     .. math:: q = 0.7\,\mathrm{CI} - 0.6 \quad [\mathrm{kgf/cm^2}]
@@ -43,9 +41,9 @@ def radial_stress_from_cone_index(cone_index, slope=PAPER_SLOPE,
     bad = ~(q > 0)
     if np.any(bad):
         ci = cone_index[bad].flat[0] if cone_index.ndim else float(cone_index)
-        limit = -intercept / slope / _KGF_CM2
+        limit = -intercept / slope / KGF_CM2
         raise ValueError(
-            f"cone_index = {ci / _KGF_CM2:.4g} kgf/cm² gives q ≤ 0 through eq. (31); "
+            f"cone_index = {ci / KGF_CM2:.4g} kgf/cm² gives q ≤ 0 through eq. (31); "
             f"allowed: cone_index > {limit:.4g} kgf/cm² "
             f"(the fit was made on {FIT_RANGE_KGF_CM2[0]}–{FIT_RANGE_KGF_CM2[1]} kgf/cm²)")
     return q

@@ -10,7 +10,7 @@ import numpy as np
 
 from . import rigid_wheel
 from ._solve import increasing_root
-from .rigid_wheel import HALF_PI, _shear_loss, _shear_terms, _versine
+from ._tools import HALF_PI, shear_loss, shear_terms, versine
 
 #: The laws g(x) of eqs. 17 and 29, by name; x = (p0 + pi)/q < 1 (g = 0 for x ≥ 1).
 #: Both are reconstructions (MODEL.md): the printed forms are illegible in the scan.
@@ -228,13 +228,13 @@ def _axle_torque(theta0, r_prime, arm, width, max_shear_stress, slip, shear_modu
     lam = rigid_wheel.slip_number(slip, r_prime, shear_modulus)
     theta0 = np.asarray(theta0, dtype=float)
     em1 = np.expm1(-lam * theta0)
-    vers = _versine(theta0)
+    vers = versine(theta0)
     with np.errstate(divide="ignore", invalid="ignore"):
         arm_terms = np.where(
             arm == 0.0, 0.0,
             arm * (em1 + lam * np.sin(theta0) - lam * (vers + em1) / np.tan(0.5 * theta0)
                    - 2.0 * lam * lam) / (1.0 + lam * lam))
-    bracket = r_prime * theta0 * _shear_loss(lam * theta0) + arm_terms
+    bracket = r_prime * theta0 * shear_loss(lam * theta0) + arm_terms
     return np.asarray(width) * r_prime * max_shear_stress * bracket
 
 
@@ -281,7 +281,7 @@ def firm_drawbar_pull(theta2, radius, width, max_shear_stress, slip, shear_modul
     """
     length = 2.0 * np.asarray(radius) * np.sin(theta2)
     x = np.asarray(slip) * length / shear_modulus
-    return np.asarray(width) * max_shear_stress * length * _shear_loss(x)
+    return np.asarray(width) * max_shear_stress * length * shear_loss(x)
 
 
 def firm_axle_torque(theta2, radius, width, max_shear_stress, slip, shear_modulus):
@@ -343,7 +343,7 @@ def _residual(theta1, theta2, radius, sin2, cos2, radial_stress, max_shear_stres
     theta0 = theta1 - theta2
     sin0 = 2.0 * sin_half * cos_half
     vers = 2.0 * sin_half * sin_half
-    share, d_theta, d_lam = _shear_terms(theta0, lam, sin0, vers)
+    share, d_theta, d_lam = shear_terms(theta0, lam, sin0, vers)
     value = radial_stress * sin0 + max_shear_stress * share
     slope = dr * value + r_prime * (radial_stress * (1.0 - vers) + max_shear_stress * (
         d_theta + d_lam * slip * dr / shear_modulus))

@@ -14,7 +14,7 @@ from importlib import resources
 
 import pandas as pd
 
-from .units import ureg
+from ..units import ureg
 
 TABLE1 = "fujimoto1977_table1_tires.csv"
 TABLE2 = "fujimoto1977_table2_soils.csv"

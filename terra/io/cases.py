@@ -12,11 +12,12 @@ import numpy as np
 import pandas as pd
 import pint
 
-from . import cone_index, paper
-from .elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
-from .model import DOMAIN, Result, Soil, Tire, check_inputs, describe_domain, predict
+from . import paper
+from ..equations import cone_index
+from ..equations.elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
+from ..model import DOMAIN, Result, Soil, Tire, check_inputs, describe_domain, predict
 from .paper import Value
-from .units import ureg
+from ..units import ureg
 
 
 @dataclass(frozen=True)

@@ -46,10 +46,10 @@ import numpy as np
 import pandas as pd
 import pint
 
-from . import cases, paper
-from .model import STATES
-from .paper import Value, split_header
-from .units import ureg
+from ..io import cases, paper
+from ..model import STATES
+from ..io.paper import Value, split_header
+from ..units import ureg
 
 #: Measured quantities: name → (SI unit, the paper's unit in Figs. 25–32, Result field, slip).
 QUANTITIES = {
@@ -484,7 +484,7 @@ class LineFit:
 
     def table(self):
         """Coefficients with standard errors, beside the paper's eq. (31)."""
-        from .cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+        from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
         return pd.DataFrame(
             {"terra fit": [self.slope, self.intercept],
              "standard error": [self.slope_stderr, self.intercept_stderr],
@@ -515,7 +515,7 @@ def fig20_fit():
     The residuals frame has columns ``cone_index``, ``q``, ``fitted``, ``residual``,
     ``paper_line`` (0.7 CI − 0.6) and ``paper_residual``, indexed by soil id.
     """
-    from .cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+    from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
 
     t = paper.table2()
     fit = line_fit(t["cone_index"], t["q"], labels=t.index)
@@ -530,7 +530,7 @@ def fig20_fit():
 def plot_fig20(fit=None, ax=None):
     """Fig. 20: Table 2's (CI, q) points, the paper's line and terra's fit."""
     import matplotlib.pyplot as plt
-    from .cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+    from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
 
     fit = fit or fig20_fit()
     if ax is None:

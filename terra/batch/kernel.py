@@ -15,7 +15,6 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-import time
 from pathlib import Path
 
 from jupyter_client.manager import AsyncKernelManager
@@ -44,9 +43,6 @@ class IsolatedKernelManager(AsyncKernelManager):
     when the kernel's resources are cleaned up.
     """
 
-    last_launch_seconds: float | None = None
-    """Wall time of the most recent kernel launch in this process [s] (for timings)."""
-
     def __init__(self, **kwargs):
         self._private_dir = tempfile.mkdtemp(prefix="terra-kernel-")
         kwargs.setdefault("transport", "ipc")
@@ -63,13 +59,6 @@ class IsolatedKernelManager(AsyncKernelManager):
     async def _async_pre_start_kernel(self, **kw):
         kw["env"] = kernel_env(kw.get("env"))
         return await super()._async_pre_start_kernel(**kw)
-
-    async def _async_start_kernel(self, **kw):
-        start = time.perf_counter()
-        await super()._async_start_kernel(**kw)
-        type(self).last_launch_seconds = time.perf_counter() - start
-
-    start_kernel = _async_start_kernel
 
     async def _async_cleanup_resources(self, restart: bool = False) -> None:
         await super()._async_cleanup_resources(restart=restart)

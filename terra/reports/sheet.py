@@ -7,12 +7,12 @@ The numbers are the model's own (inputs from the design, angles and results from
 
 import numpy as np
 
-from .cases import unit_for
-from .elastic_tire import firm_load
-from .rigid_wheel import slip_number
-from .soil import max_shear_stress
+from ..io.cases import unit_for
+from ..equations.elastic_tire import firm_load
+from ..equations.rigid_wheel import slip_number
+from ..equations.soil import max_shear_stress
 from .design import paper_value
-from .units import ureg
+from ..units import ureg
 
 
 def _f(value, digits=4):

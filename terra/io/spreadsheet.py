@@ -7,9 +7,9 @@ import pandas as pd
 import yaml
 
 from . import cases
-from .model import DOMAIN
+from ..model import DOMAIN
 from .paper import split_header
-from .units import ureg
+from ..units import ureg
 
 PASS_THROUGH = ("case",)
 SUFFIXES = (".csv", ".xlsx", ".yaml", ".yml")

@@ -20,10 +20,11 @@ import shutil
 import subprocess
 from pathlib import Path
 
+from ..resources import templates_dir
 from .notebook import SUMMARY_MIME
 
-TEMPLATES_DIR = Path(__file__).resolve().parents[2] / "templates"
-"""Default folder of the nbconvert templates (``templates/`` at the repository root)."""
+TEMPLATES_DIR = templates_dir()
+"""Default folder of the nbconvert templates (``templates/``, installed as terra.templates)."""
 
 HTML_TEMPLATE = "terra_html"
 LATEX_TEMPLATE = "terra_latex"

@@ -10,10 +10,10 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize_scalar
 
-from . import cases, paper
-from .cases import INPUTS, PAPER_UNITS
-from .model import STATE_MEANING, Result, predict
-from .units import ureg
+from ..io import cases, paper
+from ..io.cases import INPUTS, PAPER_UNITS
+from ..model import STATE_MEANING, Result, predict
+from ..units import ureg
 
 @dataclass(frozen=True)
 class Design:
@@ -343,7 +343,7 @@ def state_explanation(d):
 
 def firm_limit(d):
     """The towed load below which no rut forms, 2 r b q sin θ2 [N]."""
-    from .elastic_tire import firm_load
+    from ..equations.elastic_tire import firm_load
 
     return float(firm_load(d.towed.theta2, 0.5 * d.value("diameter"), d.value("width"),
                            d.value("q")))

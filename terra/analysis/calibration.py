@@ -60,10 +60,12 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from . import __version__, cases, paper, validation
-from .cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
-from .paper import Value, split_header
-from .units import ureg
+from .. import __version__
+from ..io import cases, paper
+from . import validation
+from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+from ..io.paper import Value, split_header
+from ..units import ureg
 
 SOURCE_CALIBRATION = "calibration"
 OVERRIDE_SECTIONS = ("all", "soil", "tire", "eq31")
@@ -335,7 +337,7 @@ def apply_overrides(case, overrides, keep_case_values=True):
     if overrides.get("eq31") and "cone_index" in out and "q" not in out:
         slope, intercept = _eq31_coefficients(overrides["eq31"])
         ci = cases.to_si("cone_index", out.pop("cone_index"))
-        from .cone_index import radial_stress_from_cone_index
+        from ..equations.cone_index import radial_stress_from_cone_index
         try:
             out["q"] = float(radial_stress_from_cone_index(ci, slope, intercept))
         except ValueError as err:

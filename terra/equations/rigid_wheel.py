@@ -8,49 +8,12 @@ eqs. 7–9 and 11 with the deformed radius r′ in place of r (eqs. 19, 21–23)
 import numpy as np
 
 from ._solve import increasing_root
-
-HALF_PI = 0.5 * np.pi
+from ._tools import HALF_PI, shear_loss, shear_terms, versine
 
 
 def slip_number(slip, radius, shear_modulus):
     """λ = s r / K [-], the slip in units of the soil's shear modulus."""
     return np.asarray(slip) * np.asarray(radius) / np.asarray(shear_modulus)
-
-
-def _versine(theta):
-    """1 − cos θ without cancellation."""
-    return 2.0 * np.sin(0.5 * theta) ** 2
-
-
-def _shear_loss(x):
-    """1 − (1 − e^(−x))/x, the deficit of mobilised shear; 0 at x = 0, series near it."""
-    x = np.asarray(x, dtype=float)
-    small = np.abs(x) < 1e-3
-    xs = np.where(small, 1.0, x)
-    direct = (xs + np.expm1(-xs)) / xs
-    series = x * (0.5 - x * (1 / 6 - x * (1 / 24 - x / 120)))
-    return np.where(small, series, direct)
-
-
-def _shear_terms(theta0, lam, sin=None, vers=None):
-    """The shear's share of eq. 7's bracket and its derivatives in θ0 and λ.
-
-    share = (1 − cos θ0) − (λ sin θ0 − cos θ0 + e^(−λθ0))/(1 + λ²), written as
-    (λ² (1 − cos θ0) − λ sin θ0 − expm1(−λθ0))/(1 + λ²) so that small λ keeps its digits;
-    W = r b (q sin θ0 + τm share). Its θ0-derivative is also the shear's share of eq. 8:
-    P = r b (τm d_theta − q (1 − cos θ0)). ``sin`` and ``vers`` (sin θ0, 1 − cos θ0) may
-    be passed in when already known. No division by τm, so τm = 0 is allowed.
-    """
-    sin = np.sin(theta0) if sin is None else sin
-    vers = _versine(theta0) if vers is None else vers
-    em1 = np.expm1(-lam * theta0)
-    lam2 = lam * lam
-    d = 1.0 + lam2
-    share = (lam2 * vers - lam * sin - em1) / d
-    d_theta = (lam2 * sin + lam * (vers + em1)) / d
-    g = lam * sin + em1 + vers                      # λ sin θ0 − cos θ0 + e^(−λθ0)
-    d_lam = -((sin - theta0 * (1.0 + em1)) * d - 2.0 * lam * g) / (d * d)
-    return share, d_theta, d_lam
 
 
 def supported_load(theta0, radius, width, radial_stress, max_shear_stress, slip, shear_modulus):
@@ -85,7 +48,7 @@ def supported_load(theta0, radius, width, radial_stress, max_shear_stress, slip,
     """
     theta0 = np.asarray(theta0, dtype=float)
     lam = slip_number(slip, radius, shear_modulus)
-    share = _shear_terms(theta0, lam)[0]
+    share = shear_terms(theta0, lam)[0]
     return np.asarray(radius) * width * (np.asarray(radial_stress) * np.sin(theta0)
                                          + np.asarray(max_shear_stress) * share)
 
@@ -101,9 +64,9 @@ def drawbar_pull(theta0, radius, width, radial_stress, max_shear_stress, slip, s
     """
     theta0 = np.asarray(theta0, dtype=float)
     lam = slip_number(slip, radius, shear_modulus)
-    shear = _shear_terms(theta0, lam)[1]
+    shear = shear_terms(theta0, lam)[1]
     return np.asarray(radius) * width * (np.asarray(max_shear_stress) * shear
-                                         - np.asarray(radial_stress) * _versine(theta0))
+                                         - np.asarray(radial_stress) * versine(theta0))
 
 
 def rut_resistance(theta0, radius, width, radial_stress):
@@ -113,7 +76,7 @@ def rut_resistance(theta0, radius, width, radial_stress):
 
     Returns R [N].
     """
-    return np.asarray(radius) * width * radial_stress * _versine(theta0)
+    return np.asarray(radius) * width * radial_stress * versine(theta0)
 
 
 def driving_torque(theta0, radius, width, max_shear_stress, slip, shear_modulus):
@@ -125,7 +88,7 @@ def driving_torque(theta0, radius, width, max_shear_stress, slip, shear_modulus)
     """
     lam = slip_number(slip, radius, shear_modulus)
     theta0 = np.asarray(theta0)
-    return np.asarray(radius) ** 2 * width * max_shear_stress * theta0 * _shear_loss(lam * theta0)
+    return np.asarray(radius) ** 2 * width * max_shear_stress * theta0 * shear_loss(lam * theta0)
 
 
 def sinkage(theta0, radius):
@@ -135,12 +98,12 @@ def sinkage(theta0, radius):
 
     Returns z0 [m].
     """
-    return np.asarray(radius) * _versine(theta0)
+    return np.asarray(radius) * versine(theta0)
 
 
 def _residual(theta0, radial_stress, max_shear_stress, lam, load_scale):
     """W(θ0)/W − 1 and its slope, with load_scale = W / (r b)."""
-    share, d_theta, _ = _shear_terms(theta0, lam)
+    share, d_theta, _ = shear_terms(theta0, lam)
     value = radial_stress * np.sin(theta0) + max_shear_stress * share
     slope = radial_stress * np.cos(theta0) + max_shear_stress * d_theta
     return value / load_scale - 1.0, slope / load_scale

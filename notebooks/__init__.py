@@ -1,0 +1,1 @@
+"""The report notebooks, installed with terra as ``terra.notebooks`` (see terra.resources)."""

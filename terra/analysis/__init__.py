@@ -1,0 +1,1 @@
+"""Validation against measured data and calibration of the constants the paper omits."""

@@ -1,0 +1,1 @@
+"""Files and values at terra's edges: the input schema, readers, bundled data, overrides."""
