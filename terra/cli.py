@@ -2,22 +2,33 @@
 
 import argparse
 import sys
+from pathlib import Path
 
 from . import __version__
 
 
 def _predict(args):
-    from .io import spreadsheet
+    from .io import cases, tables
 
-    frame = spreadsheet.read_table(args.cases)
-    out, errors = spreadsheet.run_cases(frame, system=args.units)
-    spreadsheet.write_table(out, args.output)
-    for _, message in errors:
+    if tables.same_file(args.cases, args.output):
+        raise tables.TableError("an output file other than the cases file",
+                                path=args.output, problem="would overwrite the cases file")
+    suffix = Path(args.output).suffix.lower()
+    if suffix not in tables.WRITE_SUFFIXES:
+        raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
+                                problem=f"unknown output type {suffix or '(none)'!r}")
+    table = cases.read_cases(args.cases)
+    result = cases.predict_table(table)
+    tables.write_table(cases.output_frame(table, result, args.units), args.output)
+    problems = cases.messages(table)
+    for message in problems:
         print(message, file=sys.stderr)
-    n = len(frame)
-    print(f"{n} case{'s' * (n != 1)}: {n - len(errors)} computed, {len(errors)} with errors; "
-          f"written to {args.output}", file=sys.stderr)
-    return 1 if errors else 0
+    n = table.n + len(table.unreadable)
+    warned = len(table.warnings)
+    print(f"{n} case{'s' * (n != 1)}: {n - len(problems)} computed, {len(problems)} with "
+          f"errors{f', {warned} with warnings' if warned else ''}; written to {args.output}",
+          file=sys.stderr)
+    return 1 if problems else 0
 
 
 def _reports(args):

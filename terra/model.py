@@ -159,8 +159,11 @@ def check_inputs(tire, soil, load, slip, k=DEFAULT_EXPONENT, law=DEFAULT_LAW):
     ``rigid_rolling_resistance_coefficient`` or a2 with a1 and α.
     """
     problems = []
-    if law not in LAWS:
-        problems.append(Problem("law", (), law, ", ".join(map(repr, LAWS))))
+    laws = np.asarray(law)
+    for index in zip(*np.nonzero(~np.isin(np.atleast_1d(laws), list(LAWS)))):
+        value = np.atleast_1d(laws)[index]
+        problems.append(Problem("law", index if laws.ndim else (), str(value),
+                                ", ".join(map(repr, LAWS))))
     given = {f.name: getattr(tire, f.name) for f in fields(tire)}
     given.update({f.name: getattr(soil, f.name) for f in fields(soil)})
     given.update(load=load, slip=slip, k=k)
@@ -192,8 +195,12 @@ def check_inputs(tire, soil, load, slip, k=DEFAULT_EXPONENT, law=DEFAULT_LAW):
     return problems
 
 
-def _hard_ground(tire, load):
-    """δ and R0/W on rigid ground: the direct values where given, else eqs. 14 and 16."""
+def rigid_ground(tire, load):
+    """δ [m] and R0/W [-] on rigid ground: the direct values where given, else eqs. 14, 16.
+
+    The input layer uses it to refuse a case whose deflection reaches the radius before
+    the case is predicted.
+    """
     with np.errstate(all="ignore"):
         consts = (tire.deflection_coefficient, tire.deflection_exponent, tire.carcass_pressure,
                   tire.inflation_pressure)
@@ -218,8 +225,9 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
         Vertical wheel load, W [N].
     slip : array_like
         s [-], 0 (towed) to 1 (100 % slip).
-    law : str
-        g(x) of eqs. 17 and 29, a key of :data:`terra.elastic_tire.LAWS`.
+    law : str or array_like of str
+        g(x) of eqs. 17 and 29, a key of :data:`terra.equations.elastic_tire.LAWS`; an
+        array gives each case its own law.
     k : array_like
         Exponent of the law [-].
 
@@ -234,6 +242,33 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     ------
     ValueError
         For any input outside the model's domain, naming it (see :func:`check_inputs`).
+
+    Examples
+    --------
+    The 14.00-24 10PR tire of Table 1 at pi = 1.2 kgf/cm² (p0 = 0.5 kgf/cm², δ = 7 cm and
+    R0/W = 0.03 on rigid ground, given directly) under 2600 kgf on the volcanic clay of
+    Table 2 with w = 98.2 %, K = 1.5 cm. pi is below the critical pressure q − p0, so the
+    state is elastic; towed, P′ = −R′1 and T′ = 0.
+
+    >>> import numpy as np
+    >>> from terra.units import KGF, KGF_CM2
+    >>> tire = Tire(diameter=1.326, width=0.367, inflation_pressure=1.2 * KGF_CM2,
+    ...             carcass_pressure=0.5 * KGF_CM2, deflection=0.07,
+    ...             rigid_rolling_resistance_coefficient=0.03)
+    >>> soil = Soil(radial_stress=2.10 * KGF_CM2, adhesion=0.04 * KGF_CM2,
+    ...             friction_angle=np.radians(29.0), shear_modulus=0.015)
+    >>> r = predict(tire, soil, load=2600 * KGF, slip=0.0)
+    >>> r.state, round(r.critical_pressure / KGF_CM2, 4)
+    ('elastic', 1.6)
+    >>> round(r.sinkage, 4), round(r.deformed_radius, 4)
+    (0.0454, 1.2771)
+    >>> round(r.rut_resistance / KGF, 1), round(r.drawbar_pull / KGF, 1), r.torque
+    (349.6, -349.6, 0.0)
+    >>> round(r.rolling_resistance / KGF, 1)
+    370.8
+    >>> spinning = predict(tire, soil, load=2600 * KGF, slip=1.0)
+    >>> round(spinning.drawbar_pull / KGF, 1), round(spinning.torque / KGF, 1)
+    (1049.7, 883.9)
     """
     tire = Tire(*(np.asarray(getattr(tire, f.name), dtype=float) for f in fields(Tire)))
     soil = Soil(*(np.asarray(getattr(soil, f.name), dtype=float) for f in fields(Soil)))
@@ -245,7 +280,7 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     radius = 0.5 * np.asarray(tire.diameter, dtype=float)
     q = soil.radial_stress
     tau_m = soil_strength.max_shear_stress(q, soil.adhesion, soil.friction_angle)
-    deflection, rigid_coefficient = _hard_ground(tire, load)
+    deflection, rigid_coefficient = rigid_ground(tire, load)
     too_deep = ~(deflection < radius)
     if np.any(too_deep):
         raise ValueError(f"deflection = {float(np.asarray(deflection)[too_deep].flat[0]):.6g} m on rigid "
@@ -273,6 +308,7 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
                critical_pressure=elastic_tire.critical_pressure(q, tire.carcass_pressure),
                load_capacity=capacity, k=k)
     out = {name: _shaped(value, shape) for name, value in out.items()}
+    law = str(law) if np.ndim(law) == 0 else np.array(np.broadcast_to(law, shape))
     return Result(state=str(state) if not shape else state, law=law, **out)
 
 

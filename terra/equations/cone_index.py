@@ -1,4 +1,11 @@
-"""Radial stress q from the cone index, Fujimoto (1977), eq. 31."""
+"""Radial stress q from the cone index, Fujimoto (1977), eq. 31.
+
+CI = 4.0 kgf/cm² gives q = 0.7 × 4.0 − 0.6 = 2.2 kgf/cm²:
+
+>>> from terra.units import KGF_CM2
+>>> round(float(radial_stress_from_cone_index(4.0 * KGF_CM2)) / KGF_CM2, 4)
+2.2
+"""
 
 import numpy as np
 
@@ -12,7 +19,7 @@ FIT_RANGE_KGF_CM2 = (2.5, 4.7)
 
 
 def radial_stress_from_cone_index(cone_index, slope=PAPER_SLOPE,
-                                  intercept=PAPER_INTERCEPT_KGF_CM2 * KGF_CM2):
+                                  intercept=PAPER_INTERCEPT_KGF_CM2 * KGF_CM2, check=True):
     r"""Radial stress on the contact from the cone index, Fujimoto (1977), eq. 31.
 
     .. math:: q = 0.7\,\mathrm{CI} - 0.6 \quad [\mathrm{kgf/cm^2}]
@@ -25,6 +32,8 @@ def radial_stress_from_cone_index(cone_index, slope=PAPER_SLOPE,
         Slope of the fit [-]; the paper's 0.7 by default.
     intercept : float
         Intercept of the fit [Pa]; the paper's −0.6 kgf/cm² by default.
+    check : bool
+        Raise for q ≤ 0 (default); with False, q ≤ 0 is returned as NaN.
 
     Returns
     -------
@@ -39,6 +48,8 @@ def radial_stress_from_cone_index(cone_index, slope=PAPER_SLOPE,
     cone_index = np.asarray(cone_index, dtype=float)
     q = slope * cone_index + intercept
     bad = ~(q > 0)
+    if not check:
+        return np.where(bad, np.nan, q)
     if np.any(bad):
         ci = cone_index[bad].flat[0] if cone_index.ndim else float(cone_index)
         limit = -intercept / slope / KGF_CM2

@@ -4,6 +4,29 @@ The contact AB is an arc of radius r′ ≥ r about O′: entry B on the undefor
 θ1 ahead of the vertical through the axle O, exit A at θ2 behind it. The tire then acts
 as a rigid wheel of radius r′ over the central angle θ0 = θ1 − θ2, so eqs. 19 and 21–23
 are eqs. 7–9 and 11 with r′ for r; only the torque about the axle (eq. 28) is new.
+
+The 14.00-24 10PR tire (r = 0.663 m, b = 0.367 m; p0 = 0.5, pi = 1.2 kgf/cm², δ = 7 cm
+on rigid ground), towed under 2600 kgf on q = 2.10 kgf/cm²: the critical pressure is
+q − p0 = 1.6 kgf/cm² > pi, so the tire deforms; θ2 = θm (1 − x^1.5) with x = 1.7/2.1,
+and at s = 0 eq. 19 reads W = b q r (sin θ1 + sin θ2).
+
+>>> import numpy as np
+>>> from terra.units import KGF, KGF_CM2
+>>> from terra.equations.hard_ground import contact_half_angle
+>>> r, b, q, tau_m, K = 0.663, 0.367, 2.10 * KGF_CM2, 1.204 * KGF_CM2, 0.015
+>>> round(float(critical_pressure(q, 0.5 * KGF_CM2)) / KGF_CM2, 4)
+1.6
+>>> x = stiffness_ratio(0.5 * KGF_CM2, 1.2 * KGF_CM2, q)
+>>> theta_m = contact_half_angle(0.07, r)
+>>> theta2 = exit_angle(theta_m, x)
+>>> round(float(theta2 / theta_m), 4), round(float(1 - x ** 1.5), 4)
+(0.2716, 0.2716)
+>>> theta1, capacity = entry_angle(2600 * KGF, theta2, r, b, q, tau_m, 0.0, K)
+>>> round(float(b * q * r * (np.sin(theta1) + np.sin(theta2))) / KGF, 1)
+2600.0
+>>> r_prime, z0 = deformed_radius(theta1, theta2, r), sinkage(theta1, theta2, r)
+>>> round(float(r_prime), 4), round(float(z0), 4)
+(1.2771, 0.0454)
 """
 
 import numpy as np
@@ -13,7 +36,7 @@ from ._solve import increasing_root
 from ._tools import HALF_PI, shear_loss, shear_terms, versine
 
 #: The laws g(x) of eqs. 17 and 29, by name; x = (p0 + pi)/q < 1 (g = 0 for x ≥ 1).
-#: Both are reconstructions (MODEL.md): the printed forms are illegible in the scan.
+#: Both are reconstructions (docs/model.md): the printed forms are illegible in the scan.
 LAWS = {
     "1-x^k": lambda x, k: 1.0 - x ** k,
     "(1-x)^k": lambda x, k: (1.0 - x) ** k,
@@ -40,18 +63,26 @@ def deformation_factor(ratio, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     ----------
     ratio : array_like
         x = (p0 + pi)/q [-].
-    law : str
-        A key of :data:`LAWS`: ``"1-x^k"`` (default) or ``"(1-x)^k"``.
+    law : str or array_like of str
+        A key of :data:`LAWS`: ``"1-x^k"`` (default) or ``"(1-x)^k"``; an array of names
+        broadcasts against ``ratio`` (one law per case).
     k : array_like
         Experimental exponent [-], 1.5 in the paper.
     """
-    try:
-        g = LAWS[law]
-    except KeyError:
-        raise ValueError(f"law = {law!r} is not known; allowed: {', '.join(map(repr, LAWS))}") \
-            from None
     x = np.asarray(ratio, dtype=float)
-    return np.where(x < 1.0, g(np.minimum(x, 1.0), k), 0.0)
+    names = np.asarray(law)
+    unknown = sorted(set(np.unique(names).tolist()) - set(LAWS))
+    if unknown:
+        raise ValueError(f"law = {unknown[0]!r} is not known; allowed: "
+                         + ", ".join(map(repr, LAWS)))
+    xm = np.minimum(x, 1.0)
+    if names.ndim == 0:
+        g = LAWS[str(names)](xm, k)
+    else:
+        g = np.zeros(np.broadcast_shapes(x.shape, names.shape, np.shape(k)))
+        for name in np.unique(names):
+            g = np.where(names == name, LAWS[str(name)](xm, k), g)
+    return np.where(x < 1.0, g, 0.0)
 
 
 def exit_angle(contact_half_angle, ratio, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):

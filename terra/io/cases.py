@@ -1,336 +1,547 @@
-"""Cases as an engineer writes them: named inputs with units, filled in from the paper.
+"""Cases in, columns out: the one input layer between files or parameters and the model.
 
-A case is a mapping of input names to values. A value may be a pint Quantity, a string
-such as ``"2600 kgf"``, or a bare number in the input's SI unit. ``resolve`` fills in,
-from a bundled ``tire`` and ``soil`` id, whatever the case leaves out, and records the
-source of every value. ``predict_cases`` runs many resolved cases in one vectorised call.
+A table of cases (a file read by :func:`terra.io.tables.read_table`, or one case given
+as a mapping) is resolved column by column into a :class:`CaseTable`: SI arrays for every
+input, where each value came from, and the rows that cannot be computed with the reason
+for each. Tire and soil ids are joined against the bundled tables; each column's unit is
+converted once. :func:`predict_table` then runs every good row in one vectorised call,
+whatever law each row names.
+
+>>> table = resolve_case({"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2",
+...                       "inflation_pressure": "1.2 kgf/cm**2"})
+>>> r = predict_table(table)
+>>> str(r.state[0]), round(float(r.sinkage[0]) * 100, 2)
+('elastic', 4.54)
+>>> case_values(table)["carcass_pressure"].source
+'assumption'
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 import pandas as pd
-import pint
 
-from . import paper
-from ..equations import cone_index
+from ..equations import cone_index as eq31
 from ..equations.elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
-from ..model import DOMAIN, Result, Soil, Tire, check_inputs, describe_domain, predict
+from ..model import Result, Soil, Tire, predict, rigid_ground
+from ..units import KGF_CM2, convert, paper_unit
+from . import paper
+from .errors import InputError
 from .paper import Value
-from ..units import ureg
+from .schema import FIELDS, INPUTS, TEXT_INPUTS, unit_for
+from .tables import Column, RawTable, read_table
+from .values import blank, cell_unit, column_to_si, describe_domain, factor, shown
 
-
-@dataclass(frozen=True)
-class Input:
-    """One model input: its SI unit, the paper's unit, symbol and meaning."""
-
-    si: str
-    paper: str
-    symbol: str
-    description: str
-
-
-#: Every input a case may give. Units with ``alpha`` take the case's α as the exponent.
-INPUTS = {
-    "diameter": Input("m", "cm", "D", "undeformed tire diameter"),
-    "width": Input("m", "cm", "b", "tire section width"),
-    "inflation_pressure": Input("Pa", "kgf/cm**2", "pi", "inflation pressure"),
-    "carcass_pressure": Input("Pa", "kgf/cm**2", "p0", "carcass stiffness as an equivalent inflation pressure"),
-    "load": Input("N", "kgf", "W", "vertical wheel load"),
-    "slip": Input("", "", "s", "slip, 0 towed to 1 spinning in place"),
-    "q": Input("Pa", "kgf/cm**2", "q", "radial stress on the contact"),
-    "cone_index": Input("Pa", "kgf/cm**2", "CI", "cone index (gives q through eq. 31)"),
-    "adhesion": Input("Pa", "kgf/cm**2", "c′", "soil–rubber adhesion"),
-    "friction_angle": Input("rad", "deg", "φ′", "soil–rubber friction angle"),
-    "shear_modulus": Input("m", "cm", "K", "shear deformation modulus"),
-    "deflection": Input("m", "cm", "δ", "deflection on rigid ground at this load and pressure"),
-    "rigid_rolling_resistance_coefficient": Input("", "", "R0/W", "rolling-resistance coefficient on rigid ground"),
-    "deflection_offset": Input("m", "cm", "δ0", "deflection at zero load, eq. 12"),
-    "deflection_coefficient": Input("m*Pa**alpha/N", "cm*(kgf/cm**2)**alpha/kgf", "a1", "deflection coefficient, eq. 13"),
-    "deflection_exponent": Input("", "", "α", "pressure exponent of the deflection, eq. 13"),
-    "hysteresis": Input("1/m", "1/cm", "a2", "hysteresis constant, eq. 15"),
-    "k": Input("", "", "k", "exponent of the law g(x), eqs. 17 and 29"),
-}
-TEXT_INPUTS = ("tire", "soil", "law")
 SOURCE_USER = "user"
 SOURCE_DEFAULT = "default"
+SOURCE_OVERRIDE = "override"
 SOURCE_EQ31 = "eq. (31) from the cone index"
 #: Sources that mark a value as not measured (see terra/data/estimates.csv).
 ESTIMATED = ("estimate", "assumption")
+#: Inputs every case needs (from the row, an id, or an override).
+REQUIRED = ("diameter", "width", "inflation_pressure", "carcass_pressure", "load", "q",
+            "adhesion", "friction_angle", "shear_modulus")
+DEFAULTS = {"slip": (0.0, "towed wheel"), "k": (DEFAULT_EXPONENT, "the paper's k = 1.5")}
+#: φ′ given in degrees below this [deg] is flagged: radians were probably meant.
+SMALL_FRICTION_ANGLE_DEG = 5.0
+#: Order of conversion: α first, since a1's unit carries it.
+_ORDER = ("deflection_exponent",) + tuple(n for n in INPUTS if n != "deflection_exponent")
 
 
-class InputError(ValueError):
-    """Bad input from a user. In a notebook it shows as one line, not a traceback."""
+@dataclass
+class CaseTable:
+    """Resolved cases, column by column, in SI base units.
 
-    def _render_traceback_(self):
-        return [f"{type(self).__name__}: {self}"]
-
-
-class CaseError(InputError):
-    """A case that cannot be run; ``field`` names the input at fault."""
-
-    def __init__(self, field, value, allowed):
-        self.field, self.value, self.allowed = field, value, allowed
-        what = "missing" if value is None else f"{value!r} is not allowed"
-        super().__init__(f"{field}: {what}; allowed: {allowed}")
-
-
-def unit_for(name, alpha=1.0, system="si"):
-    """The unit string of an input in the SI or the paper's system, α substituted."""
-    spec = INPUTS[name]
-    unit = spec.si if system == "si" else spec.paper
-    if float(alpha) == 1.0:
-        return unit.replace("**alpha", "")
-    return unit.replace("alpha", f"{float(alpha):g}")
-
-
-def to_si(name, value, unit=None, alpha=1.0):
-    """An input's value as a float in SI, from a Quantity, a string or a number in ``unit``.
-
-    Raises :class:`CaseError` naming the input when the value or its unit will not do.
+    ``values[name]`` is a float array (NaN where no value); ``sources[name]`` an int
+    array indexing ``source_list`` (``(source, method)`` pairs, 0 = none). ``errors``
+    maps a row position to its first :class:`InputError`; those rows are not computed.
     """
-    target = unit_for(name, alpha)
-    if isinstance(value, tuple):
-        value, unit = value
-    try:
-        if isinstance(value, str):
-            quantity = ureg.Quantity(value.strip())
-            if not isinstance(quantity, ureg.Quantity):
-                quantity = ureg.Quantity(float(quantity), unit.replace("alpha", f"{alpha:g}")
-                                         if unit else target)
-        elif isinstance(value, ureg.Quantity):
-            quantity = value
+
+    n: int
+    rows: np.ndarray                       #: row number of each case, as the user counts
+    values: dict
+    sources: dict
+    source_list: list
+    text: dict                             #: tire, soil, law and label columns (object)
+    columns: dict                          #: name → Column as read (user-given only)
+    errors: dict = field(default_factory=dict)
+    warnings: dict = field(default_factory=dict)
+    path: str = ""
+    extra: dict = field(default_factory=dict)   #: other SI columns (measured quantities)
+    unreadable: dict = field(default_factory=dict)  #: row number → error, rows not read
+
+    @property
+    def ok(self):
+        """Mask of the rows that can be computed."""
+        mask = np.ones(self.n, dtype=bool)
+        mask[list(self.errors)] = False
+        return mask
+
+    @property
+    def law(self):
+        return self.text["law"]
+
+    def fail(self, positions, error):
+        """Record ``error(position)`` for each position that has no error yet."""
+        for i in np.atleast_1d(positions):
+            i = int(i)
+            if i not in self.errors:
+                self.errors[i] = error(i).at(row=int(self.rows[i]), path=self.path or None)
+
+    def warn(self, positions, text):
+        for i in np.atleast_1d(positions):
+            self.warnings.setdefault(int(i), []).append(text(int(i)) if callable(text)
+                                                         else text)
+
+    def source(self, name, i):
+        """``(source, method)`` of input ``name`` in row position ``i``."""
+        return self.source_list[int(self.sources[name][i])] if name in self.sources else None
+
+    def written(self, name, i):
+        """The value of ``name`` in row ``i`` as the user wrote it, or as bundled."""
+        column = self.columns.get(name)
+        if column is not None and self.sources[name][i] == 1:
+            return self.extra["_raw"][name][i]
+        value = self.values[name][i]
+        return shown(value, name, column.unit if column else paper_unit(unit_for(name)))
+
+    def column_name(self, name):
+        """The header of ``name``'s column as written, or the input's name."""
+        column = self.columns.get(name)
+        return column.header if column else name
+
+    def alpha(self):
+        alpha = self.values["deflection_exponent"]
+        return np.where(np.isnan(alpha), 1.0, alpha)
+
+    def subset(self, mask):
+        """The cases where ``mask`` is True, as a new CaseTable (errors renumbered)."""
+        idx = np.flatnonzero(mask)
+        where = {int(old): new for new, old in enumerate(idx)}
+        return replace(
+            self, n=len(idx), rows=self.rows[idx],
+            values={k: v[idx] for k, v in self.values.items()},
+            sources={k: v[idx] for k, v in self.sources.items()},
+            text={k: v[idx] for k, v in self.text.items()},
+            errors={where[i]: e for i, e in self.errors.items() if i in where},
+            warnings={where[i]: w for i, w in self.warnings.items() if i in where},
+            extra={k: ({c: a[idx] for c, a in v.items()} if isinstance(v, dict) else v[idx])
+                   for k, v in self.extra.items()})
+
+
+# --------------------------------------------------------------------------- resolving
+
+def read_cases(path, overrides=None, kind="cases"):
+    """Read and resolve a cases file (CSV, XLSX or YAML); see :func:`resolve`."""
+    return resolve(read_table(path, kind), overrides)
+
+
+def resolve_case(case, overrides=None):
+    """One case from a mapping of input names (``"load"`` or ``"load [kgf]"``) to values.
+
+    Values are Quantities, texts with units (``"2600 kgf"``) or, for dimensionless
+    inputs, numbers. Returns a one-row :class:`CaseTable`; raises :class:`InputError`
+    (naming the input, without a row) when the case cannot be computed.
+    """
+    if not isinstance(case, dict):
+        raise InputError("a mapping of input names to values", column="case", value=case)
+    from .tables import parse_headers
+
+    items = {str(k): v for k, v in case.items() if not blank(v)}
+    columns = parse_headers(list(items), "cases") if items else []
+    frame = pd.DataFrame([[items[c.header] for c in columns]], dtype=object)
+    table = resolve(RawTable(frame, columns, np.array([1])), overrides)
+    if table.errors:
+        err = table.errors[0]
+        raise InputError(err.allowed, column=err.column, value=err.value, problem=err.problem)
+    return table
+
+
+def resolve(raw, overrides=None):
+    """A :class:`CaseTable` from a :class:`~terra.io.tables.RawTable`.
+
+    Each input is, in order of precedence: the row's own value, an override for the
+    row's tire or soil id, an override for all cases, the bundled tables (Tables 1 and 2
+    and the estimates), then a default (slip 0, k 1.5, law ``1-x^k``). With ``q`` missing
+    and a cone index given, q follows from eq. 31. Rows that cannot be computed get an
+    error (the first problem found) and no result; the others are unaffected.
+    """
+    n = len(raw.frame)
+    by_name = {c.name: (i, c) for i, c in enumerate(raw.columns)}
+    source_list = [None, (SOURCE_USER, "")]
+    table = CaseTable(n, np.asarray(raw.rows), {}, {}, source_list, {},
+                      {c.name: c for c in raw.columns}, {}, {}, raw.path,
+                      {"_raw": {}})
+    table.unreadable = dict(raw.errors)          # rows the reader could not split
+    text = {}
+    for name in TEXT_INPUTS + ("case", "test_id", "source", "notes"):
+        if name in by_name:
+            cells = raw.frame.iloc[:, by_name[name][0]]
+            text[name] = np.array([("" if blank(v) else str(v).strip()) for v in cells],
+                                  dtype=object)
+    table.text = text
+    for name in ("tire", "soil"):
+        text.setdefault(name, np.full(n, "", dtype=object))
+    ids = {kind: _lookup(table, kind) for kind in ("tire", "soil")}
+    layers = _override_layers(table, overrides, ids)
+
+    def source_code(pair):
+        if pair not in source_list:
+            source_list.append(pair)
+        return source_list.index(pair)
+
+    for name in _ORDER:
+        values = np.full(n, np.nan)
+        codes = np.zeros(n, dtype=np.int16)
+        for kind in ("tire", "soil"):             # bundled: the lowest layer
+            bundled, sources = paper.bundled(kind)
+            if name in bundled.columns:
+                hit = ids[kind] >= 0
+                column = bundled[name].to_numpy()[ids[kind][hit]]
+                found = ~np.isnan(column)
+                rows = np.flatnonzero(hit)[found]
+                values[rows] = column[found]
+                by_id = np.array([source_code(tuple(pair)) if pair else 0
+                                  for pair in sources[name]], dtype=np.int16)
+                codes[rows] = by_id[ids[kind][hit]][found]
+        for mask, value, pair in layers.get(name, ()):
+            values[mask] = value
+            codes[mask] = source_code(pair)
+        if name in by_name:
+            i, column = by_name[name]
+            alpha = table.alpha() if name == "deflection_coefficient" else None
+            user, given, errors = column_to_si(raw.frame.iloc[:, i], name, column.unit, alpha,
+                                               column.header)
+            values[given] = user[given]
+            codes[given] = 1
+            table.extra["_raw"][name] = raw.frame.iloc[:, i].to_numpy(dtype=object)
+            for pos, err in errors.items():
+                table.fail(pos, lambda _, e=err: e)
+        table.values[name], table.sources[name] = values, codes
+    law = text.get("law", np.full(n, "", dtype=object))
+    bad_law = (law != "") & ~np.isin(law, list(LAWS))
+    table.fail(np.flatnonzero(bad_law), lambda i: InputError(
+        ", ".join(LAWS), column=table.column_name("law"), value=law[i]))
+    text["law"] = np.where(law == "", DEFAULT_LAW, law).astype(object)
+    table.extra["law_given"] = law != ""
+    _radial_stress(table, overrides)
+    for name, (value, method) in DEFAULTS.items():
+        missing = np.isnan(table.values[name])
+        table.values[name][missing] = value
+        table.sources[name][missing] = source_code((SOURCE_DEFAULT, method))
+    _check(table)
+    return table
+
+
+def _lookup(table, kind):
+    """Row → position in the bundled table of ``kind`` (-1 for none or unknown)."""
+    known = paper.bundled(kind)[0].index
+    ident = table.text[kind]
+    pos = known.get_indexer(ident)
+    unknown = (pos < 0) & (ident != "")
+    table.fail(np.flatnonzero(unknown), lambda i: InputError(
+        "a bundled id: " + ", ".join(known), column=table.column_name(kind), value=ident[i]))
+    return np.where(unknown, -1, pos)
+
+
+def _override_layers(table, overrides, ids):
+    """{input: [(row mask, SI value, source)]}, lowest precedence first."""
+    if not overrides:
+        return {}
+    from .overrides import override_values
+
+    layers = {}
+    known = {kind: paper.bundled(kind)[0].index for kind in ("tire", "soil")}
+    for scope, ident, values in override_values(overrides):
+        if scope == "all":
+            mask = np.ones(table.n, dtype=bool)
         else:
-            if value is None or (isinstance(value, float) and np.isnan(value)):
-                raise CaseError(name, value, "a number")
-            quantity = ureg.Quantity(float(value), unit.replace("alpha", f"{alpha:g}")
-                                     if unit else target)
-        if quantity.dimensionless and not target:
-            return float(quantity.to("").magnitude)
-        return _base_magnitude(quantity, target)
-    except CaseError:
-        raise
-    except pint.DimensionalityError:
-        raise CaseError(name, str(value) if unit is None else f"{value} {unit}",
-                        f"a quantity convertible to {target or 'a plain number'}") from None
-    except (pint.errors.PintError, ValueError, TypeError, AttributeError):
-        raise CaseError(name, value, f"a number, with a unit convertible to {target or '[-]'}") \
-            from None
+            pos = known[scope].get_indexer([ident])[0]
+            mask = ids[scope] == pos
+        if not mask.any():
+            continue
+        for name, si in values.items():
+            layers.setdefault(name, []).append(
+                (mask, si, (SOURCE_OVERRIDE, f"{scope}{'' if scope == 'all' else ' ' + ident}")))
+    return layers
 
 
-def _base_magnitude(quantity, target):
-    """The quantity's value in SI base units, once its dimension is checked to be target's.
-
-    pint compares float exponents exactly, so a1 in ``cm*(kgf/cm**2)**0.93/kgf`` will not
-    ``.to()`` ``m*Pa**0.93/N``; base units (kg, m, s, rad) are coherent with every SI
-    target used here, so the base magnitude is the SI value.
-    """
-    have = dict(quantity.to_base_units().dimensionality)
-    want = dict(ureg.Quantity(1.0, target).to_base_units().dimensionality)
-    if set(have) != set(want) or any(abs(have[k] - want[k]) > 1e-9 for k in want):
-        raise pint.DimensionalityError(quantity.units, target)
-    return float(quantity.to_base_units().magnitude)
-
-
-def resolve(case):
-    """Fill a case in from its ``tire``/``soil`` ids and defaults; convert to SI.
-
-    Returns
-    -------
-    dict
-        ``{name: Value}`` for every input the model uses, plus ``law`` as text.
-
-    Raises
-    ------
-    CaseError
-        Naming the first input that is missing, unknown or has a bad value or unit.
-    """
-    case = {k: v for k, v in case.items() if not _blank(v)}
-    unknown = sorted(set(case) - set(INPUTS) - set(TEXT_INPUTS))
-    if unknown:
-        raise CaseError(unknown[0], case[unknown[0]],
-                        "one of the inputs " + ", ".join(list(INPUTS) + list(TEXT_INPUTS)))
-    values = {}
-    try:
-        if "tire" in case:
-            values.update(paper.tire_values(str(case["tire"])))
-        if "soil" in case:
-            values.update(paper.soil_values(str(case["soil"])))
-    except ValueError as err:
-        field = "tire" if "tire" in str(err).split(" = ")[0] else "soil"
-        raise CaseError(field, case[field], str(err).split("allowed: ")[-1]) from None
-    law = str(case.get("law", DEFAULT_LAW))
-    if law not in LAWS:
-        raise CaseError("law", law, ", ".join(LAWS))
-    alpha = _given_alpha(case, values)
-    for name in INPUTS:
-        if name in case:
-            values[name] = Value(to_si(name, case[name], alpha=alpha), SOURCE_USER)
-            _check_domain(name, values[name].value, case[name])
-    if "q" in case and "cone_index" in case:
-        raise CaseError("cone_index", case["cone_index"], "blank when q is given (give one)")
-    if "cone_index" in case or ("q" not in values and "cone_index" in values):
-        ci = values["cone_index"]
-        try:
-            q = cone_index.radial_stress_from_cone_index(ci.value)
-        except ValueError as err:
-            raise CaseError("cone_index", case.get("cone_index", ci.value),
-                            str(err).split("allowed: ")[-1]) from None
-        values["q"] = Value(float(q), SOURCE_EQ31, f"q = 0.7 CI − 0.6 kgf/cm² from CI ({ci.source})")
-    values.setdefault("slip", Value(0.0, SOURCE_DEFAULT, "towed wheel"))
-    values.setdefault("k", Value(DEFAULT_EXPONENT, SOURCE_DEFAULT, "the paper's k = 1.5"))
-    required = ["diameter", "width", "inflation_pressure", "carcass_pressure", "load", "q",
-                "adhesion", "friction_angle", "shear_modulus"]
-    for name in required:
-        if name not in values:
-            raise CaseError(name, None, "a value (or a tire/soil id that supplies it)")
-    values["law"] = Value(np.nan, SOURCE_USER if "law" in case else SOURCE_DEFAULT, law)
-    return values
-
-
-def _check_domain(name, si_value, given):
-    """A user's value outside the model's domain, reported as the user wrote it."""
-    field = {"q": "radial_stress"}.get(name, name)
-    if field not in DOMAIN:
+def _radial_stress(table, overrides):
+    """q from the cone index (eq. 31) where the row gives CI and no q."""
+    q, ci = table.values["q"], table.values["cone_index"]
+    user_q, user_ci = table.sources["q"] == 1, table.sources["cone_index"] == 1
+    both = user_q & user_ci
+    table.fail(np.flatnonzero(both), lambda i: InputError(
+        "a blank cone_index where q is given (give one of them)",
+        column=table.column_name("cone_index"), value=table.written("cone_index", i)))
+    use = ~both & (user_ci | (np.isnan(q) & ~np.isnan(ci)))
+    if not use.any():
         return
-    lo, lo_in, hi, hi_in, _ = DOMAIN[field]
-    inside = (si_value >= lo if lo_in else si_value > lo) and \
-        (si_value <= hi if hi_in else si_value < hi)
-    if not inside:
-        number, unit = given if isinstance(given, tuple) else (given, None)
-        if isinstance(number, str):
-            try:
-                parsed = ureg.Quantity(number.strip())
-                unit = f"{parsed.units:~}" if isinstance(parsed, ureg.Quantity) else unit
-            except Exception:
-                pass
-        shown = " ".join(str(v) for v in (number, unit) if v) if isinstance(given, tuple) \
-            else given
-        raise CaseError(name, shown, _domain_in(field, unit))
+    slope, intercept = eq31.PAPER_SLOPE, eq31.PAPER_INTERCEPT_KGF_CM2 * KGF_CM2
+    method = "q = 0.7 CI − 0.6 kgf/cm²"
+    if overrides and overrides.get("eq31"):
+        from .overrides import eq31_coefficients
+
+        slope, intercept = eq31_coefficients(overrides["eq31"])
+        method = f"q = {slope:.4g} CI {intercept / KGF_CM2:+.4g} kgf/cm² (overridden eq. 31)"
+    with np.errstate(invalid="ignore"):
+        derived = eq31.radial_stress_from_cone_index(ci, slope, intercept, check=False)
+    column = table.columns.get("cone_index")
+    unit = column.unit if column else "kgf/cm**2"
+    limit = -intercept / slope
+    low = use & ~(derived > 0)
+    table.fail(np.flatnonzero(low), lambda i: InputError(
+        f"> {shown(limit, 'cone_index', unit)} (eq. 31 gives q ≤ 0 below it)",
+        column=table.column_name("cone_index"), value=table.written("cone_index", i)))
+    ok = use & (derived > 0)
+    q[ok] = derived[ok]
+    code = len(table.source_list)
+    table.source_list.append((SOURCE_EQ31, method))
+    table.sources["q"][ok] = code
+    lo, hi = (v * KGF_CM2 for v in eq31.FIT_RANGE_KGF_CM2)
+    outside = ok & ((ci < lo) | (ci > hi))
+    table.warn(np.flatnonzero(outside), lambda i: (
+        f"cone_index {ci[i] / KGF_CM2:.3g} kgf/cm² is outside 2.5–4.7 kgf/cm², the range "
+        "eq. 31 was fitted on: q is extrapolated"))
 
 
-def _domain_in(field, unit):
-    """The domain of an input, in the user's unit where it has one."""
-    lo, lo_in, hi, hi_in, si = DOMAIN[field]
-    if not unit or not si or "alpha" in si:
-        return describe_domain(field)
+def _check(table):
+    """Missing inputs, values outside the model's domain, and derived values out of range."""
+    v, n = table.values, table.n
+    for name in REQUIRED:
+        missing = np.flatnonzero(np.isnan(v[name]))
+        table.fail(missing, lambda i, name=name: InputError(
+            "a value with a unit in this row" + (f", or a {FIELDS[name].owner} id that "
+                                                 "supplies it" if FIELDS[name].owner in
+                                                 ("tire", "soil") else ""),
+            column=table.column_name(name)))
+    alpha = table.alpha()
+    for name in INPUTS:
+        if FIELDS[name].domain is None or name == "cone_index":
+            continue
+        lo, lo_in, hi, hi_in = FIELDS[name].domain
+        x = v[name]
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isnan(x) & ~(((x >= lo) if lo_in else (x > lo))
+                                   & ((x <= hi) if hi_in else (x < hi)))
+        column = table.columns.get(name)
+        unit = column.unit if column else ""
+        table.fail(np.flatnonzero(bad), lambda i, name=name, unit=unit: InputError(
+            describe_domain(name, unit, alpha[i]), column=table.column_name(name),
+            value=table.written(name, i)))
+    p = v["carcass_pressure"] + v["inflation_pressure"]
+    table.fail(np.flatnonzero(~(p > 0) & ~np.isnan(p)), lambda i: InputError(
+        "p0 + pi > 0 (carcass_pressure "
+        f"{table.written('carcass_pressure', i)} plus inflation_pressure)",
+        column=table.column_name("inflation_pressure"),
+        value=table.written("inflation_pressure", i)))
+    has = {k: ~np.isnan(v[k]) for k in INPUTS}
+    constants = has["deflection_coefficient"] & has["deflection_exponent"]
+    table.fail(np.flatnonzero(~has["deflection"] & ~(constants & has["deflection_offset"])),
+               lambda i: InputError("a value, or all of deflection_offset, "
+                                    "deflection_coefficient, deflection_exponent",
+                                    column=table.column_name("deflection")))
+    table.fail(np.flatnonzero(~has["rigid_rolling_resistance_coefficient"]
+                              & ~(constants & has["hysteresis"])),
+               lambda i: InputError("a value, or all of hysteresis, deflection_coefficient, "
+                                    "deflection_exponent",
+                                    column=table.column_name("rigid_rolling_resistance_coefficient")))
+    if table.ok.any():
+        ok = table.ok
+        tire, _, load, *_ = model_arguments(table)
+        with np.errstate(all="ignore"):
+            deflection, _ = rigid_ground(tire, load)
+        radius = 0.5 * v["diameter"]
+        deep = np.flatnonzero(ok & ~(deflection < radius))
+        given = has["deflection"]
+        table.fail(deep, lambda i: InputError(
+            f"< the radius D/2 = {shown(radius[i], 'deflection', 'cm')}",
+            column=table.column_name("deflection"), value=table.written("deflection", i))
+            if table.sources["deflection"][i] == 1 else InputError(
+            f"a load whose deflection on rigid ground (eq. 14) stays below the radius "
+            f"(here δ = {shown(deflection[i], 'deflection', 'cm')} ≥ D/2 = "
+            f"{shown(radius[i], 'deflection', 'cm')}; check load, pressures and the "
+            "deflection constants)", column=table.column_name("load"),
+            value=table.written("load", i)))
+    column = table.columns.get("friction_angle")
+    if column is not None:
+        raw = table.extra["_raw"]["friction_angle"]
+        in_degrees = np.array([_degrees(r, column.unit) for r in raw], dtype=bool)
+        phi = np.degrees(v["friction_angle"])
+        small = np.flatnonzero(in_degrees & (table.sources["friction_angle"] == 1)
+                               & (phi > 0) & (phi < SMALL_FRICTION_ANGLE_DEG))
+        table.warn(small, lambda i: (
+            f"friction_angle {phi[i]:.3g}° is implausibly small for soil on rubber "
+            f"(radians meant? {phi[i]:.3g} rad = {np.degrees(phi[i]):.3g}°)"))
+
+
+def _degrees(cell, unit):
+    """True when a cell's value was given in degrees (its own unit, else the column's)."""
+    unit = cell_unit(cell, unit)
     try:
-        show = lambda v: f"{ureg.Quantity(v, si).to(unit).magnitude:.6g} {unit}"  # noqa: E731
-        text = f"{'≥' if lo_in else '>'} {show(lo)}"
-        return text + (f" and {'≤' if hi_in else '<'} {show(hi)}" if np.isfinite(hi) else "")
-    except pint.errors.PintError:
-        return describe_domain(field)
-
-
-def _given_alpha(case, values):
-    if "deflection_exponent" in case:
-        return to_si("deflection_exponent", case["deflection_exponent"])
-    est = values.get("deflection_exponent")
-    return est.value if est else 1.0
-
-
-def _blank(value):
-    if value is None:
-        return True
-    if isinstance(value, str):
-        return not value.strip()
-    try:
-        return bool(np.isnan(value))
-    except TypeError:
+        return bool(unit) and abs(factor(unit, "rad") - np.pi / 180) < 1e-15
+    except ValueError:
         return False
 
 
-def model_arguments(resolved):
-    """(Tire, Soil, load, slip, law, k) from one resolved case or a list of them."""
-    many = isinstance(resolved, (list, tuple))
-    rows = list(resolved) if many else [resolved]
+# --------------------------------------------------------------------------- predicting
 
-    def column(name):
-        arr = np.array([r[name].value if name in r else np.nan for r in rows], dtype=float)
-        return arr if many else arr[0]
-
-    laws = {r["law"].method for r in rows}
-    if len(laws) > 1:
-        raise ValueError("law differs between cases; run each law separately")
-    tire = Tire(column("diameter"), column("width"), column("inflation_pressure"),
-                column("carcass_pressure"), column("deflection_offset"),
-                column("deflection_coefficient"), column("deflection_exponent"),
-                column("hysteresis"), column("deflection"),
-                column("rigid_rolling_resistance_coefficient"))
-    soil = Soil(column("q"), column("adhesion"), column("friction_angle"),
-                column("shear_modulus"))
-    return tire, soil, column("load"), column("slip"), laws.pop(), column("k")
+def model_arguments(table, mask=None):
+    """(Tire, Soil, load, slip, law, k) for the rows of ``mask`` (all by default)."""
+    v = table.values if mask is None else {k: a[mask] for k, a in table.values.items()}
+    law = table.law if mask is None else table.law[mask]
+    tire = Tire(v["diameter"], v["width"], v["inflation_pressure"], v["carcass_pressure"],
+                v["deflection_offset"], v["deflection_coefficient"], v["deflection_exponent"],
+                v["hysteresis"], v["deflection"], v["rigid_rolling_resistance_coefficient"])
+    soil = Soil(v["q"], v["adhesion"], v["friction_angle"], v["shear_modulus"])
+    return tire, soil, v["load"], v["slip"], np.asarray(law, dtype=str), v["k"]
 
 
-def predict_case(case):
-    """:func:`terra.predict` for one case (a mapping as described in this module)."""
-    return predict(*model_arguments(resolve(case)))
+def predict_table(table, **si_values):
+    """:func:`terra.predict` for every computable row, in one vectorised call.
+
+    ``si_values`` replace inputs by SI values or arrays that broadcast against the rows
+    (e.g. ``slip=1.0``). Returns a :class:`~terra.model.Result` of ``table.n`` rows:
+    rows with an error have state ``""`` and NaN results.
+    """
+    ok = table.ok
+    result_fields = [f.name for f in fields(Result)]
+    out = {name: np.full(table.n, np.nan) for name in result_fields}
+    out["state"] = np.full(table.n, "", dtype=object)
+    out["law"] = np.asarray(table.law, dtype=object).copy()
+    if ok.any():
+        tire, soil, load, slip, law, k = model_arguments(table, ok)
+        tire = replace(tire, **{n: _pick(v, ok) for n, v in si_values.items()
+                                if hasattr(tire, n)})
+        soil_fields = {n: _pick(v, ok) for n, v in si_values.items() if hasattr(soil, n)}
+        if "q" in si_values:
+            soil_fields["radial_stress"] = _pick(si_values["q"], ok)
+        soil = replace(soil, **soil_fields)
+        load = _pick(si_values.get("load", load), ok)
+        slip = _pick(si_values.get("slip", slip), ok)
+        k = _pick(si_values.get("k", k), ok)
+        with np.errstate(all="ignore"):
+            result = predict(tire, soil, load, slip, law, k)
+        for name in result_fields:
+            value = getattr(result, name)
+            out[name][ok] = value
+    return Result(**out)
 
 
-def row_problems(resolved_rows):
-    """{row index: first model-domain problem} for a list of resolved cases."""
-    tire, soil, load, slip, law, k = model_arguments(list(resolved_rows))
+def _pick(value, ok):
+    value = np.asarray(value)
+    return value[ok] if value.ndim and value.shape[0] == ok.shape[0] else value
+
+
+def case_arguments(table, i=0):
+    """(Tire, Soil, load, slip, law, k) of one row, as scalars."""
+    tire, soil, load, slip, law, k = model_arguments(table)
+    pick = lambda obj: type(obj)(*(float(getattr(obj, f.name)[i]) for f in fields(obj)))  # noqa: E731
+    return pick(tire), pick(soil), float(load[i]), float(slip[i]), str(law[i]), float(k[i])
+
+
+def predict_case(case, overrides=None):
+    """:func:`terra.predict` for one case given as a mapping (see :func:`resolve_case`)."""
+    table = resolve_case(case, overrides)
+    r = predict_table(table)
+    return Result(**{f.name: (_scalar(getattr(r, f.name))) for f in fields(Result)})
+
+
+def _scalar(value):
+    item = np.asarray(value)[0]
+    return str(item) if isinstance(item, str) else float(item)
+
+
+def case_values(table, i=0):
+    """{input name: :class:`~terra.io.paper.Value`} of one row, plus ``law`` as text."""
     out = {}
-    for problem in check_inputs(tire, soil, load, slip, k, law):
-        if problem.index:
-            out.setdefault(problem.index[0], problem)
+    for name in INPUTS:
+        x = table.values[name][i]
+        if not np.isnan(x):
+            source, method = table.source(name, i)
+            out[name] = Value(float(x), source, method)
+    law_source = SOURCE_USER if table.extra.get("law_given", np.zeros(1, bool))[i] \
+        else SOURCE_DEFAULT
+    out["law"] = Value(np.nan, law_source, str(table.law[i]))
     return out
 
 
-def predict_resolved(resolved_rows):
-    """A Result over a list of resolved cases that share one law (one vectorised call)."""
-    return predict(*model_arguments(list(resolved_rows)))
+def estimated_inputs(table):
+    """Per row, the names of the inputs that are estimates or assumptions (space-separated)."""
+    estimated = [j for j, pair in enumerate(table.source_list) if pair and pair[0] in ESTIMATED]
+    bits = np.zeros(table.n, dtype=np.int64)
+    names = [n for n in INPUTS if n in table.sources]
+    for b, name in enumerate(names):
+        bits |= np.isin(table.sources[name], estimated).astype(np.int64) << b
+    words = {int(m): " ".join(n for b, n in enumerate(names) if m >> b & 1)
+             for m in np.unique(bits)}
+    return pd.Series(bits).map(words).to_numpy(dtype=object)
 
 
-def result_frame(result, resolved_rows=None, system="si"):
-    """A DataFrame with ``name [unit]`` headers: inputs used (if given), then the result."""
+def output_frame(table, result, system="si"):
+    """The inputs used and the results, one row per case, ``name [unit]`` headers.
+
+    ``system`` is ``"si"`` or ``"paper"`` (kgf, cm, kgf/cm², kgf·m, degrees). Rows with an
+    error keep their labels and inputs, with the error in ``error [-]``.
+    """
     data = {}
-    if resolved_rows is not None:
-        for name in INPUTS:
-            if any(name in r for r in resolved_rows):
-                alpha = [r.get("deflection_exponent", Value(1.0, "")).value for r in resolved_rows]
-                vals = [r[name].value if name in r else np.nan for r in resolved_rows]
-                data.update(_column(name, vals, alpha, system))
-        data["law [-]"] = [r["law"].method for r in resolved_rows]
-        # which inputs are not measured: an engineer must see it beside every result
-        data["estimated_inputs [-]"] = [
-            " ".join(n for n, v in r.items() if v.source in ESTIMATED) for r in resolved_rows]
-    units = Result.units()
-    for name, unit in units.items():
-        value = getattr(result, name)
-        if name in ("state", "law"):
-            data[f"{name} [-]"] = np.atleast_1d(value) if name == "state" else value
+    for name in ("case", "tire", "soil"):
+        if name in table.columns:
+            data[f"{name} [-]"] = table.text[name]
+    alpha = table.alpha()
+    for name in INPUTS:
+        values = table.values[name]
+        if np.isnan(values).all():
             continue
-        data[f"{name} [{_out_unit(unit, system) or '-'}]"] = _convert(
-            np.atleast_1d(value), unit, _out_unit(unit, system))
-    return pd.DataFrame(data)
+        data.update(_input_columns(name, values, alpha, system))
+    data["law [-]"] = table.law
+    data["estimated_inputs [-]"] = estimated_inputs(table)
+    for name, unit in Result.units().items():
+        if name == "law":
+            continue
+        value = getattr(result, name)
+        if name == "state":
+            data["state [-]"] = value
+            continue
+        target = paper_unit(unit) if system == "paper" else unit
+        data[f"{name} [{target or '-'}]"] = convert(value, unit, target)
+    data["warnings [-]"] = _joined(table.warnings, table.n)
+    data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
+                                table.n)
+    frame = pd.DataFrame(data)
+    return frame
 
 
-#: Result units in the paper's system.
-PAPER_UNITS = {"m": "cm", "N": "kgf", "N*m": "kgf*m", "Pa": "kgf/cm**2", "rad": "deg"}
-
-
-def _out_unit(unit, system):
-    return PAPER_UNITS.get(unit, unit) if system == "paper" else unit
-
-
-def _convert(values, unit, target):
-    if not unit or unit == target:
-        return np.asarray(values, dtype=float)
-    return ureg.Quantity(np.asarray(values, dtype=float), unit).to(target).magnitude
-
-
-def _column(name, values, alphas, system):
-    """An input column in the chosen system; a1's unit depends on α, so split by α."""
-    values = np.asarray(values, dtype=float)
-    if "alpha" not in INPUTS[name].si:
-        unit = unit_for(name, system=system)
-        si = unit_for(name)
-        return {f"{name} [{unit or '-'}]": _convert(values, si, unit)}
-    out = {}
-    for alpha in sorted(set(a for a, v in zip(alphas, values) if not np.isnan(v))) or [1.0]:
-        unit = unit_for(name, alpha, system)
-        mask = np.array([a == alpha for a in alphas])
-        col = np.where(mask, values, np.nan)
-        out[f"{name} [{unit}]"] = _convert(col, unit_for(name, alpha), unit)
+def _joined(per_row, n):
+    out = np.full(n, "", dtype=object)
+    for i, texts in per_row.items():
+        out[i] = "; ".join(texts)
     return out
+
+
+def _row_message(err):
+    """An error without its file and row (the output row says which)."""
+    return str(InputError(err.allowed, column=err.column, value=err.value, problem=err.problem))
+
+
+def _input_columns(name, values, alpha, system):
+    """An input column in the chosen system; a1's unit depends on α, so split by α."""
+    if "alpha" not in FIELDS[name].si:
+        unit = unit_for(name, system=system)
+        return {f"{name} [{unit or '-'}]": convert(values, unit_for(name), unit)}
+    out = {}
+    given = ~np.isnan(values)
+    for a in np.unique(alpha[given]):
+        unit = unit_for(name, a, system)
+        column = np.where(given & (alpha == a), values, np.nan)
+        out[f"{name} [{unit}]"] = column / factor(unit.replace("alpha", f"{a:g}"),
+                                                  unit_for(name, a)) \
+            if unit != unit_for(name, a) else column
+    return out
+
+
+def messages(table):
+    """One line per row that cannot be computed (or was not read), in row order."""
+    errors = [(int(table.rows[i]), e) for i, e in table.errors.items()]
+    errors += list(table.unreadable.items())
+    return [str(e) for _, e in sorted(errors, key=lambda pair: pair[0])]

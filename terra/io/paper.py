@@ -12,9 +12,12 @@ from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 
+import numpy as np
 import pandas as pd
 
-from ..units import ureg
+from .schema import unit_for
+from .tables import split_header
+from .values import factor
 
 TABLE1 = "fujimoto1977_table1_tires.csv"
 TABLE2 = "fujimoto1977_table2_soils.csv"
@@ -36,20 +39,6 @@ class Value:
     value: float
     source: str          #: e.g. "Fujimoto (1977), Table 1", "estimate", "assumption", "user"
     method: str = ""     #: how an estimate or assumption was made
-
-
-def split_header(header):
-    """``"diameter [mm]"`` → ``("diameter", "mm")``; ``[-]`` or no brackets → ``""``."""
-    name, _, rest = header.partition("[")
-    unit = rest.rstrip().rstrip("]").strip() if rest else ""
-    return name.strip(), "" if unit == "-" else unit
-
-
-def to_si(value, unit):
-    """A number in ``unit`` as a float in SI base units (angles in radians)."""
-    if not unit:
-        return float(value)
-    return float(ureg.Quantity(float(value), unit).to_base_units().magnitude)
 
 
 def _read(name):
@@ -99,32 +88,58 @@ def soil_ids():
     return list(_table(TABLE2)[0].index)
 
 
-def _check_id(kind, ident, known):
+@lru_cache(maxsize=None)
+def bundled(kind):
+    """The bundled inputs of every tire or soil in SI: ``(values, sources)``.
+
+    ``values`` is a DataFrame indexed by id with one column per input (NaN where the
+    data give none); ``sources`` holds a :class:`Value`-style ``(source, method)`` pair
+    per cell (None where there is no value). Units are converted once per column.
+    """
+    table_name, columns, source = ((TABLE1, TIRE_INPUTS, SOURCE_TABLE1) if kind == "tire"
+                                   else (TABLE2, SOIL_INPUTS, SOURCE_TABLE2))
+    frame, units = _table(table_name)
+    values = pd.DataFrame(index=frame.index)
+    sources = pd.DataFrame(index=frame.index)
+    for col, name in columns.items():
+        values[name] = frame[col].to_numpy(float) * factor(units[col], unit_for(name))
+        sources[name] = [(source, "")] * len(frame)
+    est = _estimates()
+    est = est[est["kind"] == kind]
+    for quantity, part in est.groupby("quantity", sort=False):
+        unit = part["unit"].iloc[0] if isinstance(part["unit"].iloc[0], str) else ""
+        si = part["value"].to_numpy(float) * (factor(unit, unit_for(quantity)) if unit else 1.0)
+        values.loc[part["id"].to_numpy(), quantity] = si
+        if quantity not in sources:
+            sources[quantity] = None
+        for ident, src, method in zip(part["id"], part["source"], part["method"]):
+            sources.at[ident, quantity] = (src, method)
+    return values, sources
+
+
+def _values(kind, ident):
+    values, sources = bundled(kind)
+    known = list(values.index)
     if ident not in known:
         raise ValueError(f"{kind} = {ident!r} is not a bundled {kind} id; allowed: "
                          + ", ".join(known))
-
-
-def _values(kind, ident, table_name, columns, source):
-    frame, units = _table(table_name)
-    _check_id(kind, ident, list(frame.index))
-    row = frame.loc[ident]
-    out = {name: Value(to_si(row[col], units[col]), source) for col, name in columns.items()}
-    est = _estimates()
-    for rec in est[(est["kind"] == kind) & (est["id"] == ident)].itertuples():
-        unit = rec.unit if isinstance(rec.unit, str) else ""
-        out[rec.quantity] = Value(to_si(rec.value, unit), rec.source, rec.method)
+    out = {}
+    for name in values.columns:
+        v = values.at[ident, name]
+        if not np.isnan(v):
+            src, method = sources.at[ident, name]
+            out[name] = Value(float(v), src, method)
     return out
 
 
 def tire_values(ident):
     """{input name: :class:`Value`} for a Table 1 tire, estimates included."""
-    return _values("tire", ident, TABLE1, TIRE_INPUTS, SOURCE_TABLE1)
+    return _values("tire", ident)
 
 
 def soil_values(ident):
     """{input name: :class:`Value`} for a Table 2 soil, estimates included."""
-    return _values("soil", ident, TABLE2, SOIL_INPUTS, SOURCE_TABLE2)
+    return _values("soil", ident)
 
 
 def tire_label(ident):

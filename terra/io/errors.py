@@ -1,0 +1,83 @@
+"""The one error type for bad input, carrying where it is and what is allowed.
+
+Callers read the attributes (``row``, ``column``, ``value``, ``allowed``), never the text.
+In a notebook an :class:`InputError` shows as one line, not a traceback.
+
+>>> err = InputError("> 0 kgf", column="load [kgf]", value="0", row=3)
+>>> str(err)
+"row 3: load [kgf]: '0' is not allowed; allowed: > 0 kgf"
+>>> err.row, err.column, err.value
+(3, 'load [kgf]', '0')
+>>> str(InputError("a value, or a tire id that supplies it", column="load", row=2))
+'row 2: load: missing; allowed: a value, or a tire id that supplies it'
+"""
+
+MISSING = type("Missing", (), {"__repr__": lambda self: "MISSING"})()
+"""Marks a value that was not given at all (distinct from a zero or a blank string)."""
+
+
+class InputError(ValueError):
+    """Bad input from a user: a file, a row, a column, a value, or a parameter.
+
+    Parameters
+    ----------
+    allowed : str
+        What would be accepted, in the user's terms (units as the column has them).
+    column : str, optional
+        The column header as written, or the input's name.
+    value : object, optional
+        The value as written; :data:`MISSING` (default) when none was given.
+    row : int, optional
+        Data row, numbered from 1 as a spreadsheet user counts them below the header.
+    path : str, optional
+        The file.
+    problem : str, optional
+        Replaces "'value' is not allowed" when something else is wrong (e.g. "no unit").
+    """
+
+    def __init__(self, allowed, *, column=None, value=MISSING, row=None, path=None,
+                 problem=None):
+        self.allowed, self.column, self.value = allowed, column, value
+        self.row, self.path, self.problem = row, path, problem
+        super().__init__(self._text())
+
+    @property
+    def field(self):
+        """The input's name (the column header without its unit)."""
+        return (self.column or "").partition("[")[0].strip()
+
+    def where(self):
+        """``path: row N: column`` for the parts that are known."""
+        parts = [str(p) for p in (self.path, self.row is not None and f"row {self.row}",
+                                  self.column) if p]
+        return ": ".join(parts)
+
+    def _text(self):
+        if self.problem:
+            what = self.problem
+        elif self.value is MISSING:
+            what = "missing"
+        else:
+            what = f"{_written(self.value)!r} is not allowed"
+        where = self.where()
+        return f"{where + ': ' if where else ''}{what}; allowed: {self.allowed}"
+
+    def at(self, *, row=None, path=None):
+        """The same error, placed at a row and/or in a file."""
+        return type(self)(self.allowed, column=self.column, value=self.value,
+                          row=self.row if row is None else row,
+                          path=self.path if path is None else path, problem=self.problem)
+
+    def _render_traceback_(self):
+        return [f"{type(self).__name__}: {self}"]
+
+
+class TableError(InputError):
+    """A file that cannot be read at all (no row can be used): type, sheet, header."""
+
+
+def _written(value):
+    """A value as the user wrote it: text as is, numbers without a trailing '.0'."""
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e16:
+        return str(int(value))
+    return value if isinstance(value, str) else str(value)

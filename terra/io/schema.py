@@ -1,0 +1,140 @@
+"""The schema of every input terra reads: name, units, symbol, owner and domain.
+
+One table serves every file terra reads (cases, measured data, load–deflection data)
+and every notebook parameter. The model's domain is :data:`terra.model.DOMAIN`; each
+field names its entry there.
+
+>>> FIELDS["load"].si, FIELDS["load"].paper, FIELDS["load"].owner
+('N', 'kgf', 'operation')
+>>> FIELDS["q"].domain
+(0.0, False, inf, False)
+>>> unit_for("deflection_coefficient", alpha=0.93, system="paper")
+'cm*(kgf/cm**2)**0.93/kgf'
+>>> sorted(TABLES["deflection"].required)
+['deflection', 'inflation_pressure', 'load', 'source', 'tire']
+"""
+
+from dataclasses import dataclass
+
+from ..model import DOMAIN
+
+
+@dataclass(frozen=True)
+class Field:
+    """One input or column.
+
+    ``kind`` is ``"quantity"`` (a number, with a unit unless ``si`` is empty), ``"text"``
+    (a name the model uses: ids, the law) or ``"label"`` (carried through, not used).
+    Units with ``alpha`` take the row's α (``deflection_exponent``) as the exponent.
+    """
+
+    name: str
+    si: str
+    paper: str
+    symbol: str
+    description: str
+    owner: str                  #: tire, soil, operation, model, measured or label
+    kind: str = "quantity"
+    model_name: str = None      #: key of terra.model.DOMAIN when it differs from name
+
+    @property
+    def domain(self):
+        """(low, low included, high, high included) in SI, or None."""
+        entry = DOMAIN.get(self.model_name or self.name)
+        return entry[:4] if entry else None
+
+    @property
+    def dimensional(self):
+        """True when a bare number is ambiguous: the value needs a unit (angles do)."""
+        return self.kind == "quantity" and bool(self.si)
+
+
+def _q(name, si, paper, symbol, description, owner, model_name=None):
+    return Field(name, si, paper, symbol, description, owner, "quantity", model_name)
+
+
+_FIELDS = [
+    _q("diameter", "m", "cm", "D", "undeformed tire diameter", "tire"),
+    _q("width", "m", "cm", "b", "tire section width", "tire"),
+    _q("inflation_pressure", "Pa", "kgf/cm**2", "pi", "inflation pressure", "tire"),
+    _q("carcass_pressure", "Pa", "kgf/cm**2", "p0",
+       "carcass stiffness as an equivalent inflation pressure", "tire"),
+    _q("load", "N", "kgf", "W", "vertical wheel load", "operation"),
+    _q("slip", "", "", "s", "slip, 0 towed to 1 spinning in place", "operation"),
+    _q("q", "Pa", "kgf/cm**2", "q", "radial stress on the contact", "soil", "radial_stress"),
+    _q("cone_index", "Pa", "kgf/cm**2", "CI", "cone index (gives q through eq. 31)", "soil",
+       "radial_stress"),
+    _q("adhesion", "Pa", "kgf/cm**2", "c′", "soil–rubber adhesion", "soil"),
+    _q("friction_angle", "rad", "deg", "φ′", "soil–rubber friction angle", "soil"),
+    _q("shear_modulus", "m", "cm", "K", "shear deformation modulus", "soil"),
+    _q("deflection", "m", "cm", "δ", "deflection on rigid ground at this load and pressure",
+       "tire"),
+    _q("rigid_rolling_resistance_coefficient", "", "", "R0/W",
+       "rolling-resistance coefficient on rigid ground", "tire"),
+    _q("deflection_offset", "m", "cm", "δ0", "deflection at zero load, eq. 12", "tire"),
+    _q("deflection_coefficient", "m*Pa**alpha/N", "cm*(kgf/cm**2)**alpha/kgf", "a1",
+       "deflection coefficient, eq. 13", "tire"),
+    _q("deflection_exponent", "", "", "α", "pressure exponent of the deflection, eq. 13",
+       "tire"),
+    _q("hysteresis", "1/m", "1/cm", "a2", "hysteresis constant, eq. 15", "tire"),
+    _q("k", "", "", "k", "exponent of the law g(x), eqs. 17 and 29", "model"),
+    Field("tire", "", "", "", "a bundled Table 1 tire id", "tire", "text"),
+    Field("soil", "", "", "", "a bundled Table 2 soil id", "soil", "text"),
+    Field("law", "", "", "g", "law g(x) of eqs. 17 and 29", "model", "text"),
+    Field("case", "", "", "", "a label for the case, carried through", "label", "label"),
+    # measured quantities (measured-data files)
+    _q("sinkage", "m", "cm", "z′0", "measured rut depth of the towed wheel", "measured"),
+    _q("rolling_resistance", "N", "kgf", "R′", "measured rolling resistance, towed",
+       "measured"),
+    Field("max_drawbar_pull", "N", "kgf", "P′", "measured drawbar pull at 100 % slip",
+          "measured"),
+    Field("max_torque", "N*m", "kgf*m", "T′", "measured driving torque at 100 % slip",
+          "measured"),
+    Field("test_id", "", "", "", "unique label of the test", "label", "label"),
+    Field("source", "", "", "", "who measured it, or the figure it was digitised from",
+          "label", "label"),
+    Field("notes", "", "", "", "free text, kept but not used", "label", "label"),
+]
+FIELDS = {f.name: f for f in _FIELDS}
+
+#: Model inputs a case may give (quantities), in the order outputs list them.
+INPUTS = tuple(f.name for f in _FIELDS if f.kind == "quantity" and f.owner != "measured")
+#: Text inputs the model uses.
+TEXT_INPUTS = ("tire", "soil", "law")
+#: Quantities measured in a test (Figs. 25–32): sinkage and R′ towed, P′ and T′ at s = 1.
+MEASURED = ("sinkage", "rolling_resistance", "max_drawbar_pull", "max_torque")
+#: Measured quantities whose measured value cannot be negative.
+NON_NEGATIVE = ("sinkage", "rolling_resistance", "max_torque")
+
+
+@dataclass(frozen=True)
+class TableKind:
+    """One kind of file: which columns it may have, which it needs, its XLSX sheet."""
+
+    name: str
+    allowed: tuple
+    required: tuple = ()
+    sheet: str = ""
+    hint: dict = None          #: column name → why it is not allowed here
+
+
+TABLES = {
+    "cases": TableKind("cases", INPUTS + TEXT_INPUTS + ("case",), sheet="cases"),
+    "measured": TableKind(
+        "measured", tuple(n for n in INPUTS if n != "slip") + TEXT_INPUTS + MEASURED
+        + ("test_id", "source", "notes"), ("test_id", "source"), sheet="measured",
+        hint={"slip": "terra predicts the towed wheel (s = 0) and 100 % slip itself"}),
+    "deflection": TableKind(
+        "deflection", ("test_id", "tire", "load", "inflation_pressure", "deflection",
+                       "carcass_pressure", "source", "notes"),
+        ("tire", "load", "inflation_pressure", "deflection", "source"), sheet="deflection"),
+}
+
+
+def unit_for(name, alpha=1.0, system="si"):
+    """The unit of a field in SI or the paper's system, with α substituted."""
+    spec = FIELDS[name]
+    unit = spec.si if system == "si" else spec.paper
+    if float(alpha) == 1.0:
+        return unit.replace("**alpha", "")
+    return unit.replace("alpha", f"{float(alpha):g}")

@@ -1,0 +1,413 @@
+"""Reading and writing tables: CSV, XLSX and YAML in, CSV and XLSX out.
+
+:func:`read_table` gives a :class:`RawTable`: the cells as written (strings, or numbers
+where the file holds numbers), one parsed header per column, and each row's number as a
+spreadsheet user counts it (data rows from 1, below the header). It refuses a file it
+cannot read with one :class:`~terra.io.errors.TableError` naming what to change. Rows
+with a wrong number of fields are kept out and reported per row; every other row is read.
+
+>>> import tempfile, pathlib
+>>> folder = pathlib.Path(tempfile.mkdtemp())
+>>> _ = (folder / "cases.csv").write_text("tire;load [kgf]\\n10.00-20-10PR-FG;2600\\n")
+>>> raw = read_table(folder / "cases.csv")
+>>> [(c.name, c.unit) for c in raw.columns], raw.delimiter, raw.rows.tolist()
+([('tire', ''), ('load', 'kgf')], ';', [1])
+"""
+
+import csv
+import difflib
+import os
+import tokenize
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pint
+import yaml
+
+from ..units import ureg
+from .errors import InputError, TableError
+from .schema import FIELDS, TABLES
+
+READ_SUFFIXES = (".csv", ".xlsx", ".yaml", ".yml")
+WRITE_SUFFIXES = (".csv", ".xlsx")
+DELIMITERS = (",", ";", "\t")
+XLSX_MAX_ROWS = 1_048_575          # Excel's sheet limit, less the header row
+_ZIP_MAGIC = b"PK\x03\x04"
+#: What pint's unit parser raises on text it cannot read.
+UNIT_ERRORS = (pint.errors.PintError, tokenize.TokenError, AssertionError, ValueError,
+               TypeError, AttributeError, SyntaxError)
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column: its header as written, the field it gives, and its unit."""
+
+    header: str
+    name: str
+    unit: str          #: as written in brackets; "" for none or "[-]"
+
+
+@dataclass
+class RawTable:
+    """A table as written: cells, parsed headers, row numbers, and rows already refused."""
+
+    frame: pd.DataFrame            #: one column per header, cells as read
+    columns: list                  #: [Column], in file order, same order as frame
+    rows: np.ndarray               #: row number of each frame row (1 = first data row)
+    path: str = ""
+    kind: str = "cases"
+    delimiter: str = ""
+    errors: dict = field(default_factory=dict)   #: row number → InputError (unreadable)
+
+    def column(self, name):
+        """The Column giving ``name``, or None."""
+        return next((c for c in self.columns if c.name == name), None)
+
+
+# --------------------------------------------------------------------------- headers
+
+def split_header(header):
+    """``"diameter [mm]"`` → ``("diameter", "mm")``; ``[-]`` or no brackets → ``""``.
+
+    >>> split_header("load [kgf]"), split_header("slip [-]"), split_header("case")
+    (('load', 'kgf'), ('slip', ''), ('case', ''))
+    """
+    text = str(header).strip()
+    name, bracket, rest = text.partition("[")
+    if not bracket:
+        if "]" in text:
+            raise ValueError("a ']' without '['")
+        return name.strip(), ""
+    if not rest.rstrip().endswith("]") or "[" in rest:
+        raise ValueError("the unit must be in one pair of brackets at the end, e.g. 'load [kgf]'")
+    unit = rest.rstrip()[:-1].strip()
+    return name.strip(), "" if unit in ("-", "") else unit
+
+
+def check_unit(unit, si, column):
+    """Raise a TableError unless ``unit`` is understood and has the dimension of ``si``."""
+    try:
+        probe = ureg.parse_units(unit.replace("alpha", "1"))
+    except UNIT_ERRORS:
+        raise TableError("write the unit as pint does, e.g. kgf/cm**2, kN*m, deg",
+                         column=column, problem=f"unit {unit!r} is not understood") from None
+    target = ureg.parse_units(si.replace("alpha", "1")) if si else ureg.dimensionless
+    if ureg.Quantity(1.0, probe).dimensionality != ureg.Quantity(1.0, target).dimensionality:
+        want = f"a unit of {si}" if si else "no unit ([-]) or a dimensionless one (%)"
+        raise TableError(want, column=column,
+                         problem=f"unit {unit!r} is not a unit of this quantity")
+
+
+def parse_headers(headers, kind="cases"):
+    """[Column] for the headers of a ``kind`` of table (see terra.io.schema.TABLES).
+
+    Raises TableError naming the first column that is unknown, duplicated, or has a unit
+    that is not understood or of the wrong dimension, and any required column missing.
+    """
+    spec = TABLES[kind]
+    out, seen = [], {}
+    for position, header in enumerate(headers, start=1):
+        text = "" if _blank(header) else str(header).strip()
+        if not text:
+            raise TableError("a header such as 'load [kgf]' over every column",
+                             column=f"column {position}", problem="no header")
+        try:
+            name, unit = split_header(text)
+        except ValueError as err:
+            raise TableError(str(err), column=text,
+                             problem="header not of the form 'name [unit]'") from None
+        if name not in spec.allowed:
+            hint = (spec.hint or {}).get(name)
+            close = difflib.get_close_matches(name, spec.allowed, n=1)
+            allowed = (f"{hint}" if hint else
+                       (f"did you mean {close[0]!r}? " if close else "")
+                       + "known columns: " + ", ".join(spec.allowed))
+            raise TableError(allowed, column=text, problem=f"unknown column {name!r}")
+        if name in seen:
+            raise TableError("each input in one column only", column=text,
+                             problem=f"{name!r} appears twice (also as {seen[name]!r})")
+        seen[name] = text
+        f = FIELDS[name]
+        if unit and f.kind != "quantity":
+            raise TableError(f"'{name}' without a unit", column=text,
+                             problem=f"{name} is text and takes no unit")
+        if unit:
+            check_unit(unit, f.si, text)
+        out.append(Column(text, name, unit))
+    missing = [n for n in spec.required if n not in seen]
+    if missing:
+        raise TableError(f"columns {', '.join(spec.required)}",
+                         problem=f"no {missing[0]!r} column")
+    return out
+
+
+# --------------------------------------------------------------------------- reading
+
+def read_table(path, kind="cases"):
+    """Read a CSV, XLSX or YAML table of ``kind`` (cases, measured or deflection).
+
+    CSV: the delimiter (``,``, ``;`` or tab) is taken from the header line. XLSX: the
+    sheet named for the kind (``cases``, ``measured``, ``deflection``), else the only
+    sheet. YAML: a list of mappings, or a mapping with the kind's key holding one.
+    Blank rows and blank unnamed columns (trailing delimiters) are left out.
+    """
+    path = Path(path)
+    where = str(path)
+    suffix = path.suffix.lower()
+    if suffix not in READ_SUFFIXES:
+        raise TableError(", ".join(READ_SUFFIXES), path=where,
+                         problem=f"unknown file type {suffix or '(none)'!r}")
+    if not path.is_file():
+        raise TableError("an existing file", path=where,
+                         problem="no such file" if not path.exists() else "not a file")
+    head = path.read_bytes()[:4]
+    if suffix == ".csv" and head == _ZIP_MAGIC:
+        raise TableError("rename it to .xlsx, or save it from the spreadsheet as CSV",
+                         path=where, problem="this is an XLSX (Excel) file, not CSV")
+    if suffix == ".xlsx" and head != _ZIP_MAGIC:
+        raise TableError("rename it to .csv if it is text, or save it as XLSX", path=where,
+                         problem="this is not an XLSX file (XLSX files are zip archives)")
+    try:
+        if suffix == ".csv":
+            frame, headers, rows, errors, delimiter = _read_csv(path, kind)
+        elif suffix == ".xlsx":
+            frame, headers, rows, errors, delimiter = (*_read_xlsx(path, kind),
+                                                       {}, "")
+        else:
+            frame, headers, rows, errors, delimiter = (*_read_yaml(path, kind), "")
+    except InputError as err:
+        raise err.at(path=where) if not err.path else err
+    frame, headers = _drop_blank_columns(frame, headers)
+    try:
+        columns = parse_headers(headers, kind)
+    except InputError as err:
+        raise err.at(path=where) from None
+    frame.columns = range(len(columns))
+    keep = ~_blank_rows(frame)
+    frame, rows = frame[keep], np.asarray(rows)[keep]
+    if not len(frame) and not errors:
+        raise TableError("at least one row of data below the header", path=where,
+                         problem="no data rows")
+    return RawTable(frame.reset_index(drop=True), columns, rows, where, kind, delimiter,
+                    {r: e.at(path=where) for r, e in errors.items()})
+
+
+def _read_csv(path, kind):
+    try:
+        text_head = path.open(encoding="utf-8-sig", newline="").readline()
+    except UnicodeDecodeError:
+        raise TableError("a text file in UTF-8 (in Excel: Save As, CSV UTF-8)",
+                         problem="not UTF-8 text") from None
+    if not text_head.strip():
+        raise TableError("a header line naming the columns", problem="the file is empty")
+    delimiter = max(DELIMITERS, key=lambda d: (text_head.count(d), d == ","))
+    header = next(csv.reader([text_head], delimiter=delimiter))
+    header = [h.strip() for h in header]
+    while header and not header[-1]:
+        header.pop()                      # a trailing delimiter on the header line
+    names = {split_header_safe(h) for h in header}
+    if len(names) < len(header):          # pandas would rename duplicates ("x.1"): refuse
+        parse_headers(header, kind)
+    options = dict(sep=delimiter, header=0, dtype=str, keep_default_na=False,
+                   na_values=[""], skipinitialspace=True, index_col=False,
+                   skip_blank_lines=False, encoding="utf-8-sig", usecols=range(len(header)))
+    errors = {}
+    try:
+        frame = pd.read_csv(path, **options)
+    except pd.errors.ParserError:
+        bad = _bad_lines(path, delimiter, len(header))
+        for line, count in bad.items():
+            hint = " (a decimal comma? write 1.5, not 1,5)" if delimiter == "," else ""
+            errors[line - 1] = InputError(
+                f"{len(header)} values, one per column{hint}", row=line - 1,
+                problem=f"{count} values in a row of {len(header)} columns")
+        frame = pd.read_csv(path, skiprows=sorted(l - 1 for l in bad), **options)
+    except UnicodeDecodeError:
+        raise TableError("a text file in UTF-8 (in Excel: Save As, CSV UTF-8)",
+                         problem="not UTF-8 text") from None
+    bad_rows = sorted(errors)
+    rows = [r for r in range(1, len(frame) + len(bad_rows) + 1) if r not in errors]
+    return frame, header, rows[:len(frame)], errors, delimiter
+
+
+def split_header_safe(header):
+    try:
+        return split_header(header)[0]
+    except ValueError:
+        return header
+
+
+def _bad_lines(path, delimiter, width):
+    """{line number: field count} of the lines whose field count differs from the header's."""
+    bad = {}
+    with path.open(encoding="utf-8-sig", newline="") as f:
+        reader = csv.reader(f, delimiter=delimiter, skipinitialspace=True)
+        next(reader, None)
+        for fields in reader:
+            while len(fields) > width and not fields[-1].strip():
+                fields = fields[:-1]
+            if fields and len(fields) != width and any(x.strip() for x in fields):
+                if len(fields) > width:
+                    bad[reader.line_num] = len(fields)
+    return bad
+
+
+def _read_xlsx(path, kind):
+    sheet = TABLES[kind].sheet
+    try:
+        book = pd.ExcelFile(path, engine="openpyxl")
+    except Exception as err:  # noqa: BLE001 - openpyxl raises many types for a bad zip
+        raise TableError("a workbook saved by a spreadsheet program",
+                         problem=f"cannot be read as XLSX ({type(err).__name__})") from None
+    names = book.sheet_names
+    chosen = sheet if sheet in names else names[0] if len(names) == 1 else None
+    if chosen is None:
+        raise TableError(f"a sheet named {sheet!r}, or a workbook with one sheet",
+                         problem="several sheets: " + ", ".join(map(repr, names)))
+    frame = book.parse(chosen, header=None, dtype=object)
+    if frame.empty:
+        raise TableError("a header row and rows of data", problem=f"sheet {chosen!r} is empty")
+    headers = list(frame.iloc[0])
+    while headers and _blank(headers[-1]):
+        headers.pop()
+    frame = frame.iloc[1:, :len(headers)]
+    frame = frame.where(frame.notna(), None)
+    names = [split_header_safe(h) for h in headers if not _blank(h)]
+    if len(set(names)) < len(names):
+        parse_headers(headers, kind)
+    return frame, headers, list(range(1, len(frame) + 1))
+
+
+def _read_yaml(path, kind):
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        mark = getattr(err, "problem_mark", None)
+        at = f" at line {mark.line + 1}" if mark else ""
+        raise TableError("valid YAML: a list of mappings of 'name [unit]' to value",
+                         problem=f"not valid YAML{at}") from None
+    if isinstance(data, dict) and kind in data:
+        data = data[kind]
+    if not isinstance(data, list) or not data:
+        raise TableError(f"a list of {kind} (mappings of 'name [unit]' to value), or a "
+                         f"mapping with key {kind!r} holding one", problem="no list of rows")
+    headers, errors = [], {}
+    for i, row in enumerate(data, start=1):
+        if not isinstance(row, dict):
+            errors[i] = InputError("a mapping of 'name [unit]' to value", row=i,
+                                   problem=f"{type(row).__name__} where a mapping belongs")
+            continue
+        headers += [str(k) for k in row if str(k) not in headers]
+    records = []
+    for i, row in enumerate(data, start=1):
+        record = {h: None for h in headers}
+        if isinstance(row, dict):
+            for key, value in row.items():
+                if isinstance(value, (list, dict)):
+                    errors.setdefault(i, InputError(
+                        "a single value (a number, or text such as '2600 kgf')", row=i,
+                        column=str(key), value=value))
+                    value = None
+                record[str(key)] = value
+        records.append(record)
+    frame = pd.DataFrame.from_records(records, columns=headers) if headers else \
+        pd.DataFrame(index=range(len(records)))
+    keep = [i for i in range(1, len(data) + 1) if i not in errors]
+    frame = frame.iloc[[i - 1 for i in keep]]
+    return frame, headers, keep, errors
+
+
+def _blank(value):
+    if value is None:
+        return True
+    if isinstance(value, str):
+        return not value.strip()
+    return isinstance(value, float) and np.isnan(value)
+
+
+def _drop_blank_columns(frame, headers):
+    """Leave out columns with no header and no data (a trailing delimiter or cell)."""
+    keep = [i for i, h in enumerate(headers)
+            if not _blank(h) or not frame.iloc[:, i].map(_blank).all()]
+    return frame.iloc[:, keep], [headers[i] for i in keep]
+
+
+def _blank_rows(frame):
+    if frame.shape[1] == 0:
+        return np.ones(len(frame), dtype=bool)
+    blank = np.ones(len(frame), dtype=bool)
+    for i in range(frame.shape[1]):
+        col = frame.iloc[:, i]
+        if col.dtype == object or pd.api.types.is_string_dtype(col.dtype):
+            strip = col.astype("object").map(_blank, na_action=None)
+            blank &= strip.to_numpy(bool)
+        else:
+            blank &= col.isna().to_numpy()
+        if not blank.any():
+            break
+    return blank
+
+
+# --------------------------------------------------------------------------- writing
+
+def same_file(a, b):
+    """True when two paths name the same file (also through links or case)."""
+    a, b = Path(a), Path(b)
+    if a.exists() and b.exists():
+        return os.path.samefile(a, b)
+    return a.resolve() == b.resolve()
+
+
+def write_table(frame, path):
+    """Write a table as CSV or XLSX by the file's suffix, atomically.
+
+    Text cells are written as text: a value such as ``=1+1`` in an XLSX file is never a
+    formula. Refuses XLSX beyond Excel's row limit.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in WRITE_SUFFIXES:
+        raise TableError(", ".join(WRITE_SUFFIXES), path=str(path),
+                         problem=f"unknown output type {suffix or '(none)'!r}")
+    if suffix == ".xlsx" and len(frame) > XLSX_MAX_ROWS:
+        raise TableError(".csv for more than 1,048,575 rows", path=str(path),
+                         problem=f"{len(frame):,} rows do not fit in an XLSX sheet")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        if suffix == ".csv":
+            frame.to_csv(tmp, index=False)
+        else:
+            _write_xlsx(frame, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def _write_xlsx(frame, path):
+    from openpyxl import Workbook
+    from openpyxl.cell import WriteOnlyCell
+
+    book = Workbook(write_only=True)
+    sheet = book.create_sheet("results")
+    sheet.append([_text_cell(sheet, WriteOnlyCell, str(c)) for c in frame.columns])
+    text = [not pd.api.types.is_numeric_dtype(frame[c]) for c in frame.columns]
+    for values in frame.itertuples(index=False, name=None):
+        row = []
+        for is_text, value in zip(text, values):
+            if is_text:
+                row.append(None if _blank(value) else _text_cell(sheet, WriteOnlyCell,
+                                                                str(value)))
+            else:
+                row.append(None if value is None or not np.isfinite(value) else float(value))
+        sheet.append(row)
+    book.save(path)
+
+
+def _text_cell(sheet, cell_type, value):
+    cell = cell_type(sheet, value=value)
+    cell.data_type = "s"          # never a formula, whatever the text begins with
+    return cell
