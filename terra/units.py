@@ -5,7 +5,7 @@ the edges only (data files, the command line, notebook parameters), through this
 
 >>> round(KGF, 5), KGF_CM2
 (9.80665, 98066.5)
->>> to_paper(98066.5, "Pa")
+>>> round(to_paper(98066.5, "Pa")[0], 12), to_paper(98066.5, "Pa")[1]
 (1.0, 'kgf/cm**2')
 >>> convert([1.0, 2.0], "kgf", "N")
 array([ 9.80665, 19.6133 ])

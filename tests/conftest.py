@@ -1,6 +1,7 @@
 """Shared helpers for the physics, solver, property and benchmark suites.
 
-Unit factors are MODEL.md's own: 1 kgf = 9.80665 N, 1 kgf/cm² = 98.0665 kPa.
+Unit factors are the exact definitions of the paper's units: 1 kgf = 9.80665 N,
+1 kgf/cm² = 98.0665 kPa.
 """
 
 from dataclasses import fields
@@ -19,7 +20,7 @@ def random_cases(rng, n):
     """``n`` valid random cases as (Tire, Soil, load, slip), every state well represented.
 
     Sizes, pressures and soils span and exceed the paper's Tables 1–2; the hard-ground
-    constants are the torus estimate of MODEL.md (α = 1, δ0 = 0, a1 = 1/(π√(Db))) with
+    constants are the torus estimate of docs/model.md (α = 1, δ0 = 0, a1 = 1/(π√(Db))) with
     R0/W on rigid ground given directly. The load is drawn relative to the soil's scale
     r b q, so some cases are firm and some immobilised, and capped so δ < r/2.
     """

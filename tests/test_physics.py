@@ -1,6 +1,6 @@
-"""Physics tests: terra against MODEL.md (Fujimoto 1977), not against itself.
+"""Physics tests: terra against Fujimoto (1977) (see docs/model.md), not against itself.
 
-Expected values are derived here from MODEL.md: its stated identities and limits, and
+Expected values are derived here from the paper's equations: their identities and limits, and
 direct numerical quadrature (scipy.integrate.quad) of integrals (2)–(5) and (24) with
 the contact geometry of Fig. 14 built from coordinates, not from terra's formulas.
 Regression pins live apart, in test_regression.py.
@@ -143,7 +143,7 @@ def test_elastic_closed_forms_match_quadrature(rng):
 
 
 def test_torque_eq28_written_out_matches_eq24():
-    """Eq. 28 term by term from MODEL.md (no rearrangement) against terra and eq. 24."""
+    """Eq. 28 term by term as printed (no rearrangement) against terra and eq. 24."""
     r, b, q, tau_m, s, K = 0.55, 0.36, 1.41 * KGF_CM2, 0.19 * KGF_CM2, 0.7, 1.5 * CM
     for theta2, theta1 in [(0.05, 0.3), (0.3, 0.9), (0.6, 1.5), (0.01, 0.011)]:
         theta0 = theta1 - theta2
@@ -270,7 +270,7 @@ def test_pull_and_torque_continuous_across_firm_boundary(rng, slip):
 
 
 def test_elastic_formulas_tend_to_firm_limits(rng):
-    """θ1 → θ2+ in eqs. 21 and 28 against the firm-ground limit derived from MODEL.md:
+    """θ1 → θ2+ in eqs. 21 and 28 against the firm-ground limit (docs/model.md):
     r′θ0 → L = 2 r sin θ2 and λ′θ0 → sL/K, so P′ → b τm L (1 − (1 − e^(−X))/X), X = sL/K,
     and the lever arm h(θ) → r cos θ2, so T′ → r cos θ2 P′."""
     for _ in range(50):

@@ -3,7 +3,7 @@
 Each is checked over 2·10⁵ random cases at once: the load recomputed from the returned
 angle with terra's own ``supported_load`` must match the given load to a relative 1e-10;
 the angle must lie in (0, π/2] (rigid) or (θ2, π/2] (elastic); NaN must mean exactly
-"load above capacity", with the capacity W(π/2) recomputed here from MODEL.md.
+"load above capacity", with the capacity W(π/2) recomputed here from eqs. 7 and 19.
 """
 
 import threading
@@ -42,7 +42,7 @@ def _fractions(rng, n):
 
 
 def _capacity_rigid(r, b, q, tau_m, s, K):
-    """Eq. 7 at θ0 = π/2, written from MODEL.md (1 − (λ + e^(−λπ/2))/(1 + λ²) regrouped
+    """Eq. 7 at θ0 = π/2, written out afresh (1 − (λ + e^(−λπ/2))/(1 + λ²) regrouped
     as (λ² − λ − expm1(−λπ/2))/(1 + λ²) so that it keeps its digits as λ → 0)."""
     lam = s * r / K
     xi = q / tau_m
@@ -50,7 +50,7 @@ def _capacity_rigid(r, b, q, tau_m, s, K):
 
 
 def _capacity_elastic(theta2, r, b, q, tau_m, s, K):
-    """Eq. 19 at θ1 = π/2, with r′ from eq. 18 and θ0 from eq. 20, from MODEL.md."""
+    """Eq. 19 at θ1 = π/2, with r′ from eq. 18 and θ0 from eq. 20, written out afresh."""
     theta0 = HALF_PI - theta2
     rp = r * np.sin((HALF_PI + theta2) / 2) / np.sin(theta0 / 2)
     lam = s * rp / K

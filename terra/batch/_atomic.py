@@ -1,7 +1,14 @@
-"""Atomic file writes: nothing half-written ever sits at a final path.
+r"""Atomic file writes: nothing half-written ever sits at a final path.
 
 Every output is written to a temporary sibling (same directory, so ``os.replace`` is an
 atomic rename on POSIX) and then renamed over the final name.
+
+>>> import os, tempfile
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     path = Path(tmp) / "summary.csv"
+...     atomic_write(path, "key,title\n")
+...     os.listdir(tmp), path.read_text()
+(['summary.csv'], 'key,title\n')
 """
 
 from __future__ import annotations

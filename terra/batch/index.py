@@ -1,4 +1,17 @@
-"""``index.html``: one self-contained, sortable table of all reports of a build."""
+"""``index.html``: one self-contained, sortable table of all reports of a build.
+
+>>> import tempfile
+>>> from terra.batch import BuildResult, JobResult
+>>> jobs = [JobResult("a", "Tire A", "soil 1", "built", summary={"pull_kN": 10.34})]
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     page = write_index(BuildResult(Path(tmp), jobs, pdf=False), Path(tmp),
+...                        columns=[("pull_kN", "Pull [kN]", ".1f")], title="Tires")
+...     text = page.read_text(encoding="utf-8")
+>>> page.name, "<h1>Tires</h1>" in text
+('index.html', True)
+>>> '<td class="num" data-sort="10.34">10.3</td>' in text
+True
+"""
 
 from __future__ import annotations
 

@@ -9,6 +9,13 @@ A report notebook hands data to the batch through two display calls:
   the index page.
 * ``display_table(df, caption=...)``: a table that is typeset as an HTML table in the HTML
   report and as a booktabs ``longtable`` in the PDF.
+
+Summary values become JSON scalars (numpy scalars converted, NaN an empty cell):
+
+>>> import numpy as np
+>>> summary_bundle({"pull_kN": np.float64(10.3), "torque_kNm": float("nan"),
+...                 "state": "elastic"})[SUMMARY_MIME]
+{'pull_kN': 10.3, 'torque_kNm': None, 'state': 'elastic'}
 """
 
 from __future__ import annotations

@@ -1,4 +1,16 @@
-"""Read report summaries back from executed notebooks; write summary.csv and .xlsx."""
+"""Read report summaries back from executed notebooks; write summary.csv and .xlsx.
+
+One row per job: the base columns, then every summary field any job reported:
+
+>>> from terra.batch import JobResult
+>>> header, rows = summary_rows([
+...     JobResult("a", "Tire A", "soil 1", "built", summary={"pull_kN": 10.3}),
+...     JobResult("b", "Tire B", "soil 1", "failed", "ValueError: bad load")])
+>>> header
+['key', 'title', 'subtitle', 'status', 'reason', 'pull_kN']
+>>> rows[1]
+['b', 'Tire B', 'soil 1', 'failed', 'ValueError: bad load', None]
+"""
 
 from __future__ import annotations
 

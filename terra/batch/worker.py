@@ -1,9 +1,18 @@
-"""What runs inside a batch worker process: execute one notebook, render it, record it.
+r"""What runs inside a batch worker process: execute one notebook, render it, record it.
 
 Each worker imports papermill and nbconvert once (``init_worker``) and then runs many
 tasks. Every output goes to a temporary sibling first and is renamed into place; the
 manifest (``fingerprint.json``) is written last and only for a successful report, so a
 report directory with a manifest is always complete.
+
+A failed job's reason is one line:
+
+>>> one_line("\n  Traceback (most recent call last):\n  File ...")
+'Traceback (most recent call last):'
+>>> one_line("x" * 10, limit=5)
+'xxxx…'
+>>> output_paths(Path("reports/a"), "a")["html"].as_posix()
+'reports/a/a.html'
 """
 
 from __future__ import annotations

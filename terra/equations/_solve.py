@@ -2,7 +2,7 @@
 
 import numpy as np
 
-#: Relative load residual |W(θ)/W − 1| accepted as converged (MODEL.md asks ≤ 1e-10).
+#: Relative load residual |W(θ)/W − 1| accepted as converged (docs/model.md asks ≤ 1e-10).
 RESIDUAL_TOLERANCE = 1e-12
 MAX_ITERATIONS = 100
 

@@ -1,4 +1,19 @@
-"""Pneumatic tire on rigid ground, Fujimoto (1977), eqs. 12–16."""
+"""Pneumatic tire on rigid ground, Fujimoto (1977), eqs. 12–16.
+
+The 14.00-24 10PR tire of Table 1 (D = 1.326 m, b = 0.367 m) with the torus estimate
+a1 = 1/(π √(D b)) = 0.4563 1/m, α = 1, δ0 = 0, at W = 2600 kgf and p0 + pi =
+0.5 + 1.2 kgf/cm²: eq. 14 gives δ = a1 W/(p0 + pi) = 6.98 cm, and cos θm = 1 − δ/r.
+
+>>> import numpy as np
+>>> from terra.units import KGF, KGF_CM2
+>>> est = torus_estimate(1.326, 0.367)
+>>> round(float(est["coefficient"]), 4)
+0.4563
+>>> delta = deflection(2600 * KGF, est["offset"], est["coefficient"], est["exponent"],
+...                    0.5 * KGF_CM2, 1.2 * KGF_CM2)
+>>> round(float(delta), 4), round(float(np.degrees(contact_half_angle(delta, 0.663))), 2)
+(0.0698, 26.52)
+"""
 
 import numpy as np
 
@@ -102,7 +117,7 @@ def contact_half_angle(deflection, radius):
 
 
 def torus_estimate(diameter, width):
-    """Hard-ground constants estimated from the tire's size alone (MODEL.md).
+    """Hard-ground constants estimated from the tire's size alone (docs/model.md).
 
     A torus pressed flat by δ has a contact area ≈ π δ √(D b); at a contact pressure
     of p0 + pi this gives α = 1, a1 = 1/(π √(D b)), δ0 = 0.

@@ -3,6 +3,23 @@
 Constant radial stress q on the contact and Janosi–Hanamoto shear with the
 small-sinkage shear displacement j = s r (θ0 − θ) (eq. 6). The elastic tire reuses
 eqs. 7–9 and 11 with the deformed radius r′ in place of r (eqs. 19, 21–23).
+
+A towed rigid wheel (s = 0) of r = 0.663 m, b = 0.367 m under W = 2600 kgf on
+q = 2.10 kgf/cm²: eq. 7 gives sin θ0 = W/(r b q) = 2600/5109.7, and R = b q z0, P = −R.
+
+>>> import numpy as np
+>>> from terra.units import KGF, KGF_CM2
+>>> r, b, q, tau_m, K = 0.663, 0.367, 2.10 * KGF_CM2, 1.204 * KGF_CM2, 0.015
+>>> theta0, capacity = entry_angle(2600 * KGF, r, b, q, tau_m, 0.0, K)
+>>> round(float(np.sin(theta0)), 4), round(float(capacity) / KGF, 1)
+(0.5088, 5109.7)
+>>> z0 = sinkage(theta0, r)
+>>> R = rut_resistance(theta0, r, b, q)
+>>> P = drawbar_pull(theta0, r, b, q, tau_m, 0.0, K)
+>>> round(float(z0), 4), round(float(R) / KGF, 1), round(float(b * q * z0) / KGF, 1)
+(0.0922, 710.9, 710.9)
+>>> round(float(P) / KGF, 1)
+-710.9
 """
 
 import numpy as np

@@ -1,4 +1,16 @@
-"""Soil strength on the tire–soil contact (Fujimoto 1977, assumptions (a)–(b))."""
+"""Soil strength on the tire–soil contact (Fujimoto 1977, assumptions (a)–(b)).
+
+τm for the volcanic clay of Table 2 with w = 98.2 % (q = 2.10 kgf/cm², c′ = 0.04 kgf/cm²,
+φ′ = 29°): 0.04 + 2.10 tan 29° = 1.2040 kgf/cm²; at j = K, τ = (1 − 1/e) τm.
+
+>>> import numpy as np
+>>> from terra.units import KGF_CM2
+>>> tau_m = max_shear_stress(2.10 * KGF_CM2, 0.04 * KGF_CM2, np.radians(29.0))
+>>> round(float(tau_m) / KGF_CM2, 4)
+1.204
+>>> round(float(tangential_stress(0.015, tau_m, 0.015) / tau_m), 4)
+0.6321
+"""
 
 import numpy as np
 
