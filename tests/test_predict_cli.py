@@ -2,8 +2,8 @@
 
 Most tests call :func:`terra.cli.main` in-process; one runs the installed ``terra``
 script in a subprocess. Expected numbers come from :func:`terra.predict` on SI inputs;
-unit factors are exact definitions (1 in = 0.0254 m, 1 lbf = 0.45359237 kgf), and
-MODEL.md's 1 kgf = 9.80665 N.
+unit factors are exact definitions (1 in = 0.0254 m, 1 lbf = 0.45359237 kgf,
+1 kgf = 9.80665 N).
 """
 
 import math
@@ -164,7 +164,7 @@ def test_cone_index_gives_q_through_eq31(tmp_path):
     assert code == 0
     assert_allclose(out["q [Pa]"], (0.7 * np.array([3.1, 4.0]) - 0.6) * KGF_CM2, rtol=1e-12)
     expected = predict_case({"tire": TIRE, "soil": SOIL, "slip": 1.0,
-                             "q": (0.7 * 4.0 - 0.6) * KGF_CM2})
+                             "q": f"{(0.7 * 4.0 - 0.6) * KGF_CM2!r} Pa"})
     assert_allclose(_si_column(out, "sinkage")[1], expected.sinkage, rtol=1e-12)
 
 
@@ -236,7 +236,7 @@ def test_installed_script_end_to_end(tmp_path):
     assert "Traceback" not in proc.stderr
     assert "row 2: load [lbf]" in proc.stderr and "-1" in proc.stderr
     result = pd.read_excel(out)
-    expected = predict_case({"tire": TIRE, "soil": SOIL, "slip": 1.0, "load": (5732, "lbf")})
+    expected = predict_case({"tire": TIRE, "soil": SOIL, "slip": 1.0, "load": "5732 lbf"})
     assert result["state [-]"][0] == expected.state
     assert_allclose(result["sinkage [cm]"][0], expected.sinkage / CM, rtol=1e-12)
     assert_allclose(result["torque [kgf*m]"][0], expected.torque / KGF, rtol=1e-12)

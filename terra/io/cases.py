@@ -487,7 +487,7 @@ def output_frame(table, result, system="si"):
     data = {}
     for name in ("case", "tire", "soil"):
         if name in table.columns:
-            data[f"{name} [-]"] = table.text[name]
+            data[table.columns[name].header] = table.text[name]
     alpha = table.alpha()
     for name in INPUTS:
         values = table.values[name]
@@ -544,4 +544,4 @@ def messages(table):
     """One line per row that cannot be computed (or was not read), in row order."""
     errors = [(int(table.rows[i]), e) for i, e in table.errors.items()]
     errors += list(table.unreadable.items())
-    return [str(e) for _, e in sorted(errors, key=lambda pair: pair[0])]
+    return [str(e.at(path="")) for _, e in sorted(errors, key=lambda pair: pair[0])]

@@ -266,7 +266,7 @@ def _read_xlsx(path, kind):
     if chosen is None:
         raise TableError(f"a sheet named {sheet!r}, or a workbook with one sheet",
                          problem="several sheets: " + ", ".join(map(repr, names)))
-    frame = book.parse(chosen, header=None, dtype=object)
+    frame = pd.read_excel(book, chosen, header=None, dtype=object)
     if frame.empty:
         raise TableError("a header row and rows of data", problem=f"sheet {chosen!r} is empty")
     headers = list(frame.iloc[0])

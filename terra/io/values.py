@@ -67,7 +67,8 @@ def _alpha_unit(unit, alpha):
 
 def _example(name, number):
     """A value of ``name`` written with its paper unit, e.g. '3000 kgf'."""
-    return f"'{number:g} {unit_for(name, system='paper') or FIELDS[name].si}'"
+    unit = unit_for(name, system="paper") or FIELDS[name].si
+    return f"'{number:g} {unit}'" if unit else f"'{number:g}'"
 
 
 def to_si(name, value, unit="", alpha=1.0, column=None):
@@ -131,8 +132,7 @@ def to_si(name, value, unit="", alpha=1.0, column=None):
     try:
         return float(number) * factor(_alpha_unit(given, alpha), si)
     except ValueError as err:
-        raise refuse(f"a unit convertible to {si or '[-] (a plain number)'}",
-                     problem=f"{err}") from None
+        raise refuse(f"a unit convertible to {si or '[-] (a plain number)'} ({err})") from None
 
 
 def column_to_si(series, name, unit, alpha=None, column=None):
@@ -188,8 +188,8 @@ def column_to_si(series, name, unit, alpha=None, column=None):
                                                           unit_for(name, a))
                 except ValueError as err:
                     for i in np.flatnonzero(rows):
-                        errors[i] = InputError(f"a unit convertible to {unit_for(name, a)}",
-                                               column=where, value=raw[i], problem=str(err))
+                        errors[i] = InputError(f"a unit convertible to {unit_for(name, a)} "
+                                               f"({err})", column=where, value=raw[i])
         else:
             values[plain] = numbers[plain]
     for i in np.flatnonzero(odd):

@@ -6,10 +6,15 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .. import __version__
-from ..resources import notebook
 from ..io import paper
-from ..io.cases import InputError
+from ..io.cases import messages, resolve
+from ..io.overrides import flat_overrides, load_overrides
+from ..io.tables import read_table
+from ..io.values import blank
+from ..resources import notebook
 
 DESIGN_NOTEBOOK = notebook("design_report.ipynb")
 VALIDATION_NOTEBOOK = notebook("validation.ipynb")
@@ -39,58 +44,51 @@ def default_jobs(overrides=None, law=None, k=None):
     for tire in paper.tire_ids():
         for soil in paper.soil_ids():
             params = {"tire": tire, "soil": soil,
-                      "overrides": _overrides_for(overrides, tire, soil)}
+                      "overrides": flat_overrides(overrides, tire, soil)}
             params.update({n: v for n, v in (("law", law), ("k", k)) if v is not None})
             jobs.append(Job(f"{tire}__{soil}", DESIGN_NOTEBOOK, params,
                             title=paper.tire_label(tire), subtitle=paper.soil_label(soil)))
     return jobs
 
 
-def _overrides_for(overrides, tire, soil):
-    """The flat overrides for one tire/soil from an overrides file's contents."""
-    if not overrides:
-        return {}
-    from ..analysis import calibration
-
-    case = calibration.apply_overrides({"tire": tire, "soil": soil}, overrides)
-    return {n: v for n, v in case.items() if n not in ("tire", "soil")}
-
-
 def case_jobs(path, overrides=None):
-    """One job per row of a cases file (CSV, XLSX or YAML; ``terra predict``'s headers)."""
-    from ..batch import Job
-    from ..io.spreadsheet import parse_headers, read_table
+    """One job per good row of a cases file, and the messages of the rows refused.
 
-    frame = read_table(path)
-    headers = parse_headers(frame.columns)
+    The file goes through the same input layer as ``terra predict``: a row that
+    ``terra predict`` would refuse is refused here, with the same message.
+    """
+    from ..batch import Job
+
+    raw = read_table(path, "cases")
+    table = resolve(raw, overrides)
     jobs, seen = [], set()
-    for i, (_, row) in enumerate(frame.iterrows(), start=1):
+    for i in np.flatnonzero(table.ok):
+        row = int(table.rows[i])
         inputs, ids = {}, {}
-        for column, (name, unit) in headers.items():
-            value = row[column]
-            if value is None or (isinstance(value, float) and value != value) or \
-                    (isinstance(value, str) and not value.strip()):
+        for position, column in enumerate(raw.columns):
+            value = raw.frame.iat[i, position]
+            if blank(value):
                 continue
-            if name in ("tire", "soil", "case", "law"):
-                ids[name] = str(value).strip()
+            if column.name in ("tire", "soil", "case", "law"):
+                ids[column.name] = str(value).strip()
             else:
                 text = str(value).strip()
-                inputs[name] = f"{text} {unit}".strip() if unit and _is_number(text) else text
-        label = ids.pop("case", None) or f"row {i}"
-        key = _slug(f"{i:03d}-{label}")
+                inputs[column.name] = f"{text} {column.unit}".strip() if column.unit and \
+                    _is_number(text) else text
+        label = ids.pop("case", None) or f"row {row}"
+        key = _slug(f"{row:03d}-{label}")
         if key in seen:
-            key = f"{key}-{i}"
+            key = f"{key}-{row}"
         seen.add(key)
-        params = {"tire": ids.get("tire"), "soil": ids.get("soil"), "inputs": inputs,
-                  "overrides": _overrides_for(overrides, ids.get("tire"), ids.get("soil"))
-                  if ids.get("tire") or ids.get("soil") else {}}
+        tire, soil = ids.get("tire"), ids.get("soil")
+        params = {"tire": tire, "soil": soil, "inputs": inputs,
+                  "overrides": flat_overrides(overrides, tire, soil)}
         if "law" in ids:
             params["law"] = ids["law"]
-        title = paper.tire_label(ids["tire"]) if ids.get("tire") in paper.tire_ids() else label
-        subtitle = paper.soil_label(ids["soil"]) if ids.get("soil") in paper.soil_ids() else \
-            f"{Path(path).name}, {label}"
+        title = paper.tire_label(tire) if tire else label
+        subtitle = paper.soil_label(soil) if soil else f"{Path(path).name}, {label}"
         jobs.append(Job(key, DESIGN_NOTEBOOK, params, title=title, subtitle=subtitle))
-    return jobs
+    return jobs, messages(table)
 
 
 def _is_number(text):
@@ -130,16 +128,14 @@ def main(args):
     """Entry point of ``terra reports``; returns the exit status."""
     from ..batch import IndexSpec, build
 
-    overrides = None
-    if args.overrides:
-        from ..analysis import calibration
-
-        overrides = calibration.load_overrides(args.overrides)
-    try:
-        jobs = case_jobs(args.cases, overrides) if args.cases else default_jobs(overrides)
-    except InputError as err:
-        print(f"terra reports: error: {err}", file=sys.stderr)
-        return 2
+    overrides = load_overrides(args.overrides) if args.overrides else None
+    refused = []
+    if args.cases:
+        jobs, refused = case_jobs(args.cases, overrides)
+        for message in refused:
+            print(message, file=sys.stderr)
+    else:
+        jobs = default_jobs(overrides)
     extra_links = []
     if VALIDATION_NOTEBOOK.exists():
         jobs.append(validation_job(args.measured, args.overrides))
@@ -151,4 +147,4 @@ def main(args):
                                    columns=INDEX_COLUMNS, extra_links=extra_links))
     for job in result.failed:
         print(f"failed: {job.key}: {job.reason}", file=sys.stderr)
-    return 0 if result.ok else 1
+    return 0 if result.ok and not refused else 1

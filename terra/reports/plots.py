@@ -1,17 +1,29 @@
 """Figures for the design report, in the paper's units with SI on a second axis.
 
-Each function takes a :class:`terra.design.Design` and returns a matplotlib Figure.
+Each function takes a :class:`terra.reports.design.Design` and returns a matplotlib Figure.
 """
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Arc, Circle
 
+from ..units import KGF, KGF_CM2
 from . import design as D
 
-KGF = 9.80665
 STATE_COLOURS = {"rigid": "#1f77b4", "elastic": "#2ca02c", "firm": "#9467bd",
                  "immobilised": "#d62728"}
+
+
+def show_or_explain(plot, d, *args):
+    """Show a figure, or one line saying why it cannot be drawn for this case."""
+    from IPython.display import Markdown, display
+
+    try:
+        plot(d, *args)
+    except ValueError as err:
+        display(Markdown(f"*Not drawn: {err}.*"))
+        return
+    plt.show()
 
 
 def _require_finite(values, where):
@@ -135,7 +147,7 @@ def pressure_curve(d):
     """Towed R′ split into R′1 and f′W against inflation pressure, critical and best marked."""
     sweep = D.pressure_sweep(d)
     _require_finite(sweep["rolling_resistance"], "towed at every pressure in the range")
-    p = sweep.index.values / 98066.5
+    p = sweep.index.values / KGF_CM2
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     r1 = np.nan_to_num(sweep["rut_resistance"].values / KGF)
     fw = np.nan_to_num(sweep["tire_resistance"].values / KGF)
@@ -145,16 +157,16 @@ def pressure_curve(d):
     ax.fill_between(p, np.where(ok, r1, np.nan), np.where(ok, r1 + fw, np.nan),
                     color="#7aa6c2", alpha=0.7, label="f′W (tire deformation)")
     ax.plot(p, sweep["rolling_resistance"].values / KGF, color="k", lw=1.5, label="R′ total")
-    crit = d.towed.critical_pressure / 98066.5
+    crit = d.towed.critical_pressure / KGF_CM2
     if crit > 0:
         ax.axvline(crit, color=STATE_COLOURS["rigid"], ls="--", lw=1)
         ax.text(crit, ax.get_ylim()[1] * 0.97, f" critical q − p0 = {crit:.2f}", fontsize=8,
                 va="top", color=STATE_COLOURS["rigid"])
     best_p, best_r = D.least_resistance_pressure(d)
     if best_p is not None:
-        ax.plot(best_p / 98066.5, best_r / KGF, "v", color="#d62728", ms=9,
-                label=f"least R′: {best_r / KGF:.0f} kgf at {best_p / 98066.5:.2f} kgf/cm²")
-    own = d.value("inflation_pressure") / 98066.5
+        ax.plot(best_p / KGF_CM2, best_r / KGF, "v", color="#d62728", ms=9,
+                label=f"least R′: {best_r / KGF:.0f} kgf at {best_p / KGF_CM2:.2f} kgf/cm²")
+    own = d.value("inflation_pressure") / KGF_CM2
     ax.axvline(own, color="0.3", ls=":", lw=1)
     ax.text(own, ax.get_ylim()[1] * 0.85, " this tire", fontsize=8, va="top")
     if (~ok).any():

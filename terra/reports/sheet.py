@@ -7,12 +7,11 @@ The numbers are the model's own (inputs from the design, angles and results from
 
 import numpy as np
 
-from ..io.cases import unit_for
+from ..io.schema import unit_for
 from ..equations.elastic_tire import firm_load
 from ..equations.rigid_wheel import slip_number
 from ..equations.soil import max_shear_stress
-from .design import paper_value
-from ..units import ureg
+from ..units import convert, to_paper as paper_value
 
 
 def _f(value, digits=4):
@@ -40,7 +39,7 @@ def _eq(number, body):
 
 
 def calculation_sheet(d):
-    """Markdown of the hand calculation for one :class:`terra.design.Design`."""
+    """Markdown of the hand calculation for one :class:`terra.reports.design.Design`."""
     v = d.value
     cm = lambda x: paper_value(x, "m")[0]          # noqa: E731
     kgf = lambda x: paper_value(x, "N")[0]         # noqa: E731
@@ -60,8 +59,8 @@ def calculation_sheet(d):
         out.append(rf"$$ \delta = {_f(cm(t.deflection))}\ \mathrm{{cm}} \quad\text{{(given)}} $$")
     else:
         a = v("deflection_exponent")
-        a1_paper = ureg.Quantity(v("deflection_coefficient"), unit_for("deflection_coefficient", a)) \
-            .to(unit_for("deflection_coefficient", a, "paper")).magnitude
+        a1_paper = float(convert(v("deflection_coefficient"), unit_for("deflection_coefficient", a),
+                                 unit_for("deflection_coefficient", a, "paper")))
         out.append(_eq(14, rf"\delta = \delta_0 + \frac{{a_1 W}}{{(p_0+p_i)^\alpha}} = "
                            rf"{_f(cm(v('deflection_offset')))} + \frac{{{_f(a1_paper)}\times{_f(W)}}}"
                            rf"{{({_f(p0)}+{_f(pi)})^{{{_f(a)}}}}} = {_f(cm(t.deflection))}\ \mathrm{{cm}}"))

@@ -1,0 +1,196 @@
+"""The words of a design report: titles, tables, the state and why, the assumptions.
+
+Everything computed comes from :mod:`terra.reports.design`; this module only words it,
+in the paper's units with SI beside them.
+
+>>> from terra.reports.design import build_case, design
+>>> d = design(build_case(tire="14.00-24-10PR-FG", soil="volcanic-clay-w98.2",
+...                       inflation_pressure="1.2 kgf/cm**2"))
+>>> title(d, {"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2"})
+'14.00-24 10PR FG (Bridgestone) on volcanic clay, w = 98.2 %'
+>>> results_table(d).iloc[0].to_dict()["paper"]
+'4.535'
+"""
+
+import numpy as np
+import pandas as pd
+
+from ..io import paper
+from ..io.cases import ESTIMATED
+from ..io.schema import FIELDS, INPUTS, unit_for
+from ..model import STATE_MEANING
+from ..units import SI_DISPLAY, convert, pretty, to_paper
+from ..units import KGF_CM2
+from .design import firm_limit, least_resistance_pressure
+
+#: Short source labels for the inputs table; the long form goes in its notes.
+SHORT_SOURCE = {paper.SOURCE_TABLE1: "Table 1", paper.SOURCE_TABLE2: "Table 2"}
+
+
+def title(d, case):
+    """Report title: the tire and the soil, by their table labels or as given."""
+    tire = paper.tire_label(case["tire"]) if "tire" in case else \
+        f"tire D = {100 * d.value('diameter'):.0f} cm, b = {100 * d.value('width'):.0f} cm"
+    soil = paper.soil_label(case["soil"]) if "soil" in case else \
+        f"soil q = {to_paper(d.value('q'), 'Pa')[0]:.3g} kgf/cm²"
+    return f"{tire} on {soil}"
+
+
+def result_notes(d):
+    """One line per result that needs a word: immobilised or firm."""
+    notes = []
+    for label, r in (("towed", d.towed), ("at 100 % slip", d.spinning)):
+        if r.state == "immobilised":
+            notes.append(f"- {label.capitalize()}: **immobilised** — the soil carries at most "
+                         f"{to_paper(r.load_capacity, 'N')[0]:.4g} kgf "
+                         f"({r.load_capacity / 1000:.4g} kN) {label}; the results are blank.")
+        elif r.state == "firm":
+            notes.append(f"- {label.capitalize()}: **firm** — no rut forms; R′ = f′W and P′, T′ "
+                         "are the flat-contact limits.")
+    return "\n".join(notes) or "All results are within the model's range."
+
+
+def _shown(value):
+    """A result for a table: 4 significant figures, a dash where the model gives none."""
+    return "—" if not np.isfinite(value) else f"{value:.4g}"
+
+
+def _num(value):
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def inputs_table(d):
+    """Every input: symbol, value in the paper's units and in SI, and a short source.
+
+    Returns (table, notes): the notes say how each estimate or assumption was made,
+    numbered as the table's source column refers to them.
+    """
+    alpha = d.inputs.get("deflection_exponent", paper.Value(1.0, "")).value
+    rows, notes = [], []
+    for name in INPUTS:
+        if name not in d.inputs:
+            continue
+        spec, v = FIELDS[name], d.inputs[name]
+        si_unit = unit_for(name, alpha)
+        p_unit = unit_for(name, alpha, "paper")
+        pv = float(convert(v.value, si_unit, p_unit)) if p_unit and si_unit else v.value
+        shown_unit = SI_DISPLAY.get(si_unit, si_unit)
+        sv = float(convert(v.value, si_unit, shown_unit)) if si_unit else v.value
+        source = SHORT_SOURCE.get(v.source, v.source)
+        if v.method:
+            if v.method not in notes:
+                notes.append(v.method)
+            source += f" [{notes.index(v.method) + 1}]"
+        rows.append({"symbol": spec.symbol, "input": spec.description, "value": _num(pv),
+                     "unit": pretty(p_unit), "SI value": _num(sv),
+                     "SI unit": pretty(shown_unit), "source": source})
+    rows.append({"symbol": "g", "input": "law of eqs. 17 and 29", "value": d.law,
+                 "unit": "–", "SI value": d.law, "SI unit": "–",
+                 "source": d.inputs["law"].source})
+    return pd.DataFrame(rows), notes
+
+
+def inputs_notes(notes):
+    """The numbered notes of :func:`inputs_table` as Markdown."""
+    return "\n".join(f"{i}. {note}" for i, note in enumerate(notes, start=1))
+
+
+def results_table(d):
+    """The headline results, towed and at 100 % slip, in SI and the paper's units."""
+    items = [("rut depth (towed)", "z′0", d.towed.sinkage, "m"),
+             ("rut resistance (towed)", "R′1", d.towed.rut_resistance, "N"),
+             ("tire-deformation resistance (towed)", "f′W", d.towed.tire_resistance, "N"),
+             ("rolling resistance (towed)", "R′", d.towed.rolling_resistance, "N"),
+             ("maximum drawbar pull (s = 1)", "P′", d.spinning.drawbar_pull, "N"),
+             ("maximum driving torque (s = 1)", "T′", d.spinning.torque, "N*m"),
+             ("rut depth at s = 1", "z′0", d.spinning.sinkage, "m")]
+    rows = []
+    for label, symbol, value, unit in items:
+        pv, pu = to_paper(value, unit)
+        si_v, si_u = (value / 1000.0, "kN" if unit == "N" else "kN·m") if unit in ("N", "N*m") \
+            else (value, "m")
+        rows.append({"result": label, "symbol": symbol, "SI": _shown(si_v), "SI unit": si_u,
+                     "paper": _shown(pv), "paper unit": pretty(pu)})
+    return pd.DataFrame(rows)
+
+
+def state_explanation(d):
+    """A few sentences on the state and why it applies, with the critical pressure."""
+    r = d.towed
+    pi, p0, q = (d.value(n) for n in ("inflation_pressure", "carcass_pressure", "q"))
+    kgf = lambda v: to_paper(v, "Pa")[0]  # noqa: E731
+    crit = r.critical_pressure
+    text = [f"**State (towed): {r.state}.** {STATE_MEANING[r.state]}."]
+    relation = "≥" if p0 + pi >= q else "<"
+    text.append(f"p0 + pi = {kgf(p0):.3g} + {kgf(pi):.3g} = {kgf(p0 + pi):.3g} kgf/cm² "
+                f"{relation} q = {kgf(q):.3g} kgf/cm².")
+    if crit > 0:
+        side = "above" if pi >= crit else "below"
+        text.append(f"The critical inflation pressure q − p0 = {kgf(crit):.3g} kgf/cm² "
+                    f"({crit / 1000:.4g} kPa); the tire's {kgf(pi):.3g} kgf/cm² is {side} it, so "
+                    + ("the tire acts as a rigid wheel." if side == "above"
+                       else "the tire deforms on this soil."))
+    else:
+        text.append(f"q − p0 = {kgf(crit):.3g} kgf/cm² ≤ 0: the tire is rigid on this soil at "
+                    "any inflation pressure.")
+    if r.state == "firm":
+        text.append(f"The load {to_paper(d.value('load'), 'N')[0]:.4g} kgf is at or below "
+                    f"2 r b q sin θ2 = "
+                    f"{to_paper(firm_limit(d), 'N')[0]:.4g} kgf: the soil carries it on the "
+                    "flat contact without a rut.")
+    if r.state == "immobilised":
+        text.append(f"The soil carries at most {to_paper(r.load_capacity, 'N')[0]:.4g} kgf "
+                    "towed with the entry point at axle level; the load is "
+                    f"{to_paper(d.value('load'), 'N')[0]:.4g} kgf. No rut depth, rolling "
+                    "resistance or towed pull can be predicted.")
+    if d.spinning.state != r.state:
+        text.append(f"At 100 % slip the state is **{d.spinning.state}**: "
+                    f"{STATE_MEANING[d.spinning.state]}.")
+    return " ".join(text)
+
+
+def assumptions(d):
+    """The estimated and assumed inputs, and what the model leaves out, as text lines."""
+    lines = []
+    for name, v in d.inputs.items():
+        if v.source in ESTIMATED:
+            lines.append(f"{FIELDS[name].description} ({FIELDS[name].symbol}) is an "
+                         f"**{v.source}**: {v.method}.")
+    lines.append(f"The law g(x) of eqs. 17 and 29 is **{d.law}** with k = {d.value('k'):g} "
+                 "(reconstructed: the printed forms are illegible in the scan).")
+    lines += [
+        "Constant radial stress q over the contact; Janosi–Hanamoto shear with the "
+        "small-sinkage shear displacement j = s r′(θ0 − θ) (eq. 6).",
+        "No elastic rebound of the soil: rut depth equals sinkage. A towed wheel is treated "
+        "as non-slipping (s = 0).",
+        "Left out: soil bulldozing ahead of the tire, multi-pass effects, tread pattern, lug "
+        "action, dynamic effects, and the tire's lateral deformation.",
+    ]
+    return lines
+
+
+def summary(d, case):
+    """The flat record the batch reads back from the report (paper units in the names)."""
+    kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
+    best_p, best_r = least_resistance_pressure(d)
+    return {
+        "tire": case.get("tire", ""), "soil": case.get("soil", ""),
+        "title": title(d, case),
+        "state": d.towed.state, "state_full_slip": d.spinning.state, "law": d.law,
+        "k": d.value("k"),
+        "load_kgf": kgf(d.value("load")),
+        "inflation_pressure_kgf_cm2": to_paper(d.value("inflation_pressure"), "Pa")[0],
+        "critical_pressure_kgf_cm2": to_paper(d.towed.critical_pressure, "Pa")[0],
+        "sinkage_cm": to_paper(d.towed.sinkage, "m")[0],
+        "rut_resistance_kgf": kgf(d.towed.rut_resistance),
+        "tire_resistance_kgf": kgf(d.towed.tire_resistance),
+        "rolling_resistance_kgf": kgf(d.towed.rolling_resistance),
+        "max_drawbar_pull_kgf": kgf(d.spinning.drawbar_pull),
+        "max_torque_kgf_m": to_paper(d.spinning.torque, "N*m")[0],
+        "load_capacity_kgf": kgf(d.towed.load_capacity),
+        "least_resistance_pressure_kgf_cm2": None if best_p is None else best_p / KGF_CM2,
+        "sinkage_m": d.towed.sinkage, "rolling_resistance_N": d.towed.rolling_resistance,
+        "max_drawbar_pull_N": d.spinning.drawbar_pull, "max_torque_N_m": d.spinning.torque,
+        "estimated_inputs": ", ".join(n for n, v in d.inputs.items()
+                                      if v.source in ESTIMATED),
+    }
