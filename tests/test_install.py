@@ -1,0 +1,169 @@
+"""A regular (non-editable) install builds a design report from any folder.
+
+Builds the wheel, checks it carries the notebooks, the nbconvert templates (KaTeX and
+its fonts included), the data tables and every module, installs it with the
+``[reports]`` extras into a fresh virtual environment (pinned by ``environment.txt``) and
+runs the installed ``terra reports`` on a one-row cases file from an unrelated folder.
+Nothing here can fall back on the checkout: the report kernel sees only the new venv.
+
+The wheel is built from a copy of the repository in ``tmp_path``, not in place: an
+in-tree build writes ``build/`` and ``terra.egg-info/`` into the checkout, and a stale
+``build/lib`` from an earlier build puts modules deleted since into the wheel.
+
+Takes about a minute (mostly the install, from pip's cache) and needs pip's index.
+"""
+
+import csv
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Top-level entries of the checkout that are not sources (see .gitignore) ...
+_NOT_SOURCES_AT_ROOT = {".git", ".venv", "build", "dist", "reports"}
+# ... and names skipped at any depth.
+_NOT_SOURCES = ("__pycache__", "*.egg-info", ".ipynb_checkpoints", ".pytest_cache",
+                ".hypothesis", "*.pyc")
+
+# The files a report cannot be built without (also checked against the source tree).
+REQUIRED = [
+    "terra/notebooks/design_report.ipynb",
+    "terra/notebooks/validation.ipynb",
+    "terra/templates/terra_html/conf.json",
+    "terra/templates/terra_html/index.html.j2",
+    "terra/templates/terra_html/static/render-math.js",
+    "terra/templates/terra_html/static/katex/katex.min.css",
+    "terra/templates/terra_html/static/katex/katex.min.js",
+    "terra/templates/terra_html/static/katex/auto-render.min.js",
+    "terra/templates/terra_html/static/katex/fonts/KaTeX_Main-Regular.woff2",
+    "terra/templates/terra_latex/conf.json",
+    "terra/templates/terra_latex/index.tex.j2",
+    "terra/data/fujimoto1977_table1_tires.csv",
+    "terra/data/fujimoto1977_table2_soils.csv",
+]
+
+
+def _run(cmd, timeout, **kw):
+    """Run *cmd*; on failure show its output (the assertion message is all CI keeps)."""
+    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True,
+                          timeout=timeout, **kw)
+    assert proc.returncode == 0, (f"{' '.join(map(str, cmd))} exited {proc.returncode}\n"
+                                  f"--- stdout\n{proc.stdout[-4000:]}\n"
+                                  f"--- stderr\n{proc.stderr[-4000:]}")
+    return proc
+
+
+def _copy_sources(dest):
+    plain = shutil.ignore_patterns(*_NOT_SOURCES)
+
+    def ignore(folder, names):
+        skipped = set(plain(folder, names))
+        if Path(folder) == ROOT:
+            skipped |= {n for n in names if n in _NOT_SOURCES_AT_ROOT or n.startswith(".")}
+        return skipped
+
+    shutil.copytree(ROOT, dest, ignore=ignore)
+
+
+# Where each wheel folder comes from in the source tree (pyproject.toml's package-dir).
+_SOURCE_OF = {"terra/notebooks/": "notebooks/", "terra/templates/": "templates/"}
+_NOT_SHIPPED = (".pyc", ".pyo", "~", ".swp", ".bak", ".orig", ".rej")  # exclude-package-data
+
+
+def _source(src, name):
+    for prefix, folder in _SOURCE_OF.items():
+        if name.startswith(prefix):
+            return src / (folder + name[len(prefix):])
+    return src / name
+
+
+def _expected_files(src):
+    """Wheel paths of everything the source tree ships (as pyproject.toml maps it)."""
+    files = {p.relative_to(src).as_posix() for p in (src / "terra").rglob("*.py")}
+    files |= {f"terra/data/{p.name}" for p in (src / "terra" / "data").glob("*.csv")}
+    files |= {f"terra/notebooks/{p.name}" for p in (src / "notebooks").glob("*.ipynb")}
+    files.add("terra/notebooks/__init__.py")
+    files |= {f"terra/{p.relative_to(src).as_posix()}" for p in (src / "templates").rglob("*")
+              if p.is_file() and not p.name.endswith(_NOT_SHIPPED)}
+    return files
+
+
+def _first_row(path):
+    with open(path, newline="", encoding="utf-8") as fh:
+        return next(csv.DictReader(fh))
+
+
+@pytest.fixture
+def venv(tmp_path):
+    """A fresh virtual environment, removed afterwards (~650 MB with the report extras;
+    pytest keeps the rest of ``tmp_path``, the wheel and the reports, for a look)."""
+    path = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", path], timeout=180)
+    yield path
+    shutil.rmtree(path, ignore_errors=True)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("setuptools") is None,
+                    reason="building with --no-build-isolation needs setuptools "
+                           "(pinned in environment.txt)")
+def test_installed_wheel_builds_a_report_from_another_folder(tmp_path, venv):
+    src = tmp_path / "src"
+    _copy_sources(src)
+    # What a checkout accumulates next to the templates; none of it may be shipped.
+    (src / "templates" / "__pycache__").mkdir()
+    (src / "templates" / "__pycache__" / "__init__.cpython-311.pyc").write_bytes(b"")
+    (src / "templates" / "terra_html" / "index.html.j2~").write_text("backup")
+
+    # 1. The wheel, and what is in it.
+    wheels = tmp_path / "wheels"
+    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+          "--disable-pip-version-check", "-q", "-w", wheels, src], timeout=300)
+    (wheel,) = wheels.glob("terra-*.whl")
+    with zipfile.ZipFile(wheel) as zf:
+        names = set(zf.namelist())
+    for name in REQUIRED:
+        assert _source(src, name).is_file(), f"{name}: {_source(src, name)} not in the sources"
+    missing = sorted((set(REQUIRED) | _expected_files(src)) - names)
+    assert not missing, f"missing from {wheel.name}: {missing}"
+    assert not [n for n in names if n.endswith(_NOT_SHIPPED)], "bytecode or backups shipped"
+
+    # 2. A fresh venv with the wheel and the report extras, pinned like the dev venv.
+    bindir = venv / ("Scripts" if os.name == "nt" else "bin")
+    python = bindir / "python"
+    _run([python, "-m", "pip", "install", "--disable-pip-version-check", "-q",
+          "-c", src / "environment.txt", f"{wheel}[reports]"], timeout=900)
+
+    # 3. From an unrelated folder, with nothing pointing back at the checkout.
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["PATH"] = os.pathsep.join([str(bindir), env.get("PATH", "")])
+    where = _run([python, "-c", "import terra, terra.resources as r; "
+                  "print(terra.__file__); print(r.templates_dir())"],
+                 timeout=60, cwd=elsewhere, env=env).stdout.splitlines()
+    for path in where:
+        assert Path(path).resolve().is_relative_to(venv.resolve()), where
+
+    tire = _first_row(src / "terra" / "data" / "fujimoto1977_table1_tires.csv")
+    soil = _first_row(src / "terra" / "data" / "fujimoto1977_table2_soils.csv")
+    (elsewhere / "cases.csv").write_text(f"tire [-],soil [-]\n{tire['id']},{soil['id']}\n",
+                                         encoding="utf-8")
+    _run([bindir / "terra", "reports", "--cases", "cases.csv", "-o", "out", "--no-pdf",
+          "--jobs", "1"], timeout=600, cwd=elsewhere, env=env)
+
+    out = elsewhere / "out"
+    reports = [p for p in out.glob("*/*.html") if p.parent.name != "validation"]
+    assert len(reports) == 1, sorted(map(str, out.rglob("*")))
+    html = reports[0].read_text(encoding="utf-8")
+    assert tire["designation"] in html
+    assert (out / "index.html").is_file()
+    with open(out / "summary.csv", newline="", encoding="utf-8") as fh:
+        rows = {row["key"]: row for row in csv.DictReader(fh)}
+    assert rows[reports[0].parent.name]["status"] == "built"
