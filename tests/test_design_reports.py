@@ -15,9 +15,9 @@ import pytest
 from terra.reports import build as reports
 from terra.io.cases import predict_case
 from terra.batch import IndexSpec, build, pdf_available
+from terra.units import KGF
 
 CHROMIUM = shutil.which("chromium")
-KGF = 9.80665
 
 CASES = """case,tire,soil,inflation_pressure [kgf/cm**2],shear_modulus [cm]
 elastic,64x31-25-12PR-G29,volcanic-clay-w115.5,0.3,
@@ -33,7 +33,8 @@ def built(tmp_path_factory):
     root = tmp_path_factory.mktemp("design")
     cases = root / "cases.csv"
     cases.write_text(CASES)
-    jobs = reports.case_jobs(cases)
+    jobs, refused = reports.case_jobs(cases)
+    assert refused == ["row 3: shear_modulus [cm]: '-1' is not allowed; allowed: > 0 cm"]
     spec = IndexSpec(title="test", columns=reports.INDEX_COLUMNS)
     result = build(jobs, root / "reports", n_jobs=2, pdf=pdf_available(), progress=False,
                    extra_fingerprint=reports.fingerprint_extra(cases), index=spec)

@@ -6,8 +6,6 @@ import re
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from .. import __version__
 from ..io import paper
 from ..io.cases import messages, resolve
@@ -52,17 +50,18 @@ def default_jobs(overrides=None, law=None, k=None):
 
 
 def case_jobs(path, overrides=None):
-    """One job per good row of a cases file, and the messages of the rows refused.
+    """One job per row of a cases file, and a message for each row that cannot be computed.
 
-    The file goes through the same input layer as ``terra predict``: a row that
-    ``terra predict`` would refuse is refused here, with the same message.
+    The file goes through the same input layer as ``terra predict`` and is refused as a
+    whole for the same reasons. A row that ``terra predict`` would refuse still gets its
+    job, which fails with the same message, so the index shows it among the reports.
     """
     from ..batch import Job
 
     raw = read_table(path, "cases")
     table = resolve(raw, overrides)
     jobs, seen = [], set()
-    for i in np.flatnonzero(table.ok):
+    for i in range(table.n):
         row = int(table.rows[i])
         inputs, ids = {}, {}
         for position, column in enumerate(raw.columns):
@@ -129,7 +128,6 @@ def main(args):
     from ..batch import IndexSpec, build
 
     overrides = load_overrides(args.overrides) if args.overrides else None
-    refused = []
     if args.cases:
         jobs, refused = case_jobs(args.cases, overrides)
         for message in refused:
@@ -147,4 +145,4 @@ def main(args):
                                    columns=INDEX_COLUMNS, extra_links=extra_links))
     for job in result.failed:
         print(f"failed: {job.key}: {job.reason}", file=sys.stderr)
-    return 0 if result.ok and not refused else 1
+    return 0 if result.ok else 1

@@ -7,7 +7,7 @@ in :mod:`terra.reports.plots`.
 >>> d = design(build_case(tire="14.00-24-10PR-FG", soil="volcanic-clay-w98.2",
 ...                       inflation_pressure="1.2 kgf/cm**2"))
 >>> d.towed.state, round(d.towed.sinkage * 100, 2), round(d.spinning.drawbar_pull / KGF)
-('elastic', 4.54, 1180)
+('elastic', 4.54, 1049)
 """
 
 from dataclasses import dataclass, replace

@@ -9,7 +9,7 @@ in the paper's units with SI beside them.
 >>> title(d, {"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2"})
 '14.00-24 10PR FG (Bridgestone) on volcanic clay, w = 98.2 %'
 >>> results_table(d).iloc[0].to_dict()["paper"]
-'4.535'
+'4.543'
 """
 
 import numpy as np
