@@ -1,4 +1,8 @@
-"""The ``terra`` command: ``predict``, ``reports`` and ``calibrate``."""
+"""The ``terra`` command: ``predict``, ``reports`` and ``calibrate``.
+
+>>> args = build_parser().parse_args(["predict", "cases.csv", "-o", "out.csv", "--units", "paper"])
+>>> args.command, args.output, args.units
+('predict', 'out.csv', 'paper')"""
 
 import argparse
 import sys

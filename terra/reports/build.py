@@ -1,5 +1,9 @@
 """``terra reports``: one design report per tire/soil combination, the validation report,
 and the index — the glue between the bundled data or a cases file and the batch.
+
+>>> jobs = default_jobs()
+>>> len(jobs), jobs[0].key
+(104, '10.00-20-10PR-FG__sandy-loam-w6.9')
 """
 
 import re

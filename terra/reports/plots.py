@@ -1,6 +1,13 @@
 """Figures for the design report, in the paper's units with SI on a second axis.
 
 Each function takes a :class:`terra.reports.design.Design` and returns a matplotlib Figure.
+
+>>> from terra.reports.design import build_case, design
+>>> d = design(build_case(tire="14.00-24-10PR-FG", soil="volcanic-clay-w98.2"))
+>>> fig = tire_in_rut(d)
+>>> fig.axes[0].get_title()
+'Tire in its rut, to scale, towed — state: rigid'
+>>> plt.close(fig)
 """
 
 import matplotlib.pyplot as plt

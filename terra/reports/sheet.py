@@ -3,6 +3,11 @@
 The numbers are the model's own (inputs from the design, angles and results from
 :func:`terra.predict`); this module only writes them out, in the paper's units
 (kgf, cm, kgf/cm², degrees), as Markdown with TeX math.
+
+>>> from terra.reports.design import build_case, design
+>>> d = design(build_case(tire="14.00-24-10PR-FG", soil="volcanic-clay-w98.2"))
+>>> "= 0.04 + 2.1" in calculation_sheet(d) and "= 1.204" in calculation_sheet(d)
+True
 """
 
 import numpy as np
