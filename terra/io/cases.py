@@ -172,7 +172,12 @@ def resolve(raw, overrides=None):
     table = CaseTable(n, np.asarray(raw.rows), {}, {}, source_list, {},
                       {c.name: c for c in raw.columns}, {}, {}, raw.path,
                       {"_raw": {}})
-    table.unreadable = dict(raw.errors)          # rows the reader could not split
+    position = {int(r): i for i, r in enumerate(table.rows)}
+    for row, err in raw.errors.items():          # rows the reader could not use
+        if row in position:
+            table.fail(position[row], lambda _, e=err: e)
+        else:
+            table.unreadable[row] = err
     text = {}
     for name in TEXT_INPUTS + ("case", "test_id", "source", "notes"):
         if name in by_name:

@@ -185,7 +185,7 @@ def read_table(path, kind="cases"):
     except InputError as err:
         raise err.at(path=where) from None
     frame.columns = range(len(columns))
-    keep = ~_blank_rows(frame)
+    keep = ~_blank_rows(frame) | np.isin(np.asarray(rows), list(errors))
     frame, rows = frame[keep], np.asarray(rows)[keep]
     if not len(frame) and not errors:
         raise TableError("at least one row of data below the header", path=where,
@@ -203,33 +203,25 @@ def _read_csv(path, kind):
     if not text_head.strip():
         raise TableError("a header line naming the columns", problem="the file is empty")
     delimiter = max(DELIMITERS, key=lambda d: (text_head.count(d), d == ","))
-    header = next(csv.reader([text_head], delimiter=delimiter))
-    header = [h.strip() for h in header]
-    while header and not header[-1]:
-        header.pop()                      # a trailing delimiter on the header line
-    names = {split_header_safe(h) for h in header}
-    if len(names) < len(header):          # pandas would rename duplicates ("x.1"): refuse
+    header = [h.strip() for h in next(csv.reader([text_head], delimiter=delimiter))]
+    named = [split_header_safe(h) for h in header if h]
+    if len(set(named)) < len(named):      # pandas would rename duplicates ("x.1"): refuse
         parse_headers(header, kind)
     options = dict(sep=delimiter, header=0, dtype=str, keep_default_na=False,
                    na_values=[""], skipinitialspace=True, index_col=False,
-                   skip_blank_lines=False, encoding="utf-8-sig", usecols=range(len(header)))
-    errors = {}
+                   skip_blank_lines=False, encoding="utf-8-sig")
     try:
         frame = pd.read_csv(path, **options)
-    except pd.errors.ParserError:
-        bad = _bad_lines(path, delimiter, len(header))
-        for line, count in bad.items():
-            hint = " (a decimal comma? write 1.5, not 1,5)" if delimiter == "," else ""
-            errors[line - 1] = InputError(
-                f"{len(header)} values, one per column{hint}", row=line - 1,
-                problem=f"{count} values in a row of {len(header)} columns")
-        frame = pd.read_csv(path, skiprows=sorted(l - 1 for l in bad), **options)
+    except pd.errors.ParserError:         # rows of the wrong width: read line by line
+        frame, errors = _read_csv_by_line(path, delimiter, header)
     except UnicodeDecodeError:
         raise TableError("a text file in UTF-8 (in Excel: Save As, CSV UTF-8)",
                          problem="not UTF-8 text") from None
-    bad_rows = sorted(errors)
-    rows = [r for r in range(1, len(frame) + len(bad_rows) + 1) if r not in errors]
-    return frame, header, rows[:len(frame)], errors, delimiter
+    else:
+        errors = {}
+        if frame.shape[1] != len(header):
+            frame, errors = _read_csv_by_line(path, delimiter, header)
+    return frame, header, list(range(1, len(frame) + 1)), errors, delimiter
 
 
 def split_header_safe(header):
@@ -239,19 +231,29 @@ def split_header_safe(header):
         return header
 
 
-def _bad_lines(path, delimiter, width):
-    """{line number: field count} of the lines whose field count differs from the header's."""
-    bad = {}
+def _read_csv_by_line(path, delimiter, header):
+    """The slow path for rows whose field count is not the header's.
+
+    Empty fields beyond the last column (trailing delimiters) are dropped; a row with
+    more values than columns is refused (in a comma-separated file, often a decimal
+    comma), the others are kept.
+    """
+    width, rows, errors = len(header), [], {}
+    hint = " (a decimal comma? write 1.5, not 1,5)" if delimiter == "," else ""
     with path.open(encoding="utf-8-sig", newline="") as f:
         reader = csv.reader(f, delimiter=delimiter, skipinitialspace=True)
         next(reader, None)
-        for fields in reader:
+        for number, fields in enumerate(reader, start=1):
             while len(fields) > width and not fields[-1].strip():
                 fields = fields[:-1]
-            if fields and len(fields) != width and any(x.strip() for x in fields):
-                if len(fields) > width:
-                    bad[reader.line_num] = len(fields)
-    return bad
+            if len(fields) > width:
+                errors[number] = InputError(
+                    f"{width} values, one per column{hint}", row=number,
+                    problem=f"{len(fields)} values in a row of {width} columns")
+                fields = fields[:width]           # kept for its labels; not computed
+            rows.append([x if x.strip() else None for x in fields]
+                        + [None] * (width - len(fields)))
+    return pd.DataFrame(rows, columns=range(width), dtype=object), errors
 
 
 def _read_xlsx(path, kind):
@@ -314,9 +316,7 @@ def _read_yaml(path, kind):
         records.append(record)
     frame = pd.DataFrame.from_records(records, columns=headers) if headers else \
         pd.DataFrame(index=range(len(records)))
-    keep = [i for i in range(1, len(data) + 1) if i not in errors]
-    frame = frame.iloc[[i - 1 for i in keep]]
-    return frame, headers, keep, errors
+    return frame, headers, list(range(1, len(data) + 1)), errors
 
 
 def _blank(value):

@@ -1,0 +1,561 @@
+"""A catalogue of bad and odd inputs to ``terra predict``, and what each must give.
+
+Each entry writes a small cases file (2–4 rows, at least one good row beside the odd one)
+into ``tmp_path``, runs :func:`terra.cli.main` in-process and checks, by the project's
+rules for the input layer:
+
+* the exit code: 0 when every row computed, 1 when a row failed, 2 when the file cannot
+  be read at all (then ``terra predict: error: ...`` on stderr and no output file);
+* one stderr line holding the key parts of the message: the row (data rows counted from
+  1 below the header), the column header as written, the value as written in quotes and
+  a distinctive part of what is allowed; never a traceback; no numpy RuntimeWarning;
+* which rows computed (a state) and which did not (no state, blank results, the message
+  in ``error [-]``), and that every computed row gives exactly what the same row gives
+  when computed alone.
+
+Rows carry a ``case`` label, so output rows are found by label. All inputs are synthetic:
+the bundled tire 14.00-24-10PR-FG (D 1326 mm, b 367 mm, Table 1: 1.6 kgf/cm², 2600 kgf)
+on the bundled soil volcanic-clay-w98.2 (q 2.10 kgf/cm², CI 4.0 kgf/cm²).
+"""
+
+import re
+import subprocess
+import sys
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from numpy.testing import assert_allclose
+
+from terra.cli import main
+from terra.io.cases import resolve_case
+from terra.io.errors import InputError
+
+KGF = 9.80665                 # N, exact
+KGF_CM2 = 98066.5             # Pa, exact
+TIRE, SOIL = "14.00-24-10PR-FG", "volcanic-clay-w98.2"
+OTHER_TIRE = "10.00-20-10PR-FG"
+RESULTS = ("sinkage [m]", "rut_resistance [N]", "tire_resistance [N]",
+           "rolling_resistance [N]", "drawbar_pull [N]", "torque [N*m]", "theta1 [rad]",
+           "theta2 [rad]", "deformed_radius [m]", "deflection [m]", "load_capacity [N]")
+TEXT_COLUMNS = ("case", "case [-]", "tire", "tire [-]", "soil", "soil [-]", "law [-]",
+                "state [-]", "warnings [-]", "error [-]", "estimated_inputs [-]")
+
+
+# --------------------------------------------------------------------------- helpers
+
+def row(label="good", cells=None, drop=()):
+    """A case on the bundled tire and soil (elastic at 1.2 kgf/cm²), with ``cells`` changed."""
+    out = {"case": label, "tire": TIRE, "soil": SOIL, "load [kgf]": "2600",
+           "inflation_pressure [kgf/cm**2]": "1.2"}
+    out.update(cells or {})
+    return {k: v for k, v in out.items() if k not in drop}
+
+
+def headers_of(rows):
+    headers = []
+    for r in rows:
+        headers += [h for h in r if h not in headers]
+    return headers
+
+
+def csv_text(rows, delimiter=",", headers=None):
+    """CSV text of ``rows`` (dicts header → cell), cells as given: no quoting, no guessing."""
+    headers = headers or headers_of(rows)
+    lines = [delimiter.join(headers)]
+    lines += [delimiter.join("" if r.get(h) is None else str(r.get(h)) for h in headers)
+              for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_xlsx(path, sheets):
+    """An XLSX workbook with one sheet per entry of ``sheets`` (name → rows)."""
+    from openpyxl import Workbook
+
+    book = Workbook()
+    book.remove(book.active)
+    for name, rows in sheets.items():
+        sheet = book.create_sheet(name)
+        headers = headers_of(rows)
+        sheet.append(headers)
+        for r in rows:
+            sheet.append([r.get(h) for h in headers])
+            for cell in sheet[sheet.max_row]:
+                if isinstance(cell.value, str):
+                    cell.data_type = "s"          # text as text, '=1+1' included
+    book.save(path)
+    return path
+
+
+def read_output(path):
+    path = Path(path)
+    frame = pd.read_excel(path) if path.suffix == ".xlsx" else pd.read_csv(
+        path, dtype={c: str for c in TEXT_COLUMNS})
+    for column in TEXT_COLUMNS:
+        if column in frame:
+            frame[column] = ["" if pd.isna(v) else str(v) for v in frame[column]]
+    # the label column is carried through under its header as written ("case" or "case [-]")
+    if "case [-]" not in frame and "case" in frame:
+        frame = frame.rename(columns={"case": "case [-]"})
+    return frame
+
+
+def run(src, out, capsys, *extra):
+    """``terra predict src -o out``: (exit code, stderr, output frame or None).
+
+    Fails on any numpy RuntimeWarning raised during the run.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code = main(["predict", str(src), "-o", str(out), *extra])
+    err = capsys.readouterr().err
+    runtime = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    assert not runtime, f"RuntimeWarnings reached the user: {runtime}"
+    frame = read_output(out) if code in (0, 1) and Path(out).is_file() else None
+    return code, err, frame
+
+
+def message_line(err, parts):
+    """The stderr line holding every one of ``parts``."""
+    lines = [line for line in err.splitlines() if all(p in line for p in parts)]
+    assert lines, f"no stderr line holds all of {parts!r}:\n{err}"
+    return lines[0]
+
+
+def by_label(frame, label):
+    hits = frame.index[frame["case [-]"] == label]
+    assert len(hits) == 1, f"row {label!r} not once in the output: {list(frame['case [-]'])}"
+    return frame.loc[hits[0]]
+
+
+_ALONE = {}
+
+
+@pytest.fixture(scope="session")
+def alone(tmp_path_factory):
+    """The output row of one case computed alone (a one-row CSV), cached."""
+    def compute(case_row):
+        key = tuple(sorted((k, str(v)) for k, v in case_row.items()))
+        if key not in _ALONE:
+            folder = tmp_path_factory.mktemp("alone")
+            src = folder / "cases.csv"
+            src.write_text(csv_text([case_row]), encoding="utf-8")
+            out = folder / "results.csv"
+            with warnings.catch_warnings(record=True):
+                warnings.simplefilter("always")
+                code = main(["predict", str(src), "-o", str(out)])
+            assert code == 0, f"the row alone does not compute: {case_row}"
+            _ALONE[key] = read_output(out).iloc[0]
+        return _ALONE[key]
+    return compute
+
+
+# --------------------------------------------------------------------------- catalogue
+
+@dataclass
+class Case:
+    """One input and what it must give (see the module docstring)."""
+
+    rows: list                    #: the rows as dicts (written, and computed alone)
+    code: int                     #: exit code
+    msg: tuple = ()               #: parts of one stderr line (row, column, 'value', allowed)
+    states: str = ""              #: per row: "c" computed, "x" refused
+    fmt: str = "csv"              #: csv, text (content as is), xlsx, yaml, none (no file)
+    delimiter: str = ","
+    content: object = None        #: text/bytes for fmt text; sheets for xlsx; data for yaml
+    name: str = "cases.csv"
+    out: str = "results.csv"
+    warnings: dict = field(default_factory=dict)   #: label → part of warnings ("" = none)
+    check: Callable = None        #: extra check(frame, err, tmp_path)
+
+    def write(self, tmp_path):
+        path = tmp_path / self.name
+        if self.fmt == "csv":
+            path.write_text(csv_text(self.rows, self.delimiter), encoding="utf-8")
+        elif self.fmt == "text":
+            content = self.content
+            if isinstance(content, bytes):
+                path.write_bytes(content)
+            else:
+                path.write_text(content, encoding="utf-8")
+        elif self.fmt == "xlsx":
+            write_xlsx(path, self.content or {"cases": self.rows})
+        elif self.fmt == "yaml":
+            data = self.rows if self.content is None else self.content
+            path.write_text(yaml.safe_dump(data, allow_unicode=True, sort_keys=False),
+                            encoding="utf-8")
+        return path
+
+
+def refused(rows, states, *msg, **options):
+    """A file with a row that is refused (exit 1)."""
+    return Case(rows, 1, msg, states, **options)
+
+
+def computes(rows, **options):
+    """A file whose every row computes (exit 0)."""
+    return Case(rows, 0, (), "c" * len(rows), **options)
+
+
+def unreadable(*msg, rows=(), **options):
+    """A file that cannot be read at all (exit 2)."""
+    return Case(list(rows), 2, msg, "", **options)
+
+
+GOOD, GOOD2 = row("good"), row("good2", {"load [kgf]": "3000"})
+
+
+def bad(cells=None, drop=(), label="bad"):
+    return row(label, cells, drop)
+
+
+def plain_load(value, label):
+    return row(label, {"load": value}, drop=("load [kgf]",))
+
+
+def _load_si(frame, label):
+    return float(by_label(frame, label)["load [N]"])
+
+
+def _check_table1_fallback(frame, err, tmp_path):
+    r = by_label(frame, "blank")
+    assert_allclose(float(r["load [N]"]), 2600 * KGF, rtol=1e-12)
+    assert_allclose(float(r["inflation_pressure [Pa]"]), 1.6 * KGF_CM2, rtol=1e-12)
+
+
+def _check_unit_in_cell(frame, err, tmp_path):
+    assert_allclose(_load_si(frame, "kgf-in-cell"), 2600 * KGF, rtol=1e-12)
+    assert_allclose(_load_si(frame, "kgf-in-cell2"), 3000 * KGF, rtol=1e-12)
+
+
+def _check_kilonewton(frame, err, tmp_path):
+    assert_allclose(_load_si(frame, "kN"), 26000.0, rtol=1e-12)
+    assert_allclose(_load_si(frame, "kN") / KGF, 2651.3, rtol=2e-5)
+    out = tmp_path / "paper.csv"
+    assert main(["predict", str(tmp_path / "cases.csv"), "-o", str(out),
+                 "--units", "paper"]) == 0
+    assert_allclose(float(by_label(read_output(out), "kN")["load [kgf]"]), 2651.3, rtol=2e-5)
+
+
+def _check_slip_percent(frame, err, tmp_path):
+    assert float(by_label(frame, "half")["slip [-]"]) == 0.5
+
+
+def _check_laws(frame, err, tmp_path):
+    assert by_label(frame, "law1")["law [-]"] == "1-x^k"
+    assert by_label(frame, "law2")["law [-]"] == "(1-x)^k"
+    assert by_label(frame, "law1")["sinkage [m]"] != by_label(frame, "law2")["sinkage [m]"]
+
+
+def _check_formula_text(frame, err, tmp_path):
+    from openpyxl import load_workbook
+
+    sheet = load_workbook(tmp_path / "results.xlsx").active
+    header = [c.value for c in sheet[1]]
+    label = "case [-]" if "case [-]" in header else "case"     # the label's header as written
+    cell = sheet.cell(row=2, column=header.index(label) + 1)
+    assert cell.data_type == "s" and cell.value == "=1+1"
+    for c in sheet[2]:
+        assert c.data_type != "f", f"formula written: {c.coordinate} {c.value!r}"
+
+
+def _check_same_file(frame, err, tmp_path):
+    assert (tmp_path / "cases.csv").read_text(encoding="utf-8") == csv_text([GOOD, GOOD2])
+
+
+def _check_duplicate_named_twice(frame, err, tmp_path):
+    line = message_line(err, ("appears twice",))
+    assert line.count("load [kgf]") >= 2, line
+
+
+def _check_q_from_cone_index(frame, err, tmp_path):
+    # eq. 31: q = 0.7 CI − 0.6 kgf/cm²; CI 4 → 2.2 kgf/cm² (the soil's own q is 2.10)
+    assert_allclose(float(by_label(frame, "ci4")["q [Pa]"]), 2.2 * KGF_CM2, rtol=1e-12)
+
+
+TEXT_LOAD_KGF_DOT_1 = ("case,tire,soil,load [kgf].1\n"
+                       f"good,{TIRE},{SOIL},2600\ngood2,{TIRE},{SOIL},3000\n")
+TEXT_DUPLICATE = ("case,tire,soil,load [kgf],load [kgf]\n"
+                  f"good,{TIRE},{SOIL},2600,2600\ngood2,{TIRE},{SOIL},3000,3000\n")
+TEXT_DUPLICATE_UNITS = ("case,tire,soil,load [kgf],load [N]\n"
+                        f"good,{TIRE},{SOIL},2600,25497\ngood2,{TIRE},{SOIL},3000,29420\n")
+TWO_GOOD = csv_text([GOOD, GOOD2])
+LINES = TWO_GOOD.splitlines()
+
+CATALOGUE = [
+    # ---- cells that are not numbers as terra reads them
+    pytest.param(refused([GOOD, bad({"load [kgf]": "(2600"})], "cx",
+                         "row 2", "load [kgf]", "'(2600'", "a number"), id="paren-open"),
+    pytest.param(refused([bad({"load [kgf]": "2600 kgf)"}), GOOD], "xc",
+                         "row 1", "load [kgf]", "'2600 kgf)'", "not understood"),
+                 id="paren-close"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "nan"})], "cx",
+                         "row 2", "load [kgf]", "'nan'", "a number"), id="nan"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "inf"})], "cx",
+                         "row 2", "load [kgf]", "'inf'", "a finite number"), id="inf"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "1e400"})], "cx",
+                         "row 2", "load [kgf]", "'1e400'", "a finite number"), id="1e400"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "=SUM(A1)"})], "cx",
+                         "row 2", "load [kgf]", "'=SUM(A1)'", "formula"),
+                 id="formula-in-numeric-column"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "2 600"}), GOOD2], "cxc",
+                         "row 2", "load [kgf]", "'2 600'", "a number"), id="space-in-number"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "1_000"})], "cx",
+                         "row 2", "load [kgf]", "'1_000'", "a number"),
+                 id="underscore-in-number"),
+    pytest.param(refused([GOOD, bad({"inflation_pressure [kgf/cm**2]": "1,5"}), GOOD2], "cxc",
+                         "row 2", "inflation_pressure [kgf/cm**2]", "'1,5'", "1.5",
+                         delimiter=";"), id="decimal-comma-semicolon-file"),
+    pytest.param(refused([GOOD, bad({"inflation_pressure [kgf/cm**2]": "1,5"}), GOOD2], "cxc",
+                         "row 2", "1.5"), id="decimal-comma-comma-file"),
+    # ---- values outside the model's domain
+    pytest.param(refused([GOOD, bad({"load [kgf]": "0"})], "cx",
+                         "row 2", "load [kgf]", "'0'", "> 0 kgf"), id="zero-load"),
+    pytest.param(refused([bad({"width [cm]": "-36.7"}), GOOD], "xc",
+                         "row 1", "width [cm]", "'-36.7'", "> 0 cm"), id="negative-width"),
+    pytest.param(refused([GOOD, bad({"carcass_pressure [kgf/cm**2]": "-0.5"})], "cx",
+                         "row 2", "carcass_pressure [kgf/cm**2]", "'-0.5'", "≥ 0 kgf/cm**2"),
+                 id="negative-carcass-pressure"),
+    pytest.param(refused([row("good", {"slip [-]": "1"}), bad({"slip [-]": "1.5"})], "cx",
+                         "row 2", "slip [-]", "'1.5'", "≤ 1"), id="slip-1.5"),
+    pytest.param(refused([row("half", {"slip [-]": "50 %"}), bad({"slip [-]": "150 %"})], "cx",
+                         "row 2", "slip [-]", "'150 %'", "≤ 1", check=_check_slip_percent),
+                 id="slip-150-percent"),
+    pytest.param(refused([GOOD, bad({"inflation_pressure [kgf/cm**2]": "0",
+                                     "carcass_pressure [kgf/cm**2]": "0"})], "cx",
+                         "row 2", "inflation_pressure [kgf/cm**2]", "'0'", "p0 + pi > 0"),
+                 id="zero-inflation-and-carcass"),
+    pytest.param(refused([GOOD, bad({"k": "0"})], "cx", "row 2", "k", "'0'", "> 0"),
+                 id="k-zero-unitless-header"),
+    pytest.param(refused([GOOD, bad({"rigid_rolling_resistance_coefficient [-]": "1"})], "cx",
+                         "row 2", "rigid_rolling_resistance_coefficient [-]", "'1'", "< 1"),
+                 id="rigid-rolling-resistance-1"),
+    pytest.param(refused([row("good", {"friction_angle [deg]": "29"}),
+                          bad({"friction_angle [deg]": "95"})], "cx",
+                         "row 2", "friction_angle [deg]", "'95'", "< 90 deg"),
+                 id="friction-angle-95-deg"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "50000"})], "cx",
+                         "row 2", "load [kgf]", "'50000'", "below the radius"),
+                 id="huge-load-deflection-beyond-radius"),
+    pytest.param(refused([row("good", {"deflection [cm]": "4"}), bad({"deflection [cm]": "70"})],
+                         "cx", "row 2", "deflection [cm]", "'70'", "< the radius",
+                         "66.3 cm"), id="given-deflection-beyond-radius"),
+    pytest.param(refused([row("ci4", {"cone_index [kgf/cm**2]": "4"}),
+                          bad({"cone_index [kgf/cm**2]": "0.5"})], "cx",
+                         "row 2", "cone_index [kgf/cm**2]", "'0.5'", "eq. 31 gives q ≤ 0",
+                         check=_check_q_from_cone_index), id="cone-index-0.5-q-not-positive"),
+    pytest.param(refused([GOOD, bad({"q [kgf/cm**2]": "2.1", "cone_index [kgf/cm**2]": "4"})],
+                         "cx", "row 2", "cone_index [kgf/cm**2]", "'4'", "give one of them"),
+                 id="q-and-cone-index-both"),
+    # ---- units: bare numbers, units in cells, broken or wrong units in headers
+    pytest.param(refused([plain_load("2600 kgf", "good"), plain_load("2600", "bad")], "cx",
+                         "row 2", "load", "'2600'", "load [kgf]"),
+                 id="bare-number-unitless-load"),
+    pytest.param(computes([plain_load("2600 kgf", "kgf-in-cell"),
+                           plain_load("3000 kgf", "kgf-in-cell2")], check=_check_unit_in_cell),
+                 id="unit-in-cell-unitless-header"),
+    pytest.param(refused([row("good", {"friction_angle": "29 deg"}),
+                          bad({"friction_angle": "29"})], "cx",
+                         "row 2", "friction_angle", "'29'", "deg"),
+                 id="bare-angle-unitless-header"),
+    pytest.param(computes([row("kN", {"load [kgf]": "26 kN"}), GOOD], check=_check_kilonewton),
+                 id="kN-in-kgf-column"),
+    pytest.param(computes([row("pct", {"slip [%]": "100"}), row("half", {"slip [%]": "50"})],
+                          check=_check_slip_percent), id="slip-percent-header"),
+    pytest.param(unreadable("load [kgf].1", "one pair of brackets", fmt="text",
+                            content=TEXT_LOAD_KGF_DOT_1), id="broken-header-kgf].1"),
+    pytest.param(unreadable("load [m]", "'m'", "a unit of N",
+                            rows=[row("good", {"load [m]": "2600"}, drop=("load [kgf]",))]),
+                 id="unit-of-wrong-dimension"),
+    pytest.param(unreadable("load [kgg]", "'kgg'", "not understood",
+                            rows=[row("good", {"load [kgg]": "2600"}, drop=("load [kgf]",))]),
+                 id="unknown-unit"),
+    pytest.param(unreadable("tire [kgf]", "takes no unit",
+                            rows=[row("good", {"tire [kgf]": TIRE}, drop=("tire",))]),
+                 id="unit-on-text-column"),
+    # ---- columns
+    pytest.param(unreadable("lod [kgf]", "unknown column 'lod'", "did you mean 'load'",
+                            rows=[row("good", {"lod [kgf]": "2600"}, drop=("load [kgf]",))]),
+                 id="unknown-column"),
+    pytest.param(unreadable("load [kgf]", "appears twice", fmt="text", content=TEXT_DUPLICATE,
+                            check=_check_duplicate_named_twice), id="duplicate-column"),
+    pytest.param(unreadable("load [kgf]", "load [N]", "appears twice", fmt="text",
+                            content=TEXT_DUPLICATE_UNITS), id="duplicate-column-other-unit"),
+    # ---- ids, laws, falling back on the ids
+    pytest.param(refused([GOOD, bad({"tire": "14.00-24-99PR-XX"})], "cx",
+                         "row 2", "tire", "'14.00-24-99PR-XX'", "a bundled id", TIRE),
+                 id="unknown-tire-id"),
+    pytest.param(refused([bad({"soil": "volcanic-clay"}), GOOD], "xc",
+                         "row 1", "soil", "'volcanic-clay'", "a bundled id", SOIL),
+                 id="unknown-soil-id"),
+    pytest.param(refused([GOOD, bad({"tire": ""})], "cx",
+                         "row 2", "diameter", "missing", "a tire id that supplies it"),
+                 id="no-tire-id-no-diameter"),
+    pytest.param(refused([row("good", {"law": "1-x^k"}), bad({"law": "1-x^2"})], "cx",
+                         "row 2", "law", "'1-x^2'", "1-x^k, (1-x)^k"), id="unknown-law"),
+    pytest.param(computes([row("law1", {"law": "1-x^k"}), row("law2", {"law": "(1-x)^k"}),
+                           row("default", {"law": ""})], check=_check_laws), id="mixed-laws"),
+    pytest.param(computes([row("blank", {"load [kgf]": "", "inflation_pressure [kgf/cm**2]": ""}),
+                           GOOD], check=_check_table1_fallback),
+                 id="empty-cells-fall-back-on-ids"),
+    pytest.param(computes([row("blank", {"load [kgf]": '""',
+                                         "inflation_pressure [kgf/cm**2]": '""'}), GOOD],
+                          check=_check_table1_fallback), id="quoted-empty-cells"),
+    # ---- implausible but legal: computed and flagged
+    pytest.param(computes([row("ci4", {"cone_index [kgf/cm**2]": "4"}),
+                           row("ci6", {"cone_index [kgf/cm**2]": "6"})],
+                          warnings={"ci6": "outside 2.5–4.7", "ci4": ""}),
+                 id="cone-index-6-warning"),
+    pytest.param(computes([row("phi29", {"friction_angle [deg]": "29"}),
+                           row("phi0.5", {"friction_angle [deg]": "0.5"})],
+                          warnings={"phi0.5": "radians meant", "phi29": ""}),
+                 id="friction-angle-0.5-deg-warning"),
+    # ---- CSV dialects
+    pytest.param(computes([GOOD, GOOD2], delimiter=";"), id="semicolon-file"),
+    pytest.param(computes([GOOD, GOOD2], delimiter="\t"), id="tab-file"),
+    pytest.param(computes([GOOD, GOOD2], fmt="text",
+                          content="\n".join(line + "," for line in LINES) + "\n"),
+                 id="trailing-commas"),
+    pytest.param(computes([GOOD, GOOD2], fmt="text", content=TWO_GOOD + "\n,,,,\n\n \n"),
+                 id="blank-trailing-rows"),
+    pytest.param(computes([GOOD, GOOD2], fmt="text",
+                          content=b"\xef\xbb\xbf" + TWO_GOOD.encode()), id="utf8-bom"),
+    pytest.param(unreadable("UTF-8", fmt="text",
+                            content=TWO_GOOD.replace("good2", "gr\u00fcn").encode("latin-1")),
+                 id="not-utf8"),
+    pytest.param(unreadable("no data rows", fmt="text", content=LINES[0] + "\n"),
+                 id="header-only"),
+    pytest.param(unreadable("empty", fmt="text", content=""), id="empty-file"),
+    # ---- file types, names, in and out
+    pytest.param(unreadable("would overwrite", rows=[GOOD, GOOD2], out="cases.csv",
+                            check=_check_same_file), id="same-file-in-and-out"),
+    pytest.param(unreadable("results.json", "'.json'", ".csv, .xlsx", rows=[GOOD, GOOD2],
+                            out="results.json"), id="output-json"),
+    pytest.param(unreadable("cases.txt", "'.txt'", ".csv, .xlsx, .yaml", rows=[GOOD],
+                            name="cases.txt"), id="input-txt"),
+    pytest.param(unreadable("missing.csv", "no such file", fmt="none", name="missing.csv"),
+                 id="missing-file"),
+    pytest.param(unreadable("cases.xlsx", "not an XLSX file", "rename it to .csv",
+                            rows=[GOOD, GOOD2], name="cases.xlsx"), id="csv-named-xlsx"),
+    pytest.param(unreadable("cases.csv", "XLSX", "rename it to .xlsx", rows=[GOOD, GOOD2],
+                            fmt="xlsx"), id="xlsx-named-csv"),
+    # ---- XLSX
+    pytest.param(computes([row("=1+1"), GOOD], out="results.xlsx", check=_check_formula_text),
+                 id="formula-label-to-xlsx"),
+    pytest.param(refused([row("good", {"load [kgf]": 2600}), bad({"load [kgf]": 0})], "cx",
+                         "row 2", "load [kgf]", "'0'", "> 0 kgf", fmt="xlsx",
+                         name="cases.xlsx"), id="xlsx-numeric-zero-load"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "0"})], "cx",
+                         "row 2", "load [kgf]", "'0'", "> 0 kgf", fmt="xlsx", name="cases.xlsx",
+                         content={"notes": [{"what": "not cases", "load": "x"}],
+                                  "cases": [GOOD, bad({"load [kgf]": "0"})]}),
+                 id="xlsx-two-sheets-one-named-cases"),
+    pytest.param(unreadable("'first'", "'second'", "a sheet named 'cases'", fmt="xlsx",
+                            name="cases.xlsx", content={"first": [GOOD], "second": [GOOD2]}),
+                 id="xlsx-two-sheets-none-named-cases"),
+    # ---- YAML
+    pytest.param(computes([GOOD, GOOD2], fmt="yaml", name="cases.yaml",
+                          content={"cases": [GOOD, GOOD2]}), id="yaml-cases-key"),
+    pytest.param(computes([row("good", {"load [kgf]": 2600}),
+                           row("kgf", {"load [kgf]": "3000 kgf"})],
+                          fmt="yaml", name="cases.yaml"), id="yaml-list-of-mappings"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": [2600, 3000]})], "cx",
+                         "row 2", "load [kgf]", "[2600, 3000]", "a single value",
+                         fmt="yaml", name="cases.yaml"), id="yaml-list-value"),
+    pytest.param(refused([GOOD, {"case": ""}, GOOD2], "cxc", "row 2", "mapping", fmt="yaml",
+                         name="cases.yaml", content=[GOOD, "just a text", GOOD2]),
+                 id="yaml-row-not-a-mapping"),
+]
+
+
+@pytest.mark.parametrize("case", CATALOGUE)
+def test_input(case, tmp_path, capsys, alone):
+    src = case.write(tmp_path)
+    out = tmp_path / case.out
+    code, err, frame = run(src, out, capsys)
+
+    assert "Traceback" not in err, err
+    assert code == case.code, err
+    if case.msg:
+        line = message_line(err, case.msg)
+        if code == 2:
+            assert line.startswith("terra predict: error: "), line
+    if code == 2:
+        assert case.out == case.name or not out.exists(), "output written for an unreadable file"
+        if case.check:
+            case.check(frame, err, tmp_path)
+        return
+    assert frame is not None, f"no output written:\n{err}"
+
+    # computed rows: a state, no error, the same numbers as the row alone
+    labels = [r.get("case", "") for r in case.rows]
+    for label, r, state in zip(labels, case.rows, case.states):
+        if state != "c":
+            continue
+        got, ref = by_label(frame, label), alone(r)
+        assert got["state [-]"] != "" and got["error [-]"] == "", (label, got["error [-]"])
+        assert got["state [-]"] == ref["state [-]"], label
+        assert_allclose(got[list(RESULTS)].to_numpy(float), ref[list(RESULTS)].to_numpy(float),
+                        rtol=1e-12, atol=0, err_msg=f"row {label!r} differs from it alone")
+    for label, text in case.warnings.items():
+        warned = by_label(frame, label)["warnings [-]"]
+        assert (text in warned) if text else warned == "", (label, warned)
+    if case.check:
+        case.check(frame, err, tmp_path)
+
+    # refused rows: one stderr line each, and in the output with blank results and the message
+    refused_rows = [i for i, s in enumerate(case.states, start=1) if s == "x"]
+    assert len(re.findall(r"\brow \d+: ", err)) == len(refused_rows), err
+    assert list(frame["case [-]"]) == labels, "every row, good or bad, in the output, in order"
+    for i in refused_rows:
+        got = frame.iloc[i - 1]
+        assert got["state [-]"] == "", got["state [-]"]
+        assert np.isnan(got[list(RESULTS)].to_numpy(float)).all()
+        parts = [p for p in case.msg if not p.startswith("row ")]
+        assert got["error [-]"] and all(p in got["error [-]"] for p in parts), got["error [-]"]
+
+
+def test_catalogue_is_large_enough():
+    assert len(CATALOGUE) >= 45
+
+
+# --------------------------------------------------------------------------- warnings as errors
+
+def test_no_runtime_warning_in_a_subprocess(tmp_path):
+    """The installed entry point with RuntimeWarnings as errors: clean messages only."""
+    rows = [GOOD, bad({"load [kgf]": "50000"}, label="huge"),
+            bad({"load [kgf]": "nan"}, label="nan"),
+            bad({"inflation_pressure [kgf/cm**2]": "0", "carcass_pressure [kgf/cm**2]": "0"},
+                label="p0"), bad({"cone_index [kgf/cm**2]": "0.5"}, label="ci"),
+            bad({"load [kgf]": "1e400"}, label="big")]
+    src = tmp_path / "cases.csv"
+    src.write_text(csv_text(rows), encoding="utf-8")
+    out = tmp_path / "results.csv"
+    proc = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", "terra.cli",
+                           "predict", str(src), "-o", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr and "RuntimeWarning" not in proc.stderr, proc.stderr
+    frame = read_output(out)
+    assert (frame["state [-]"] != "").tolist() == [True] + [False] * 5
+
+
+# --------------------------------------------------------------------------- notebook parameters
+
+def test_notebook_bare_number_load_is_refused():
+    with pytest.raises(InputError) as caught:
+        resolve_case({"tire": TIRE, "soil": SOIL, "load": 3000})
+    text = str(caught.value)
+    assert "'3000'" in text and "kgf" in text, text
+    assert caught.value.column == "load"
+
+
+def test_notebook_load_with_unit_is_used():
+    table = resolve_case({"tire": TIRE, "soil": SOIL, "load": "3000 kgf"})
+    assert not table.errors
+    assert_allclose(table.values["load"][0], 3000 * KGF, rtol=1e-12)
