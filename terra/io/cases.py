@@ -181,9 +181,7 @@ def resolve(raw, overrides=None):
     text = {}
     for name in TEXT_INPUTS + ("case", "test_id", "source", "notes"):
         if name in by_name:
-            cells = raw.frame.iloc[:, by_name[name][0]]
-            text[name] = np.array([("" if blank(v) else str(v).strip()) for v in cells],
-                                  dtype=object)
+            text[name] = _text_column(raw.frame.iloc[:, by_name[name][0]])
     table.text = text
     for name in ("tire", "soil"):
         text.setdefault(name, np.full(n, "", dtype=object))
@@ -236,6 +234,12 @@ def resolve(raw, overrides=None):
         table.sources[name][missing] = source_code((SOURCE_DEFAULT, method))
     _check(table)
     return table
+
+
+def _text_column(cells):
+    """A column of text, stripped, with "" for blank cells (vectorised)."""
+    cells = cells.astype("object")
+    return cells.where(cells.notna(), "").astype(str).str.strip().to_numpy(dtype=object)
 
 
 def _lookup(table, kind):

@@ -341,8 +341,11 @@ def _blank_rows(frame):
     for i in range(frame.shape[1]):
         col = frame.iloc[:, i]
         if col.dtype == object or pd.api.types.is_string_dtype(col.dtype):
-            strip = col.astype("object").map(_blank, na_action=None)
-            blank &= strip.to_numpy(bool)
+            cells = col.astype("object")
+            is_text = cells.map(type).eq(str).to_numpy()
+            empty = cells.isna().to_numpy() | (is_text & (
+                cells.where(is_text, "x").astype(str).str.strip() == "").to_numpy())
+            blank &= empty
         else:
             blank &= col.isna().to_numpy()
         if not blank.any():

@@ -1,0 +1,246 @@
+"""End-to-end ``terra predict`` on a large cases CSV against a pandas read/write floor.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_predict.py [--rows 1000000] [--repeat 1] [--profile]
+
+It writes (seeded numpy RNG) a cases CSV of N rows, ``tire,soil,inflation_pressure
+[kgf/cm**2],load [kgf],slip [-]``, tire and soil ids drawn from the bundled ids, pressure
+uniform 0.8–3.0, load uniform 1500–5000, slip uniform 0–1, into a temporary folder that is
+removed at the end. Then, each ``--repeat`` times, best kept:
+
+* terra: the real command, ``.venv/bin/terra predict CASES -o OUT``, as a subprocess
+  (interpreter start-up and imports included): wall time and peak resident memory;
+* the floor: a subprocess of the same Python that first loads terra's own output file into
+  a frame (untimed; columns that are wholly empty are put back as the empty text terra
+  writes), then times ``pd.read_csv(CASES)`` plus ``frame.to_csv(OUT2, index=False)`` --
+  reading the same input and writing the same output with nothing computed. Its timed
+  region is the floor; its whole wall time and peak memory are printed for reference.
+
+It prints rows, the floor, terra, their ratio, terra's rows/s and peak RSS, with the
+targets and PASS/MISS, and whether the floor's file is byte-identical to terra's.
+Peak RSS is ``ru_maxrss`` of each child from ``os.wait4`` (KiB on Linux). On Linux that
+figure is at least the spawning process' resident size (exec keeps the old image's high
+water mark), so this process imports nothing heavy: the CSV is written by a child too.
+
+``--profile`` also runs ``python -m cProfile -o PROF -m terra.cli predict`` (terra in the
+profiled process) on a ``--profile-rows`` file (default 200,000) and prints the top 20
+functions by cumulative time (terra's own, then all), the top 15 by own time and
+the callers of the five heaviest.
+"""
+
+import argparse
+import os
+import pstats
+import shutil
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PYTHON = sys.executable
+TERRA = Path(PYTHON).with_name("terra")          # the console script beside this Python
+
+TARGET_RATIO = 2.5         # terra / floor, wall seconds
+TARGET_RSS_MB = 2048.0     # terra peak resident memory
+HEADER = "tire,soil,inflation_pressure [kgf/cm**2],load [kgf],slip [-]"
+
+GENERATE = textwrap.dedent("""
+    import sys
+    import numpy as np
+    import pandas as pd
+    from terra.io import paper
+
+    path, n, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    rng = np.random.default_rng(seed)
+    tires = np.array(paper.tire_ids(), dtype=object)
+    soils = np.array(paper.soil_ids(), dtype=object)
+    pd.DataFrame({
+        "tire": tires[rng.integers(0, len(tires), n)],
+        "soil": soils[rng.integers(0, len(soils), n)],
+        "inflation_pressure [kgf/cm**2]": rng.uniform(0.8, 3.0, n),
+        "load [kgf]": rng.uniform(1500.0, 5000.0, n),
+        "slip [-]": rng.uniform(0.0, 1.0, n),
+    }).to_csv(path, index=False)
+""")
+
+FLOOR = textwrap.dedent("""
+    import sys
+    import time
+    import pandas as pd
+
+    cases, terra_out, out = sys.argv[1:4]
+    frame = pd.read_csv(terra_out, float_precision="round_trip")   # untimed
+    for name in frame.columns:                  # all-empty text columns read back as NaN
+        if frame[name].isna().all():
+            frame[name] = pd.Series("", index=frame.index, dtype=object)
+    start = time.perf_counter()
+    pd.read_csv(cases)
+    frame.to_csv(out, index=False)
+    print(f"{time.perf_counter() - start!r}")
+""")
+
+
+def run(cmd, timeout):
+    """Run a child; return (wall s, peak RSS MB, rc, stdout, stderr); rc None on timeout."""
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        start = time.perf_counter()
+        child = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=ROOT)
+        deadline = start + timeout
+        timed_out = False
+        while True:
+            pid, status, usage = os.wait4(child.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.perf_counter() > deadline:
+                child.kill()
+                timed_out = True
+                pid, status, usage = os.wait4(child.pid, 0)
+                break
+            time.sleep(0.005)
+        wall = time.perf_counter() - start
+        child.returncode = os.waitstatus_to_exitcode(status)    # reaped here, not by Popen
+        rss_mb = usage.ru_maxrss / 1024.0 if sys.platform.startswith("linux") \
+            else usage.ru_maxrss / 2**20     # bytes on macOS
+        out.seek(0)
+        err.seek(0)
+        rc = None if timed_out else child.returncode
+        return wall, rss_mb, rc, out.read().decode(), err.read().decode()
+
+
+def generate(path, rows, seed, timeout):
+    wall, _, rc, _, err = run([PYTHON, "-c", GENERATE, str(path), str(rows), str(seed)], timeout)
+    if rc != 0:
+        raise SystemExit(f"writing the cases file failed (rc {rc}):\n{err}")
+    return wall
+
+
+def _verdict(ok):
+    return "PASS" if ok else "MISS"
+
+
+def _last_line(text):
+    lines = [line for line in text.strip().splitlines() if line.strip()]
+    return lines[-1] if lines else "(no output)"
+
+
+def profile(folder, rows, seed, timeout, top):
+    cases = folder / f"profile_{rows}.csv"
+    generate(cases, rows, seed, timeout)
+    prof = folder / "predict.prof"
+    cmd = [PYTHON, "-m", "cProfile", "-o", str(prof), "-m", "terra.cli", "predict", str(cases),
+           "-o", str(folder / "profile_out.csv")]
+    wall, rss, rc, _, err = run(cmd, timeout)
+    print(f"\nprofile: terra predict under cProfile on {rows:,} rows: {wall:.2f} s wall, "
+          f"peak RSS {rss:,.0f} MB, rc {rc}")
+    if rc is None:
+        print(f"  (killed after {timeout:.0f} s; no profile written)")
+        return
+    print(f"  terra said: {_last_line(err)}")
+    if not prof.exists():
+        print(f"  no profile written; stderr:\n{err}")
+        return
+    stats = pstats.Stats(str(prof))
+    print(f"\nterra's own functions (path contains /terra/), top {top} by cumulative time:")
+    stats.sort_stats("cumulative").print_stats(r"/terra/(?!\.venv)", top)
+    stats.strip_dirs()
+    print(f"top {top} by cumulative time:")
+    stats.sort_stats("cumulative").print_stats(top)
+    print("top 15 by own time (tottime):")
+    stats.sort_stats("tottime").print_stats(15)
+    heavy = stats.fcn_list[:5]                  # sorted by tottime just above
+    print("callers of the 5 heaviest by own time:")
+    for func in heavy:
+        callers = stats.stats[func][4]
+        ranked = sorted(callers.items(), key=lambda kv: -kv[1][2])[:4]   # by tottime in caller
+        print(f"  {pstats.func_std_string(func)} <- " + "; ".join(
+            f"{pstats.func_std_string(c)} ({v[2]:.3f} s)" for c, v in ranked))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rows", type=int, default=1_000_000, help="cases in the CSV")
+    parser.add_argument("--repeat", type=int, default=1, help="timings of each; best is kept")
+    parser.add_argument("--seed", type=int, default=2024)
+    parser.add_argument("--units", choices=("si", "paper"), default="si",
+                        help="terra's --units (the floor writes whatever terra wrote)")
+    parser.add_argument("--timeout", type=float, default=300.0,
+                        help="seconds before a child is killed and reported as too slow")
+    parser.add_argument("--profile", action="store_true",
+                        help="also profile terra predict in-process with cProfile")
+    parser.add_argument("--profile-rows", type=int, default=200_000)
+    parser.add_argument("--top", type=int, default=20, help="profile lines by cumulative time")
+    args = parser.parse_args(argv)
+    if not TERRA.exists():
+        raise SystemExit(f"no terra command beside {PYTHON} (pip install -e . in the venv)")
+
+    folder = Path(tempfile.mkdtemp(prefix="terra_bench_predict_"))
+    try:
+        cases = folder / "cases.csv"
+        gen = generate(cases, args.rows, args.seed, args.timeout)
+        with open(cases) as f:
+            assert f.readline().strip() == HEADER
+        size = cases.stat().st_size / 2**20
+        terra_out, floor_out = folder / "terra_out.csv", folder / "floor_out.csv"
+
+        terra_runs, floor_runs = [], []
+        terra_cmd = [str(TERRA), "predict", str(cases), "-o", str(terra_out)]
+        if args.units != "si":
+            terra_cmd += ["--units", args.units]
+        failed = None
+        for _ in range(max(1, args.repeat)):
+            wall, rss, rc, _, err = run(terra_cmd, args.timeout)
+            if rc is None:
+                failed = f"killed after {args.timeout:.0f} s (too slow)"
+                break
+            if rc not in (0, 1) or not terra_out.exists():    # 1: some rows had errors
+                failed = f"rc {rc}: {_last_line(err)}"
+                break
+            terra_runs.append((wall, rss, _last_line(err)))
+            fwall, frss, frc, fout, ferr = run(
+                [PYTHON, "-c", FLOOR, str(cases), str(terra_out), str(floor_out)], args.timeout)
+            if frc != 0:
+                raise SystemExit(f"floor failed (rc {frc}):\n{ferr}")
+            floor_runs.append((float(fout.strip()), fwall, frss))
+
+        print(f"terra predict end-to-end benchmark ({args.rows:,} rows, {size:,.1f} MB cases "
+              f"CSV written in {gen:.1f} s; Python {sys.version.split()[0]}, "
+              f"best of {max(1, args.repeat)}, --units {args.units})")
+        if failed:
+            print(f"  terra predict FAILED: {failed}")
+            if terra_runs:
+                print(f"  earlier run: {terra_runs[0][0]:.2f} s")
+        else:
+            t_wall = min(r[0] for r in terra_runs)
+            t_rss = max(r[1] for r in terra_runs)
+            f_time = min(r[0] for r in floor_runs)
+            f_wall = min(r[1] for r in floor_runs)
+            f_rss = max(r[2] for r in floor_runs)
+            ratio = t_wall / f_time
+            same = terra_out.read_bytes() == floor_out.read_bytes()
+            out_mb = terra_out.stat().st_size / 2**20
+            print(f"  rows                     : {args.rows:14,}")
+            print(f"  floor (read_csv+to_csv)  : {f_time:14.2f} s   (subprocess wall "
+                  f"{f_wall:.2f} s incl. imports and the untimed load; peak RSS "
+                  f"{f_rss:,.0f} MB)")
+            print(f"  terra predict (command)  : {t_wall:14.2f} s   "
+                  f"({args.rows / t_wall:,.0f} rows/s; imports included)")
+            print(f"  ratio terra/floor        : {ratio:14.2f} x          "
+                  f"target <= {TARGET_RATIO} x    {_verdict(ratio <= TARGET_RATIO)}")
+            print(f"  terra peak RSS           : {t_rss:14,.0f} MB         "
+                  f"target <= {TARGET_RSS_MB:,.0f} MB  {_verdict(t_rss <= TARGET_RSS_MB)}")
+            print(f"  output                   : {out_mb:14,.1f} MB; floor's file "
+                  f"{'byte-identical to' if same else 'DIFFERS from'} terra's")
+            print(f"  terra said               : {terra_runs[-1][2]}")
+        if args.profile or failed:
+            profile(folder, args.profile_rows, args.seed, args.timeout, args.top)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
