@@ -12,6 +12,20 @@ A job is *cached* (not run) when its manifest's fingerprint matches and all its 
 exist. The fingerprint covers the notebook's bytes, the parameters, title and subtitle,
 the caller's ``extra_fingerprint`` (data files, versions), the templates and this
 package's code, and whether a PDF is built.
+
+A job names a notebook and its parameters; a build's one-line summary counts the states:
+
+>>> import tempfile
+>>> job = Job("tire-a_soil-1", Path("design_report.ipynb"), {"load_kgf": 2600},
+...           "Tire A on soil 1")
+>>> job.key, job.parameters["load_kgf"], job.subtitle
+('tire-a_soil-1', 2600, '')
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     result = BuildResult(Path(tmp), [JobResult("a", "A", "", "built"),
+...                                      JobResult("b", "B", "", "failed", "ValueError: x")],
+...                          pdf=False)
+...     print(result.summary_line(), result.ok)
+2 reports: 1 built, 0 cached, 1 failed False
 """
 
 from __future__ import annotations

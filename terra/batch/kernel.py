@@ -8,6 +8,9 @@ Two traps of the default ``AsyncKernelManager`` in a parallel batch:
   fresh temporary directory cannot collide.
 * ``MPLBACKEND=Agg`` in the parent's environment is inherited by the kernel and silently
   yields notebooks without figures. The kernel gets the inline backend instead.
+
+>>> kernel_env({"MPLBACKEND": "Agg"})["MPLBACKEND"]
+'module://matplotlib_inline.backend_inline'
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Render executed notebooks to self-contained HTML and to PDF (xelatex), in-process.
+r"""Render executed notebooks to self-contained HTML and to PDF (xelatex), in-process.
 
 Both use the custom nbconvert templates in ``templates/`` (``terra_html``, ``terra_latex``):
 code inputs and prompts hidden, cells tagged ``remove-cell`` (and papermill's parameter
@@ -8,6 +8,15 @@ The HTML needs no network: CSS is inlined, figures are data URIs, and math is ty
 by a vendored KaTeX (``templates/terra_html/static/katex``) inlined with its fonts.
 
 nbconvert is imported lazily so that importing this module stays cheap.
+
+A one-cell notebook with math comes out as one HTML page with KaTeX inlined:
+
+>>> import nbformat
+>>> nb = nbformat.v4.new_notebook()
+>>> nb.cells.append(nbformat.v4.new_markdown_cell(r"Rut depth $z_0 = r (1 - \cos\theta_0)$"))
+>>> page = render_html(nb, "demo")
+>>> "<title>demo</title>" in page, "Rut depth" in page, "katex" in page
+(True, True, True)
 """
 
 from __future__ import annotations
