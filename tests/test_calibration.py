@@ -1,4 +1,4 @@
-"""Tests of terra.calibration.
+"""Tests of terra.analysis.calibration.
 
 Every measurement in this file is SYNTHETIC: generated here by terra itself (or by eq. 14)
 from known constants, with seeded noise, to check that the fit gives those constants
@@ -14,10 +14,14 @@ import yaml
 from numpy.testing import assert_allclose
 
 from terra.analysis import calibration, validation
+from terra.analysis.calibration import CalibrationError, calibrate
+from terra.analysis.validation import MeasuredDataError
 from terra.io import cases, paper
-from terra.analysis.calibration import CalibrationError, apply_overrides, calibrate, load_overrides
+from terra.io.errors import InputError
+from terra.io.overrides import load_overrides
+from terra.units import KGF, KGF_CM2
 
-KGF, CM, KGF_CM2 = 9.80665, 0.01, 98066.5
+CM = 0.01
 TIRES = ["10.00-20-10PR-FG", "13.5-20-10PR-FG", "18-20-10PR-FG", "14.00-24-12PR-Y67A",
          "17.5-25-12PR-Y67A", "64x31-25-12PR-G29"]
 SOILS = paper.soil_ids()
@@ -107,7 +111,7 @@ def test_parameter_at_bound_not_determined(tmp_path):
 
 def test_eq31_from_table2_soils_matches_fig20(tmp_path):
     path = synthetic_tests(tmp_path, {}, quantities=("sinkage",))
-    assert set(validation.read_measured(path)["soil"]) == set(SOILS)
+    assert set(validation.read_measured(path).text("soil")) == set(SOILS)
     result = calibrate(path, "eq31")
     got = {p.input: p for p in result.parameters}
     fig20 = validation.fig20_fit()
@@ -163,12 +167,43 @@ def test_hard_ground_single_pressure_is_flat(tmp_path):
     assert "flat direction" in got["deflection_exponent"].reason
 
 
+DEFLECTION_HEADER = "tire,load [kgf],inflation_pressure [kgf/cm**2],deflection [cm],source\n"
+
+
 def test_bad_deflection_file_names_row_and_column(tmp_path):
     path = tmp_path / "bad.csv"
-    path.write_text("tire,load [kgf],inflation_pressure [kgf/cm**2],deflection [cm],source\n"
-                    f"{TIRES[0]},2000,2.0,abc,SYNTHETIC\n")
-    with pytest.raises(CalibrationError, match=r"row 1 \(line 2\), column 'deflection \[cm\]'"):
+    path.write_text(DEFLECTION_HEADER + f"{TIRES[0]},2000,2.0,abc,SYNTHETIC\n")
+    with pytest.raises(MeasuredDataError, match=r"row 1: deflection \[cm\]: 'abc'") as err:
         calibrate(None, "deflection_exponent", deflection=path)
+    assert (err.value.row, err.value.column, err.value.value) == (1, "deflection [cm]", "abc")
+
+
+@pytest.mark.parametrize("line, column, value, words", [
+    (f"{TIRES[0]},2000,2.0,-1.2,SYNTHETIC", "deflection [cm]", "-1.2", "> 0 cm"),
+    (f"{TIRES[0]},2000,2.0,inf,SYNTHETIC", "deflection [cm]", "inf", "a finite number"),
+    (f"{TIRES[0]},-2000,2.0,3.0,SYNTHETIC", "load [kgf]", "-2000", "> 0 kgf"),
+    (f"{TIRES[0]},2000,-2.0,3.0,SYNTHETIC", "inflation_pressure [kgf/cm**2]", "-2.0", "≥ 0"),
+    (f"{TIRES[0]},2000,2.0,,SYNTHETIC", "deflection [cm]", None, "missing"),
+    ("my-tire,2000,2.0,3.0,SYNTHETIC", "tire", "my-tire", "carcass_pressure"),
+])
+def test_deflection_file_refuses_bad_values(tmp_path, line, column, value, words):
+    path = tmp_path / "bad.csv"
+    path.write_text(DEFLECTION_HEADER + f"{TIRES[0]},1000,2.0,2.5,SYNTHETIC\n" + line + "\n")
+    with pytest.raises(MeasuredDataError) as err:
+        calibration.read_deflection(path)
+    e = err.value
+    assert (e.row, e.column) == (2, column) and words in str(e)
+    if value is not None:
+        assert e.value == value
+
+
+def test_read_deflection_in_si(tmp_path):
+    path = tmp_path / "d.csv"
+    path.write_text(DEFLECTION_HEADER + f"{TIRES[0]},2000,2.0,3.0,SYNTHETIC\n")
+    data = calibration.read_deflection(path)
+    assert_allclose(data[["load", "inflation_pressure", "deflection"]].iloc[0],
+                    [2000 * KGF, 2 * KGF_CM2, 0.03])
+    assert np.isnan(data["carcass_pressure"].iloc[0]) and data.attrs["path"] == str(path)
 
 
 # ---------------------------------------------------------------- overrides
@@ -191,8 +226,9 @@ def test_hard_ground_overrides_resolve(tmp_path):
     true = {"d0": 0.3, "a1": 0.006, "alpha": 0.9, "p0": 0.5}
     result = calibrate(None, HARD, deflection=synthetic_deflection(tmp_path, true))
     out = calibration.write_overrides(result, tmp_path / "o.yaml")
-    case = apply_overrides({"tire": TIRES[0], "soil": SOILS[0]}, load_overrides(out))
-    resolved = cases.resolve(case)
+    table = cases.resolve_case({"tire": TIRES[0], "soil": SOILS[0]}, load_overrides(out))
+    resolved = cases.case_values(table)
+    assert resolved["deflection_exponent"].source == cases.SOURCE_OVERRIDE
     got = {p.constant: p.value for p in result.parameters}
     assert_allclose(resolved["deflection_exponent"].value, got["deflection_exponent"], rtol=1e-5)
     assert_allclose(resolved["deflection_offset"].value, got["deflection_offset"] * CM, rtol=1e-5)
@@ -204,32 +240,124 @@ def test_hard_ground_overrides_resolve(tmp_path):
     assert_allclose(delta_si / CM, delta_cm, rtol=1e-5)
 
 
-def test_apply_overrides_precedence_and_eq31():
+def test_overrides_precedence_and_eq31():
+    # overrides as calibrate writes them, applied by terra.io when a case is resolved
     overrides = {"all": {"k": 1.3, "shear_modulus": "1.0 cm"},
                  "soil": {SOILS[0]: {"shear_modulus": "2.0 cm"}},
                  "eq31": {"slope": 0.8, "intercept": "-0.5 kgf/cm**2"}}
-    case = apply_overrides({"tire": TIRES[0], "soil": SOILS[0]}, overrides)
-    assert case["shear_modulus"] == "2.0 cm" and case["k"] == 1.3
-    kept = apply_overrides({"tire": TIRES[0], "soil": SOILS[1], "k": 2.0}, overrides)
-    assert kept["k"] == 2.0 and kept["shear_modulus"] == "1.0 cm"
-    won = apply_overrides({"soil": SOILS[1], "k": 2.0}, overrides, keep_case_values=False)
-    assert won["k"] == 1.3
-    ci = apply_overrides({"tire": TIRES[0], "cone_index": "3 kgf/cm**2"}, overrides)
-    assert "cone_index" not in ci
-    assert_allclose(ci["q"], (0.8 * 3 - 0.5) * KGF_CM2)
+    case = cases.case_values(cases.resolve_case({"tire": TIRES[0], "soil": SOILS[0]},
+                                                overrides))
+    assert_allclose(case["shear_modulus"].value, 2.0 * CM)       # soil over all
+    assert_allclose(case["k"].value, 1.3)
+    kept = cases.case_values(cases.resolve_case({"tire": TIRES[0], "soil": SOILS[1],
+                                                 "k": 2.0}, overrides))
+    assert_allclose(kept["k"].value, 2.0)                         # the case's own wins
+    assert_allclose(kept["shear_modulus"].value, 1.0 * CM)
+    ci = cases.case_values(cases.resolve_case(
+        {"tire": TIRES[0], "cone_index": "3 kgf/cm**2", "adhesion": "0.1 kgf/cm**2",
+         "friction_angle": "20 deg"}, overrides))
+    assert ci["q"].source == cases.SOURCE_EQ31
+    assert_allclose(ci["q"].value, (0.8 * 3 - 0.5) * KGF_CM2)
 
 
 @pytest.mark.parametrize("data, words", [
-    ({"tyre": {}}, "section 'tyre'"),
-    ({"soil": {"no-such-soil": {"shear_modulus": "1 cm"}}}, "not a bundled soil id"),
+    ({"tyre": {}}, "section: 'tyre'"),
+    ({"soil": {"no-such-soil": {"shear_modulus": "1 cm"}}}, "'no-such-soil' is not allowed"),
     ({"all": {"shear_modulus": "1 kgf"}}, "all.shear_modulus"),
     ({"all": {"slip": 0.5}}, "not an input an override may set"),
 ])
 def test_bad_overrides_file(tmp_path, data, words):
     path = tmp_path / "o.yaml"
     path.write_text(yaml.safe_dump(data))
-    with pytest.raises(CalibrationError, match=words):
+    with pytest.raises(InputError, match=words):
         load_overrides(path)
+    with pytest.raises(InputError, match=words):
+        calibrate(None, "deflection_exponent", overrides=path)
+
+
+def test_overrides_yaml_ends_with_a_newline(tmp_path):
+    path = synthetic_tests(tmp_path, {"shear_modulus": "2.2 cm"}, tires=TIRES[:2],
+                           soils=SOILS[:3])
+    result = calibrate(path, "shear_modulus_shared")
+    text = calibration.write_overrides(result, tmp_path / "o.yaml").read_text()
+    assert text.endswith("\n") and not text.endswith("\n\n")
+    empty = calibration.CalibrationResult(parameters=[], date="2026-01-01T00:00:00+00:00")
+    text = calibration.write_overrides(empty, tmp_path / "empty.yml").read_text()
+    assert text.endswith("{}\n")
+    assert load_overrides(tmp_path / "empty.yml") == {}
+
+
+# ---------------------------------------------------------------- fit names, left-out tests
+
+@pytest.mark.parametrize("fit, words", [
+    ("k,k", "'k' is named more than once"),
+    ("shear_modulus, k ,shear_modulus", "'shear_modulus' is named more than once"),
+    ("nonsense", "'nonsense' is not a constant"),
+    ("", "nothing to fit"),
+    ("shear_modulus,shear_modulus_shared", "not both"),
+])
+def test_bad_fit_names_refused(fit, words):
+    with pytest.raises(CalibrationError, match=words) as err:
+        calibration.parse_fit(fit)
+    assert err.value.column == "fit"
+
+
+def test_repeated_constant_refused_by_calibrate(tmp_path):
+    path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
+    with pytest.raises(CalibrationError, match="'k' is named more than once"):
+        calibrate(path, "k,k")
+    with pytest.raises(CalibrationError, match="'k' is named more than once"):
+        calibrate(path, ["k", "k"])
+
+
+def test_immobilised_test_left_out_of_the_fit_and_listed(tmp_path):
+    true = {"shear_modulus": "2.2 cm", "k": 1.2}
+    path = synthetic_tests(tmp_path, true, tires=TIRES[:3])
+    kept = pd.read_csv(path)
+    # a SYNTHETIC test that terra calls immobilised (towed) at the starting constants
+    stuck = {"tire": "10.00-20-10PR-FG", "soil": "volcanic-clay-w75.5"}
+    assert cases.predict_case(dict(stuck, **true)).state == "immobilised"
+    extra = dict(test_id="syn-stuck", source="SYNTHETIC, immobilised on purpose", **stuck)
+    extra.update({c: 1.0 for c in kept.columns if "[" in c})
+    pd.concat([kept, pd.DataFrame([extra])]).to_csv(path, index=False)
+    result = calibrate(path, "shear_modulus_shared,k")
+    (note,) = [n for n in result.notes if "left out of the fit" in n]
+    assert "syn-stuck" in note and note.startswith("1 test(s)")
+    assert result.n_data == kept.filter(like="[").notna().to_numpy().sum()
+    got = by_constant(result)
+    for key, value in [(("shear_modulus_shared", "shear_modulus", "all"), 2.2),
+                       (("k", "k", "all"), 1.2)]:
+        p = got[key]
+        assert p.determined, p.reason
+        assert abs(p.value - value) < 3 * p.stderr
+    # the left-out test is still shown, with no prediction
+    row = result.comparison_after.set_index("test_id").loc["syn-stuck"]
+    assert row["state"] == "immobilised" and np.isnan(row["predicted_sinkage"])
+
+
+def test_trial_that_loses_a_kept_test_gets_a_guard_and_a_note(tmp_path, monkeypatch):
+    path = synthetic_tests(tmp_path, {"k": 1.2}, tires=TIRES[:3])
+    real = validation.predict_tests
+
+    def lost_below(table):      # as if the first test were immobilised for k < 1.3
+        towed, driven = real(table)
+        if table.values["k"][0] < 1.3:
+            towed.sinkage[0] = np.nan
+        return towed, driven
+
+    monkeypatch.setattr(validation, "predict_tests", lost_below)
+    result = calibrate(path, "k")
+    assert any(f"set to {calibration.GUARD_RESIDUAL:g} as a guard" in n for n in result.notes)
+    assert not any("left out of the fit" in n for n in result.notes)   # k = 1.5 at the start
+    assert result.parameters[0].value >= 1.3 - 1e-6
+
+
+def test_trial_deflection_beyond_the_radius_is_not_run(tmp_path):
+    path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:3])
+    table = validation.read_measured(path).resolved()
+    assert calibration._runnable(table).all()
+    table.values["load"][0] *= 1e3
+    assert list(calibration._runnable(table)) == [False] + [True] * (table.n - 1)
 
 
 # ---------------------------------------------------------------- CLI
@@ -259,3 +387,28 @@ def test_main_bad_input_exit_2_one_line(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "row 1" in err and "Traceback" not in err
     assert calibration.main(args(bad, "nonsense", tmp_path / "o.yaml")) == 2
     assert not (tmp_path / "o.yaml").exists()
+
+
+def test_main_refuses_output_that_is_not_yaml_before_fitting(tmp_path, capsys, monkeypatch):
+    path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
+
+    def no_fit(*_, **__):
+        raise AssertionError("the output path is checked before fitting")
+
+    monkeypatch.setattr(calibration, "calibrate", no_fit)
+    code = calibration.main(args(path, "k", tmp_path / "out.json"))
+    err = capsys.readouterr().err
+    assert code == 2 and "out.json" in err and ".yaml or .yml" in err
+    assert not (tmp_path / "out.json").exists()
+    assert calibration.main(args(path, "k,k", tmp_path / "o.yaml")) == 2
+    assert "named more than once" in capsys.readouterr().err
+    with pytest.raises(CalibrationError, match=".yaml or .yml"):
+        calibration.write_overrides(calibration.CalibrationResult(parameters=[]),
+                                    tmp_path / "o.txt")
+
+
+def test_cli_calibrate_wired(tmp_path, capsys):
+    from terra import cli
+    path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
+    assert cli.main(["calibrate", str(path), "--fit", "k", "-o", str(tmp_path / "o.json")]) == 2
+    assert ".yaml or .yml" in capsys.readouterr().err

@@ -559,3 +559,14 @@ def test_notebook_load_with_unit_is_used():
     table = resolve_case({"tire": TIRE, "soil": SOIL, "load": "3000 kgf"})
     assert not table.errors
     assert_allclose(table.values["load"][0], 3000 * KGF, rtol=1e-12)
+
+
+def test_an_all_blank_column_means_not_given(tmp_path):
+    """A column left blank in every row falls back to the ids, as a blank cell does."""
+    src = tmp_path / "cases.csv"
+    src.write_text("tire,soil,load [kgf]\n14.00-24-10PR-FG,volcanic-clay-w98.2,\n"
+                   "14.00-24-10PR-FG,volcanic-clay-w98.2,\n")
+    out = tmp_path / "out.csv"
+    assert main(["predict", str(src), "-o", str(out)]) == 0
+    from terra.units import KGF
+    assert pd.read_csv(out)["load [N]"].tolist() == pytest.approx([2600 * KGF] * 2, rel=1e-12)

@@ -1,4 +1,4 @@
-"""Tests of terra.validation.
+"""Tests of terra.analysis.validation.
 
 Every measured value in this file is SYNTHETIC: written by hand or generated here from
 terra itself with known constants. None of it is, or stands for, a real measurement.
@@ -8,15 +8,20 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
 from terra.analysis import validation
-from terra.io import cases, paper
-from terra.equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
 from terra.analysis.validation import MeasuredDataError, read_measured
+from terra.equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+from terra.io import cases, paper
+from terra.io.errors import InputError, TableError
+from terra.io.schema import MEASURED
+from terra.units import KGF
 
 TIRE, SOIL = "10.00-20-10PR-FG", "volcanic-clay-w75.5"
 HEADER = ("test_id,source,tire,soil,load [kgf],sinkage [cm],rolling_resistance [kgf],"
@@ -39,12 +44,22 @@ def good_rows():
 
 def test_read_good_file_converts_to_si(tmp_path):
     m = read_measured(write(tmp_path, "\n".join(good_rows())))
-    assert list(m["test_id"]) == ["s1", "s2"]
-    assert_allclose(m.loc[0, "sinkage"], 0.10)
-    assert_allclose(m.loc[0, "rolling_resistance"], 800 * 9.80665)
-    assert np.isnan(m.loc[0, "max_drawbar_pull"])
-    assert_allclose(m.loc[1, "max_torque"], 900 * 9.80665)
-    assert m.loc[0, "case"] == {"tire": TIRE, "soil": SOIL, "load": (2600.0, "kgf")}
+    assert list(m.test_id) == ["s1", "s2"] and len(m) == 2
+    assert_allclose(m.columns["sinkage"][0], 0.10)
+    assert_allclose(m.columns["rolling_resistance"][0], 800 * KGF)
+    assert np.isnan(m.columns["max_drawbar_pull"][0])
+    assert_allclose(m.columns["max_torque"][1], 900 * KGF)
+    # the test's inputs, resolved: its own load, the rest from the tire and soil ids
+    assert list(m.text("tire")) == [TIRE, TIRE] and m.text("soil")[0] == SOIL
+    assert_allclose(m.table.values["load"][0], 2600 * KGF)
+    assert cases.case_values(m.table, 0)["load"].source == cases.SOURCE_USER
+    assert cases.case_values(m.table, 1)["load"].source != cases.SOURCE_USER
+    assert m.path.endswith("measured.csv")
+    assert list(m.frame()["test_id"]) == ["s1", "s2"]
+
+
+def test_quantities_follow_the_schema():
+    assert tuple(validation.QUANTITIES) == MEASURED
 
 
 def test_template_has_header_only_and_is_rejected_as_empty():
@@ -52,58 +67,114 @@ def test_template_has_header_only_and_is_rejected_as_empty():
     text = resources.files("terra.data").joinpath("measured_template.csv").read_text()
     assert len(text.strip().splitlines()) == 1
     path = resources.files("terra.data").joinpath("measured_template.csv")
-    with pytest.raises(MeasuredDataError, match="no tests"):
+    with pytest.raises(TableError, match="no data rows"):
         read_measured(path)
 
 
-@pytest.mark.parametrize("change, row, column, words", [
-    (lambda r: r[:1] + [r[1].replace(",10.0,", ",ten,")] + r[2:], 1, "sinkage [cm]",
-     "not a number"),
-    (lambda r: r[:2] + [r[2].replace("s2,", "s1,", 1)], 2, "test_id", "duplicate"),
-    (lambda r: r[:2] + [r[2].replace("SYNTHETIC test data", "")], 2, "source", "blank"),
-    (lambda r: r[:1] + [r[1].replace("s1,", ",", 1)] + r[2:], 1, "test_id", "blank"),
+@pytest.mark.parametrize("change, row, column, value, words", [
+    (lambda r: r[:1] + [r[1].replace(",10.0,", ",ten,")] + r[2:], 1, "sinkage [cm]", "ten",
+     "a number"),
+    (lambda r: r[:1] + [r[1].replace(",10.0,", ",-1.5,")] + r[2:], 1, "sinkage [cm]", "-1.5",
+     "≥ 0 cm"),
+    (lambda r: r[:1] + [r[1].replace(",800,", ",-800,")] + r[2:], 1,
+     "rolling_resistance [kgf]", "-800", "≥ 0 kgf"),
+    (lambda r: r[:2] + [r[2].replace(",900", ",-900")], 2, "max_torque [kgf*m]", "-900",
+     "≥ 0 kgf*m"),
+    (lambda r: r[:1] + [r[1].replace(",10.0,", ",inf,")] + r[2:], 1, "sinkage [cm]", "inf",
+     "a finite number"),
+    (lambda r: r[:2] + [r[2].replace("s2,", "s1,", 1)], 2, "test_id", "s1", "in row 1"),
+    (lambda r: r[:2] + [r[2].replace("SYNTHETIC test data", "")], 2, "source", None,
+     "missing"),
+    (lambda r: r[:1] + [r[1].replace("s1,", ",", 1)] + r[2:], 1, "test_id", None, "missing"),
     (lambda r: r[:1] + [r[1].replace(f",{SOIL},", ",no-such-soil,")] + r[2:], 1, "soil",
-     "not allowed"),
-    (lambda r: r + [f"s3,SYNTHETIC,{TIRE},{SOIL},,,,,"], 3, None, "no measured value"),
-    (lambda r: r[:1] + [r[1].replace(",2600,", ",-5,")] + r[2:], 1, "load [kgf]",
+     "no-such-soil", "a bundled id"),
+    (lambda r: r + [f"s3,SYNTHETIC,{TIRE},{SOIL},,,,,"], 3, None, None, "no measured value"),
+    (lambda r: r[:1] + [r[1].replace(",2600,", ",-5,")] + r[2:], 1, "load [kgf]", "-5",
      "allowed: > 0 kgf"),
 ])
-def test_bad_cell_names_row_and_column(tmp_path, change, row, column, words):
+def test_bad_cell_names_row_column_and_value(tmp_path, change, row, column, value, words):
     path = write(tmp_path, "\n".join(change(good_rows())))
     with pytest.raises(MeasuredDataError) as err:
         read_measured(path)
-    text = str(err.value)
-    assert f"row {row} (line {row + 1})" in text and words in text
-    if column:
-        assert repr(column) in text
+    e = err.value
+    assert isinstance(e, InputError) and len(e.errors) == 1
+    assert e.row == row and e.column == column and words in str(e)
+    assert str(e).startswith(f"{path}: row {row}: ")
+    if value is not None:
+        assert e.value == value and repr(value) in str(e)
 
 
-@pytest.mark.parametrize("header, words", [
-    (HEADER.replace("sinkage [cm]", "sinkge [cm]"), "unknown column 'sinkge'"),
-    (HEADER.replace("sinkage [cm]", "sinkage [kgf]"), "not a unit of sinkage"),
-    (HEADER.replace("sinkage [cm]", "sinkage [furlongz]"), "not understood"),
-    (HEADER.replace("sinkage [cm]", "sinkage"), "no unit"),
-    (HEADER.replace("source,", ""), "no 'source' column"),
-    (HEADER + ",slip [-]", "terra predicts s = 0 and s = 1 itself"),
+def test_negative_measured_sinkage_refused(tmp_path):
+    rows = good_rows()
+    rows[1] = rows[1].replace(",10.0,", ",-2,")
+    with pytest.raises(MeasuredDataError) as err:
+        read_measured(write(tmp_path, "\n".join(rows)))
+    e = err.value
+    assert (e.row, e.column, e.value) == (1, "sinkage [cm]", "-2")
+    assert "row 1: sinkage [cm]: '-2' is not allowed; allowed: ≥ 0 cm" in str(e)
+
+
+def test_every_bad_row_listed_once(tmp_path):
+    rows = good_rows() + [f"s3,SYNTHETIC,{TIRE},{SOIL},,abc,,,",
+                          f"s4,SYNTHETIC,{TIRE},{SOIL},,1.0,,,",
+                          f",SYNTHETIC,{TIRE},{SOIL},-1,-1,,,"]
+    with pytest.raises(MeasuredDataError) as err:
+        read_measured(write(tmp_path, "\n".join(rows)))
+    lines = str(err.value).splitlines()
+    assert [e.row for e in err.value.errors] == [3, 5]      # one line per bad row
+    assert len(lines) == 2 and "row 3: sinkage [cm]: 'abc'" in lines[0]
+    assert "row 5: test_id: missing" in lines[1]
+
+
+def test_yaml_measured_file(tmp_path):
+    path = write(tmp_path, f"""measured:
+  - test_id: y1
+    source: SYNTHETIC
+    tire: {TIRE}
+    soil: {SOIL}
+    sinkage [cm]: 4
+""", "measured.yaml")
+    m = read_measured(path)
+    assert_allclose(m.columns["sinkage"], [0.04])
+
+
+@pytest.mark.parametrize("header, error, words", [
+    (HEADER.replace("sinkage [cm]", "sinkge [cm]"), TableError, "unknown column 'sinkge'"),
+    (HEADER.replace("sinkage [cm]", "sinkage [kgf]"), TableError, "not a unit of this quantity"),
+    (HEADER.replace("sinkage [cm]", "sinkage [furlongz]"), TableError, "not understood"),
+    (HEADER.replace("sinkage [cm]", "sinkage"), MeasuredDataError, "'sinkage [cm]'"),
+    (HEADER.replace("source,", ""), TableError, "no 'source' column"),
+    (HEADER + ",slip [-]", TableError, "terra predicts the towed wheel (s = 0)"),
+    ("test_id,source,tire,soil", TableError, "no measured column"),
 ])
-def test_bad_header_names_column(tmp_path, header, words):
+def test_bad_header_names_column(tmp_path, header, error, words):
     rows = good_rows()
     body = rows[1:]
-    if header.count(",") != HEADER.count(","):
-        body = [r.replace("SYNTHETIC test data,", "") if "source" not in header else r + ","
-                for r in body]
+    if header.count(",") < HEADER.count(","):
+        body = [",".join(r.split(",")[:header.count(",") + 1]) if "sinkage" not in header
+                else r.replace("SYNTHETIC test data,", "") for r in body]
+    elif header.count(",") > HEADER.count(","):
+        body = [r + "," for r in body]
     path = write(tmp_path, "\n".join([header] + body))
-    with pytest.raises(MeasuredDataError, match=words.replace("(", r"\(")):
+    with pytest.raises(error, match=re.escape(words)):
         read_measured(path)
 
 
 def test_no_rows_and_empty_file(tmp_path):
-    with pytest.raises(MeasuredDataError, match="no tests"):
+    with pytest.raises(TableError, match="no data rows"):
         read_measured(write(tmp_path, HEADER + "\n"))
-    with pytest.raises(MeasuredDataError, match="empty file"):
+    with pytest.raises(TableError, match="the file is empty"):
         read_measured(write(tmp_path, ""))
-    with pytest.raises(MeasuredDataError, match="no such file"):
+    with pytest.raises(TableError, match="no such file"):
         read_measured(tmp_path / "missing.csv")
+
+
+def test_validation_does_not_import_calibration():
+    import subprocess
+    import sys
+    code = ("import sys, terra.analysis.validation; "
+            "assert 'terra.analysis.calibration' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 # ---------------------------------------------------------------- predictions
@@ -116,10 +187,20 @@ def test_predictions_match_terra_predict_and_state(tmp_path):
     assert comp.loc[0, "state"] == towed.state
     assert_allclose(comp.loc[0, "predicted_sinkage"], towed.sinkage * 100)
     assert_allclose(comp.loc[0, "predicted_rolling_resistance"],
-                    towed.rolling_resistance / 9.80665)
-    assert_allclose(comp.loc[0, "predicted_max_drawbar_pull"], driven.drawbar_pull / 9.80665)
-    assert_allclose(comp.loc[0, "predicted_max_torque"], driven.torque / 9.80665)
+                    towed.rolling_resistance / KGF)
+    assert_allclose(comp.loc[0, "predicted_max_drawbar_pull"], driven.drawbar_pull / KGF)
+    assert_allclose(comp.loc[0, "predicted_max_torque"], driven.torque / KGF)
     assert_allclose(comp.loc[0, "measured_sinkage"], 10.0)
+    assert (comp["error"] == "").all() and comp.attrs["units"]["max_torque"] == "kgf*m"
+
+
+def test_predict_tests_is_two_vectorised_calls(tmp_path):
+    m = read_measured(write(tmp_path, "\n".join(good_rows())))
+    towed, driven = validation.predict_tests(m.table)
+    assert towed.sinkage.shape == driven.torque.shape == (2,)
+    p = validation.predicted_matrix(towed, driven)
+    assert p.shape == (2, 4)
+    assert_allclose(p[:, 3], driven.torque)
 
 
 def test_overrides_change_predictions(tmp_path):
@@ -226,8 +307,8 @@ def test_validation_notebook_runs_with_synthetic_measured_data(tmp_path):
         if towed.state == "immobilised":
             continue
         rows.append(f"syn{i},SYNTHETIC (generated in this test),{TIRE},{soil},,"
-                    f"{1.1 * towed.sinkage * 100},{0.9 * towed.rolling_resistance / 9.80665},"
-                    f"{1.2 * driven.drawbar_pull / 9.80665},{driven.torque / 9.80665}")
+                    f"{1.1 * towed.sinkage * 100},{0.9 * towed.rolling_resistance / KGF},"
+                    f"{1.2 * driven.drawbar_pull / KGF},{driven.torque / KGF}")
     measured = write(tmp_path, "\n".join(rows))
     notebook = Path(__file__).parents[1] / "notebooks" / "validation.ipynb"
     source = json.loads(notebook.read_text())

@@ -45,11 +45,38 @@ Overrides file (YAML)::
       slope: 0.708
       intercept: -0.635 kgf/cm**2
 
-:func:`apply_overrides` puts ``all``, then the case's ``tire`` and ``soil`` entries, into
-a case; a value the case itself gives wins. ``eq31`` replaces a case's ``cone_index`` by
-the ``q`` the new coefficients give.
+Overrides are read and applied by :mod:`terra.io.overrides` (when the tests are resolved);
+this module only writes them (:func:`write_overrides`).
+
+The tests fit runs on one :class:`~terra.io.cases.CaseTable` of the tests: each trial
+writes its constants into the table's columns and predicts every test at s = 0 and
+s = 1 in two vectorised calls. Tests that cannot be predicted with the starting
+constants (immobilised, or outside the model's range) are left out of the fit and named
+in ``result.notes``. A trial that makes a kept test unpredictable gets the residual
+:data:`GUARD_RESIDUAL` for it, a guard that turns the fit away, never data; the notes
+say when that happened.
+
+A worked example, on SYNTHETIC load–deflection points made from eq. 14 with δ0 = 0.3 cm,
+a1 = 0.006 cm·(kgf/cm²)^0.9/kgf, α = 0.9 and p0 = 0.5 kgf/cm² (no noise):
+
+>>> from terra.units import KGF, KGF_CM2, convert
+>>> w, pi = (a.ravel() for a in np.meshgrid([1000.0, 3000.0, 5000.0], [1.0, 2.0, 3.0]))
+>>> delta = convert(0.3 + 0.006 * w / (0.5 + pi) ** 0.9, "cm", "m")
+>>> data = pd.DataFrame({"tire": "10.00-20-10PR-FG", "load": w * KGF,
+...                      "inflation_pressure": pi * KGF_CM2, "deflection": delta,
+...                      "carcass_pressure": 0.5 * KGF_CM2, "source": "SYNTHETIC"})
+>>> result = calibrate(fit="deflection_offset,deflection_coefficient,deflection_exponent",
+...                    deflection=data)
+>>> for p in result.parameters:
+...     print(p.constant, round(p.value, 4), p.status)
+deflection_offset 0.3 determined
+deflection_coefficient 0.006 determined
+deflection_exponent 0.9 determined
+>>> result.overrides()["tire"]["10.00-20-10PR-FG"]["deflection_coefficient"]
+'0.006 cm*(kgf/cm**2)**0.9/kgf'
 """
 
+import dataclasses
 import datetime as _dt
 import hashlib
 import sys
@@ -61,16 +88,23 @@ import pandas as pd
 import yaml
 
 from .. import __version__
-from ..io import cases, paper
-from . import validation
 from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
-from ..io.paper import Value, split_header
-from ..units import ureg
+from ..io import cases, paper
+from ..io.errors import InputError
+from ..io.overrides import check_overrides, load_overrides, override_values
+from ..io.schema import FIELDS, unit_for
+from ..io.tables import read_table
+from ..io.values import column_to_si, describe_domain, factor
+from ..model import rigid_ground
+from ..units import KGF, KGF_CM2, convert
+from . import validation
 
-SOURCE_CALIBRATION = "calibration"
-OVERRIDE_SECTIONS = ("all", "soil", "tire", "eq31")
-#: Cases inputs an overrides file may set.
-OVERRIDABLE = tuple(n for n in cases.INPUTS if n not in ("slip", "load", "inflation_pressure"))
+#: Relative residual given to a kept test that a trial makes unpredictable (a guard).
+GUARD_RESIDUAL = 1e3
+#: Columns that make a test's soil or tire "given by values" rather than by its id.
+SOIL_VALUES = ("q", "cone_index", "adhesion", "friction_angle")
+TIRE_VALUES = ("diameter", "width")
+OUTPUT_SUFFIXES = (".yaml", ".yml")
 
 
 @dataclass(frozen=True)
@@ -102,8 +136,8 @@ FLAT_EIGENVALUE = 1e-10    #: relative eigenvalue of scaled JᵀJ below which a 
 FLAT_COMPONENT = 0.1       #: component of a parameter in a flat direction that implicates it
 
 
-class CalibrationError(ValueError):
-    """Input the calibration cannot use; the message says what to change."""
+class CalibrationError(InputError):
+    """Input the calibration cannot use (``fit``, the output path, missing data)."""
 
 
 @dataclass
@@ -205,145 +239,8 @@ def _quantity_text(value, unit):
     return f"{value:.6g} {unit}"
 
 
-# --------------------------------------------------------------------------- overrides
 
-def load_overrides(path):
-    """Read and check an overrides YAML file; returns the mapping.
-
-    Raises
-    ------
-    CalibrationError
-        Naming the file and the entry at fault (unknown section, id or input, or a value
-        whose unit does not fit).
-    """
-    path = Path(path)
-    if not path.exists():
-        raise CalibrationError(f"{path}: no such overrides file")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as err:
-        raise CalibrationError(f"{path}: not valid YAML: {err}") from None
-    try:
-        check_overrides(data)
-    except CalibrationError as err:
-        raise CalibrationError(f"{path}: {err}") from None
-    return data
-
-
-def check_overrides(data):
-    """Raise :class:`CalibrationError` naming the first bad entry of an overrides mapping."""
-    if not isinstance(data, dict):
-        raise CalibrationError("expected a mapping with sections " + ", ".join(OVERRIDE_SECTIONS))
-    for section in data:
-        if section not in OVERRIDE_SECTIONS:
-            raise CalibrationError(f"section {section!r} is not known; allowed: "
-                                   + ", ".join(OVERRIDE_SECTIONS))
-    known = {"soil": paper.soil_ids(), "tire": paper.tire_ids()}
-    for section in ("soil", "tire"):
-        for ident, entry in (data.get(section) or {}).items():
-            if str(ident) not in known[section]:
-                raise CalibrationError(f"{section}: {ident!r} is not a bundled {section} id; "
-                                       "allowed: " + ", ".join(known[section]))
-            _check_entry(f"{section}.{ident}", entry)
-    _check_entry("all", data.get("all") or {})
-    eq31 = data.get("eq31")
-    if eq31 is not None:
-        if not isinstance(eq31, dict) or set(eq31) - {"slope", "intercept"}:
-            raise CalibrationError("eq31: expected a mapping with 'slope' and 'intercept'")
-        try:
-            _eq31_coefficients(eq31)
-        except (ValueError, TypeError) as err:
-            raise CalibrationError(f"eq31: {err}") from None
-
-
-def _check_entry(where, entry):
-    if not isinstance(entry, dict):
-        raise CalibrationError(f"{where}: expected a mapping of input name to value")
-    alpha = entry.get("deflection_exponent", 1.0)
-    for name, value in entry.items():
-        if name not in OVERRIDABLE and name != "law":
-            raise CalibrationError(f"{where}.{name}: not an input an override may set; "
-                                   "allowed: " + ", ".join(OVERRIDABLE))
-        if name == "law":
-            continue
-        try:
-            if name == "deflection_coefficient":
-                _a1_to_si(value, cases.to_si("deflection_exponent", alpha))
-            else:
-                cases.to_si(name, value)
-        except cases.CaseError as err:
-            raise CalibrationError(f"{where}.{name}: {value!r} is not allowed; allowed: "
-                                   f"{err.allowed}") from None
-
-
-def _a1_to_si(value, alpha):
-    """a1 [m·Pa^α/N] from an override (a number in SI or a string with its unit)."""
-    return cases.to_si("deflection_coefficient", value, alpha=alpha)
-
-
-def _eq31_coefficients(eq31):
-    """(slope [-], intercept [Pa]) of eq. 31 from an ``eq31`` overrides entry."""
-    slope = float(eq31.get("slope", PAPER_SLOPE))
-    intercept = eq31.get("intercept", f"{PAPER_INTERCEPT_KGF_CM2} kgf/cm**2")
-    intercept = cases.to_si("q", intercept, unit="kgf/cm**2") \
-        if not isinstance(intercept, str) else cases.to_si("q", intercept)
-    return slope, intercept
-
-
-def apply_overrides(case, overrides, keep_case_values=True):
-    """A case with the overrides put in, as user values.
-
-    Parameters
-    ----------
-    case : mapping
-        A case (:mod:`terra.cases`), usually naming a ``tire`` and ``soil`` id.
-    overrides : mapping or path
-        As :func:`load_overrides` returns (a path is read).
-    keep_case_values : bool
-        If True (default) a value the case itself gives is kept; if False the override
-        wins.
-
-    Returns
-    -------
-    dict
-        A new case: the ``all`` entries, then the tire's and the soil's. With an
-        ``eq31`` entry, a case that gives ``cone_index`` (and no ``q``) gets
-        ``q = slope·CI + intercept`` instead of the paper's eq. 31.
-    """
-    if isinstance(overrides, (str, Path)):
-        overrides = load_overrides(overrides)
-    overrides = overrides or {}
-    given = {k: v for k, v in case.items() if not cases._blank(v)}
-    added = {}
-    added.update(overrides.get("all") or {})
-    tire, soil = given.get("tire"), given.get("soil")
-    if tire is not None:
-        added.update((overrides.get("tire") or {}).get(str(tire)) or {})
-    if soil is not None:
-        added.update((overrides.get("soil") or {}).get(str(soil)) or {})
-    out = dict(given)
-    for name, value in added.items():
-        if keep_case_values and name in given:
-            continue
-        out[name] = value
-    if "deflection_coefficient" in added and "deflection_exponent" not in out:
-        raise CalibrationError("an override sets deflection_coefficient without "
-                               "deflection_exponent; give both (its unit carries α)")
-    if "deflection_coefficient" in added and out["deflection_coefficient"] is added[
-            "deflection_coefficient"]:
-        # to SI here: see _a1_to_si (a plain number is read by terra.cases as SI)
-        alpha = cases.to_si("deflection_exponent", out["deflection_exponent"])
-        out["deflection_coefficient"] = _a1_to_si(out["deflection_coefficient"], alpha)
-    if overrides.get("eq31") and "cone_index" in out and "q" not in out:
-        slope, intercept = _eq31_coefficients(overrides["eq31"])
-        ci = cases.to_si("cone_index", out.pop("cone_index"))
-        from ..equations.cone_index import radial_stress_from_cone_index
-        try:
-            out["q"] = float(radial_stress_from_cone_index(ci, slope, intercept))
-        except ValueError as err:
-            raise CalibrationError(f"cone_index with the overridden eq. 31: {err}") from None
-    return out
-
+# --------------------------------------------------------------------------- overrides file
 
 def describe_overrides(path):
     """One line naming an overrides file and its header comments, for reports."""
@@ -353,27 +250,38 @@ def describe_overrides(path):
     return f"{path.name}: " + "; ".join(header[1:]) if header else path.name
 
 
+def check_output(path):
+    """``path`` as a Path; raises :class:`CalibrationError` unless it ends .yaml or .yml."""
+    path = Path(path)
+    if path.suffix.lower() not in OUTPUT_SUFFIXES:
+        raise CalibrationError(".yaml or .yml", column="output", path=str(path),
+                               problem=f"an overrides file is YAML, not "
+                                       f"{path.suffix or 'a file without suffix'}")
+    return path
+
+
 def write_overrides(result, path):
     """Write the determined constants of ``result`` as an overrides YAML file.
 
     The header comments name the measured data (path and sha256), the date and the terra
     version; constants that were not determined are listed as comments, not written.
     """
-    path = Path(path)
+    path = check_output(path)
     lines = ["# terra calibration overrides"]
     for label, data_path in (("measured data", result.measured_path),
                              ("load-deflection data", result.deflection_path)):
         if data_path:
             lines.append(f"# {label}: {data_path} (sha256 {_sha256(data_path)[:16]})")
     for source in result.sources:
-        lines.append(f"# source: {source}")
+        lines.append(f"# source: {_one_line(source)}")
     lines.append(f"# written: {result.date} by terra {__version__}")
     for p in result.parameters:
         if not p.determined:
-            lines.append(f"# not determined, not written: {p.constant} ({p.key}): {p.reason}")
+            lines.append(f"# not determined, not written: {p.constant} ({_one_line(p.key)}): "
+                         f"{p.reason}")
         elif not p.by_id:
-            lines.append(f"# not written (given by values, no id): {p.constant} ({p.key}) = "
-                         f"{p.value:.6g} {p.unit}")
+            lines.append(f"# not written (given by values, no id): {p.constant} "
+                         f"({_one_line(p.key)}) = {p.value:.6g} {p.unit}")
     body = yaml.safe_dump(result.overrides(), sort_keys=False, allow_unicode=True)
     text = "\n".join(lines) + "\n" + (body if body.strip() != "{}" else "{}\n")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -381,6 +289,11 @@ def write_overrides(result, path):
     tmp.write_text(text, encoding="utf-8")
     tmp.replace(path)
     return path
+
+
+def _one_line(text):
+    """Text for a YAML comment: a line break would end the comment."""
+    return " ".join(str(text).split())
 
 
 def _sha256(path):
@@ -449,93 +362,114 @@ def _label(par):
 
 # --------------------------------------------------------------------------- tests fit
 
-def _soil_key(case, resolved):
-    if "soil" in case and not any(n in case for n in ("q", "cone_index", "adhesion",
-                                                      "friction_angle")):
-        return str(case["soil"]), True
-    return ("soil values q={:.4g} kgf/cm², c′={:.4g} kgf/cm², φ′={:.4g}°".format(
-        resolved["q"].value / 98066.5, resolved["adhesion"].value / 98066.5,
-        np.degrees(resolved["friction_angle"].value))), False
+def _user_given(table, names):
+    """Mask of the tests that give any of ``names`` in their own row."""
+    user = table.source_list.index((cases.SOURCE_USER, ""))
+    mask = np.zeros(table.n, dtype=bool)
+    for name in names:
+        mask |= table.sources[name] == user
+    return mask
 
 
-def _tire_key(case, resolved):
-    if "tire" in case and not any(n in case for n in ("diameter", "width")):
-        return str(case["tire"]), True
-    return f"tire values D={resolved['diameter'].value * 1e3:.0f} mm, " \
-           f"b={resolved['width'].value * 1e3:.0f} mm", False
+def _group_keys(table, scope):
+    """Per test, the key of its soil or tire, and whether the key is a bundled id."""
+    ident = table.text[scope].astype(object)
+    by_id = (ident != "") & ~_user_given(table, SOIL_VALUES if scope == "soil"
+                                         else TIRE_VALUES)
+    v = table.values
+    keys = ident.copy()
+    for i in np.flatnonzero(~by_id):          # labels only; the fit itself is vectorised
+        keys[i] = (f"soil values q={v['q'][i] / KGF_CM2:.4g} kgf/cm², "
+                   f"c′={v['adhesion'][i] / KGF_CM2:.4g} kgf/cm², "
+                   f"φ′={np.degrees(v['friction_angle'][i]):.4g}°" if scope == "soil" else
+                   f"tire values D={convert(v['diameter'][i], 'm', 'mm'):.0f} mm, "
+                   f"b={convert(v['width'][i], 'm', 'mm'):.0f} mm")
+    return keys, by_id
 
 
-def _to_display(name, si_value, unit):
-    if not unit:
-        return float(si_value)
-    return float(ureg.Quantity(si_value, cases.unit_for(name)).to(unit).magnitude)
+def _si_factor(name, unit):
+    """The SI value of one ``unit`` of input ``name`` (1 for a plain number)."""
+    return factor(unit, unit_for(name)) if unit else 1.0
 
 
-def _from_display(name, value, unit):
-    if not unit:
-        return float(value)
-    return float(ureg.Quantity(value, unit).to(cases.unit_for(name)).magnitude)
-
-
-def _measured_matrix(measured):
-    """(n_tests × 4) measured values in SI and the residual scale per quantity."""
-    m = np.column_stack([np.asarray(measured[q], float) for q in validation.QUANTITIES])
-    scale = np.abs(m)
-    for j in range(m.shape[1]):
+def _residual_scale(meas):
+    """Per value, |measured|; a measured 0 is scaled by its quantity's mean |value|."""
+    scale = np.abs(meas)
+    for j in range(meas.shape[1]):
         col = scale[:, j]
-        mean = np.nanmean(col[col > 0]) if np.any(col > 0) else 1.0
-        scale[:, j] = np.where(col > 0, col, mean)   # a measured 0 is scaled by the mean
-    return m, scale
+        positive = col[col > 0]
+        scale[:, j] = np.where(col > 0, col, positive.mean() if positive.size else 1.0)
+    return scale
+
+
+def _runnable(table):
+    """Tests whose trial constants keep the deflection on rigid ground below D/2."""
+    tire, _, load, *_ = cases.model_arguments(table)
+    deflection, _ = rigid_ground(tire, load)
+    v = table.values
+    return (deflection < 0.5 * v["diameter"]) & (v["carcass_pressure"]
+                                                 + v["inflation_pressure"] > 0)
 
 
 def _fit_tests(measured, names, overrides, result):
-    test_cases = validation.test_cases(measured, overrides)
-    resolved = [cases.resolve(c) for c in test_cases]
-    params, slots = [], []      # slots[i] = list of (test index, input name)
+    table = measured.resolved(overrides)       # a fresh table: the fit writes into it
+    ids = measured.test_id
+    params, slots = [], []                     # slots[i]: (input, members, SI per unit)
     for name in names:
         const = CONSTANTS[name]
         if const.scope == "all":
-            keys = {"all": (True, list(range(len(resolved))))}
+            groups = [("all", True, np.arange(table.n))]
         else:
-            keys = {}
-            for j, (c, r) in enumerate(zip(test_cases, resolved)):
-                key, by_id = (_soil_key if const.scope == "soil" else _tire_key)(c, r)
-                keys.setdefault(key, (by_id, []))[1].append(j)
-        for key, (by_id, members) in keys.items():
-            start = np.mean([resolved[j][const.input].value for j in members])
-            initial = _to_display(const.input, start, const.unit)
+            keys, by_id = _group_keys(table, const.scope)
+            groups = [(key, bool(by_id[keys == key][0]), np.flatnonzero(keys == key))
+                      for key in dict.fromkeys(keys)]
+        per_unit = _si_factor(const.input, const.unit)
+        for key, by_id, members in groups:
+            initial = float(np.mean(table.values[const.input][members])) / per_unit
             params.append(Fitted(name, const.input, const.scope, key, const.unit, initial,
                                  initial, by_id=by_id))
-            slots.append(members)
+            slots.append((const.input, members, per_unit))
     bounds = [CONSTANTS[p.constant].bounds for p in params]
-    meas, scale = _measured_matrix(measured)
-    have = np.isfinite(meas)
-    n = int(have.sum())
-
-    def predict(x):
-        rows = [dict(r) for r in resolved]
-        for par, members, value in zip(params, slots, x):
-            si = _from_display(par.input, value, par.unit)
-            for j in members:
-                rows[j][par.input] = Value(si, SOURCE_CALIBRATION)
-        return validation.predict_resolved_tests(rows)
-
-    def residuals(x):
-        pred = predict(x)
-        p = np.column_stack([pred[q] for q in validation.QUANTITIES])
-        r = (p - meas) / scale
-        r = np.where(np.isnan(r), 10.0, r)   # a test the model cannot predict: penalty
-        return r[have]
-
-    x0 = np.array([p.initial for p in params], float)
     lo = np.array([b[0] for b in bounds], float)
     hi = np.array([b[1] for b in bounds], float)
-    x0 = np.clip(x0, lo + 1e-9 * np.maximum(1, abs(lo)), hi)
+    x0 = np.clip([p.initial for p in params], lo + 1e-9 * np.maximum(1, abs(lo)), hi)
+    guarded = {"trials": 0}
+
+    def predict(x):
+        for (name, members, per_unit), value in zip(slots, x):
+            table.values[name][members] = value * per_unit
+        runnable = _runnable(table)
+        trial = table
+        if not runnable[table.ok].all():       # predict refuses the batch: leave them out
+            refused = InputError("a deflection below D/2", column="trial constants")
+            trial = dataclasses.replace(table, errors={
+                **table.errors, **{int(i): refused for i in np.flatnonzero(~runnable)}})
+        return validation.predict_tests(trial)
+
+    meas = measured.matrix()
+    have = np.isfinite(meas)
+    before = predict(x0)
+    lost = (have & ~np.isfinite(validation.predicted_matrix(*before))).any(axis=1)
+    if lost.any():
+        result.notes.append(
+            f"{int(lost.sum())} test(s) cannot be predicted with the starting constants "
+            "(immobilised, or outside the model's range) and were left out of the fit: "
+            + ", ".join(ids[lost]))
+    use = have & ~lost[:, None]
+    scale = _residual_scale(np.where(use, meas, np.nan))
+    n = int(use.sum())
+
+    def residuals(x):
+        r = (validation.predicted_matrix(*predict(x)) - meas) / scale
+        bad = use & ~np.isfinite(r)
+        if bad.any():
+            guarded["trials"] += 1
+            r = np.where(bad, GUARD_RESIDUAL, r)
+        return r[use]
+
     result.n_data = n
-    before = validation._comparison(measured, predict(x0))
-    result.comparison_before = before
+    result.comparison_before = validation.comparison(measured, table, *before)
     if n <= len(params):
-        jac = np.zeros((max(n, 1), len(params)))
         _judge(params, np.full(len(params), np.nan), [], n, bounds)
         x = x0
     else:
@@ -551,17 +485,21 @@ def _fit_tests(measured, names, overrides, result):
         result.condition_number = cond
         result.flat_directions = directions
         _judge(params, stderr, directions, n, bounds, hit_bound=fit.active_mask != 0)
-    after = validation._comparison(measured, predict(x))
+    after_results = predict(x)
+    after = validation.comparison(measured, table, *after_results)
     result.comparison_after = after
     # both grouped by the state with the fitted constants, so rows compare the same tests
-    regrouped = before.assign(state=after["state"])
-    result.before = validation.statistics_table(regrouped, total=True)
+    result.before = validation.statistics_table(
+        result.comparison_before.assign(state=after["state"]), total=True)
     result.after = validation.statistics_table(after, total=True)
-    unpredicted = int((~np.isfinite(np.column_stack(
-        [after[f"predicted_{q}"] for q in validation.QUANTITIES])) & have).sum())
-    if unpredicted:
-        result.notes.append(f"{unpredicted} measured values have no prediction (immobilised "
-                            "or out of the model's range) and entered the fit as a penalty")
+    if guarded["trials"]:
+        result.notes.append(
+            f"{guarded['trials']} trial(s) during the fit made a kept test unpredictable; "
+            f"its residuals were set to {GUARD_RESIDUAL:g} as a guard only (not data)")
+    unpredicted = (use & ~np.isfinite(validation.predicted_matrix(*after_results))).any(axis=1)
+    if unpredicted.any():
+        result.notes.append("with the fitted constants these kept tests cannot be predicted: "
+                            + ", ".join(ids[unpredicted]))
     return params
 
 
@@ -569,22 +507,21 @@ def _fit_tests(measured, names, overrides, result):
 
 def _fit_eq31(measured, overrides):
     """Eq. 31 refitted to the distinct (CI, q) pairs of the tests' soils [kgf/cm²]."""
-    pairs = {}
-    for case in validation.test_cases(measured, overrides):
-        r = cases.resolve(case)
-        if "cone_index" in r and r["q"].source != cases.SOURCE_EQ31:
-            pairs[(r["cone_index"].value, r["q"].value)] = True
-    kgf_cm2 = 98066.5
-    ci = np.array([p[0] for p in pairs]) / kgf_cm2
-    q = np.array([p[1] for p in pairs]) / kgf_cm2
+    table = measured.resolved(overrides) if overrides else measured.table
+    ci, q = table.values["cone_index"], table.values["q"]
+    from_eq31 = [j for j, pair in enumerate(table.source_list)
+                 if pair and pair[0] == cases.SOURCE_EQ31]
+    use = np.isfinite(ci) & np.isfinite(q) & ~np.isin(table.sources["q"], from_eq31)
+    pairs = np.unique(np.column_stack([ci[use], q[use]]), axis=0) / KGF_CM2
+    ci, q = pairs[:, 0], pairs[:, 1]
     params = [Fitted("eq31", "slope", "all", "all", "", PAPER_SLOPE, PAPER_SLOPE),
               Fitted("eq31", "intercept", "all", "all", "kgf/cm**2", PAPER_INTERCEPT_KGF_CM2,
                      PAPER_INTERCEPT_KGF_CM2)]
-    if len(ci) <= 2 or np.ptp(ci) == 0:
+    if len(np.unique(ci)) <= 2:
         for p in params:
             p.determined = False
-            p.reason = (f"too few data: {len(ci)} distinct (CI, q) pairs with different CI "
-                        "for 2 coefficients (need at least 3)")
+            p.reason = (f"too few data: {len(np.unique(ci))} distinct (CI, q) pairs with "
+                        "different CI for 2 coefficients (need at least 3)")
         return params
     line = validation.line_fit(ci, q)
     params[0].value, params[0].stderr = line.slope, line.slope_stderr
@@ -597,95 +534,106 @@ def _fit_eq31(measured, overrides):
 
 # --------------------------------------------------------------------------- hard ground
 
-DEFLECTION_COLUMNS = ("test_id", "tire", "load", "inflation_pressure", "deflection",
-                      "carcass_pressure", "source", "notes")
+DEFLECTION_QUANTITIES = ("load", "inflation_pressure", "deflection", "carcass_pressure")
 
 
 def read_deflection(path):
-    """Read a load–deflection CSV (tire on rigid ground) into SI columns.
+    """Read a load–deflection file (tire on rigid ground; CSV, XLSX or YAML) into SI.
 
-    Columns: ``tire`` (a bundled id, or any label if ``carcass_pressure`` is given),
-    ``load [unit]``, ``inflation_pressure [unit]``, ``deflection [unit]``, ``source``;
-    optional ``carcass_pressure [unit]`` (else the tire id's value), ``test_id``,
-    ``notes``. Raises :class:`CalibrationError` naming the row and column at fault.
+    Columns (:data:`terra.io.schema.TABLES` ``["deflection"]``): ``tire`` (a bundled id,
+    or any label if ``carcass_pressure`` is given), ``load``, ``inflation_pressure``,
+    ``deflection``, ``source``; optional ``carcass_pressure`` (else the tire id's value),
+    ``test_id``, ``notes``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point: ``tire``, ``source``, ``test_id``, ``notes``, ``row`` and the
+        quantities in SI (``carcass_pressure`` NaN where blank); ``attrs["path"]``.
+
+    Raises
+    ------
+    TableError
+        For a file that cannot be read at all.
+    validation.MeasuredDataError
+        Listing every bad row, one line each: a blank tire, source or value, a value that
+        is not a finite number, a load ≤ 0, a negative pressure, a deflection ≤ 0, or a
+        tire that is not a bundled id without ``carcass_pressure``.
     """
-    path = Path(path)
-    if not path.exists():
-        raise CalibrationError(f"{path}: no such file")
-    try:
-        frame = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as err:
-        raise CalibrationError(f"{path}: cannot be read as CSV: {err}") from None
-    headers = {}
-    for column in frame.columns:
-        name, unit = split_header(column)
-        if name not in DEFLECTION_COLUMNS:
-            raise CalibrationError(f"{path}: column {column!r}: unknown; allowed: "
-                                   + ", ".join(DEFLECTION_COLUMNS))
-        if name in ("load", "inflation_pressure", "deflection", "carcass_pressure"):
-            try:
-                validation._check_unit(column, name, unit, cases.INPUTS[name].si)
-            except validation.MeasuredDataError as err:
-                raise CalibrationError(f"{path}: {err}") from None
-        headers[name] = (column, unit)
-    for required in ("tire", "load", "inflation_pressure", "deflection", "source"):
-        if required not in headers:
-            raise CalibrationError(f"{path}: no {required!r} column; a load–deflection file "
-                                   "needs tire, load, inflation_pressure, deflection, source")
-    if frame.empty:
-        raise CalibrationError(f"{path}: no rows")
-    rows = []
-    for i, (_, line) in enumerate(frame.iterrows(), start=1):
-        rec = {}
-        for name, (column, unit) in headers.items():
-            text = str(line[column]).strip()
-            where = f"{path}: row {i} (line {i + 1}), column {column!r}"
-            if name in ("tire", "source", "test_id", "notes"):
-                if not text and name in ("tire", "source"):
-                    raise CalibrationError(f"{where}: blank; every row needs a {name}")
-                rec[name] = text
-                continue
-            if not text:
-                if name == "carcass_pressure":
-                    continue
-                raise CalibrationError(f"{where}: blank; a number is needed")
-            try:
-                rec[name] = cases.to_si(name, float(text), unit)
-            except ValueError:
-                raise CalibrationError(f"{where}: {text!r} is not a number") from None
-        if "carcass_pressure" not in rec:
-            if rec["tire"] not in paper.tire_ids():
-                raise CalibrationError(f"{path}: row {i} (line {i + 1}), column "
-                                       f"{headers['tire'][0]!r}: {rec['tire']!r} is not a "
-                                       "bundled tire id; give carcass_pressure for it")
-        rows.append(rec)
-    out = pd.DataFrame(rows)
-    out.attrs["path"] = str(path)
-    return out
+    raw = read_table(path, "deflection")
+    rows = raw.rows
+    problems = dict(raw.errors)
+
+    def refuse(positions, error):
+        for i in np.atleast_1d(positions):
+            problems.setdefault(int(rows[i]), error(int(i)).at(row=int(rows[i]),
+                                                               path=raw.path))
+
+    def cells(name):
+        column = raw.column(name)
+        return None if column is None else raw.frame.iloc[:, raw.columns.index(column)]
+
+    out = {"row": rows}
+    for name in ("tire", "source", "test_id", "notes"):
+        text = cells(name)
+        out[name] = (np.full(len(rows), "", dtype=object) if text is None else
+                     text.map(lambda v: "" if v is None or v != v else str(v).strip())
+                     .to_numpy(dtype=object))
+        if name in ("tire", "source"):
+            refuse(np.flatnonzero(out[name] == ""), lambda i, name=name: InputError(
+                "a bundled tire id, or a label with carcass_pressure" if name == "tire"
+                else "who measured it", column=raw.column(name).header))
+    for name in DEFLECTION_QUANTITIES:
+        column, text = raw.column(name), cells(name)
+        if column is None:
+            out[name] = np.full(len(rows), np.nan)
+            continue
+        values, given, errors = column_to_si(text, name, column.unit, column=column.header)
+        for i, err in sorted(errors.items()):
+            refuse(i, lambda _, err=err: err)
+        if name != "carcass_pressure":
+            refuse(np.flatnonzero(~given), lambda i, column=column: InputError(
+                "a number with a unit in every row", column=column.header))
+        with np.errstate(invalid="ignore"):
+            low = given & ~(values > 0 if name in ("load", "deflection") else values >= 0)
+        refuse(np.flatnonzero(low), lambda i, name=name, column=column: InputError(
+            ("> 0 " + (column.unit or FIELDS[name].si)) if name in ("load", "deflection")
+            else describe_domain(name, column.unit), column=column.header,
+            value=text.iloc[i]))
+        out[name] = values
+    unknown = ~np.isin(out["tire"], paper.tire_ids()) & (out["tire"] != "")
+    refuse(np.flatnonzero(unknown & np.isnan(out["carcass_pressure"])), lambda i: InputError(
+        "a bundled tire id, or a carcass_pressure column value for this tire",
+        column=raw.column("tire").header, value=out["tire"][i]))
+    if problems:
+        raise validation.MeasuredDataError([problems[r] for r in sorted(problems)], raw.path)
+    frame = pd.DataFrame(out)
+    frame.attrs["path"] = raw.path
+    return frame
+
+
+def _a1_unit(alpha):
+    return CONSTANTS["deflection_coefficient"].unit.replace("alpha", f"{alpha:.6g}")
+
+
+def _a1_per_unit(alpha):
+    """SI value [m·Pa^α/N] of one cm·(kgf/cm²)^α/kgf (computed, as pint compares α exactly)."""
+    return factor("cm", "m") * KGF_CM2 ** alpha / KGF
 
 
 def _tire_start(tire, overrides):
-    """The tire's current δ0 [cm], a1 [paper unit], α, p0 [kgf/cm²] (ids only)."""
+    """The tire's current δ0 [cm], a1 [cm·(kgf/cm²)^α/kgf], α, p0 [kgf/cm²] (ids only)."""
     if tire not in paper.tire_ids():
         return {}
-    case = apply_overrides({"tire": tire}, overrides) if overrides else {"tire": tire}
-    values = dict(paper.tire_values(tire))
-    alpha = cases._given_alpha(case, values)
-    for name in ("deflection_offset", "deflection_coefficient", "deflection_exponent",
-                 "carcass_pressure"):
-        if name in case:
-            convert = (_a1_to_si(case[name], alpha) if name == "deflection_coefficient"
-                       else cases.to_si(name, case[name]))
-            values[name] = Value(convert, "override")
-    return {"deflection_offset": values["deflection_offset"].value * 100.0,
-            "deflection_coefficient": _a1_display(values["deflection_coefficient"].value, alpha),
+    si = paper.bundled("tire")[0].loc[tire].to_dict()
+    for scope, ident, values in override_values(overrides or {}):
+        if scope == "all" or (scope == "tire" and ident == tire):
+            si.update(values)
+    alpha = si["deflection_exponent"]
+    return {"deflection_offset": convert(si["deflection_offset"], "m", "cm").item(),
+            "deflection_coefficient": si["deflection_coefficient"] / _a1_per_unit(alpha),
             "deflection_exponent": alpha,
-            "carcass_pressure": values["carcass_pressure"].value / 98066.5}
-
-
-def _a1_display(si, alpha):
-    unit = CONSTANTS["deflection_coefficient"].unit.replace("alpha", f"{alpha:g}")
-    return float(ureg.Quantity(si, cases.unit_for("deflection_coefficient", alpha)).to(unit).m)
+            "carcass_pressure": si["carcass_pressure"] / KGF_CM2}
 
 
 def _fit_deflection(data, names, overrides):
@@ -698,14 +646,15 @@ def _fit_deflection(data, names, overrides):
         start = _tire_start(tire, overrides)
         missing = [n for n in order if n not in names and n not in start]
         if missing:
-            raise CalibrationError(f"tire {tire!r} is not a bundled id, so every constant of "
-                                   f"its law must be fitted; add {', '.join(missing)} to --fit")
-        w = part["load"].to_numpy() / 9.80665
-        pi = part["inflation_pressure"].to_numpy() / 98066.5
-        p0 = (part["carcass_pressure"].to_numpy() / 98066.5
-              if "carcass_pressure" in part and part["carcass_pressure"].notna().all()
-              else np.full(len(part), start["carcass_pressure"]))
-        delta = part["deflection"].to_numpy() * 100.0
+            raise CalibrationError(
+                "fit: " + ", ".join(names + missing), column="fit", value=",".join(names),
+                problem=f"tire {tire!r} is not a bundled id, so every constant of its law "
+                        f"must be fitted (add {', '.join(missing)})")
+        w = part["load"].to_numpy() / KGF
+        pi = part["inflation_pressure"].to_numpy() / KGF_CM2
+        p0 = part["carcass_pressure"].to_numpy() / KGF_CM2
+        p0 = np.where(np.isnan(p0), start.get("carcass_pressure", np.nan), p0)
+        delta = convert(part["deflection"].to_numpy(), "m", "cm")
         guess = {"deflection_offset": 0.0, "deflection_coefficient": 0.005,
                  "deflection_exponent": 1.0}
         fixed = {n: start.get(n, guess[n]) for n in order}
@@ -739,8 +688,7 @@ def _fit_deflection(data, names, overrides):
         a1 = a1_par.value if a1_par else fixed["deflection_coefficient"]
         for par in mine:
             par.alpha, par.alpha_determined = alpha, alpha_par is None or alpha_par.determined
-            par.a1 = a1
-            par.a1_unit = CONSTANTS["deflection_coefficient"].unit.replace("alpha", f"{alpha:.6g}")
+            par.a1, par.a1_unit = a1, _a1_unit(alpha)
             if par.constant == "deflection_coefficient":
                 par.unit = par.a1_unit
         params.extend(mine)
@@ -749,14 +697,43 @@ def _fit_deflection(data, names, overrides):
 
 # --------------------------------------------------------------------------- calibrate
 
+def parse_fit(fit):
+    """The constant names of ``fit`` (a comma-separated text or a sequence), checked.
+
+    >>> parse_fit("shear_modulus_shared, k")
+    ['shear_modulus_shared', 'k']
+    """
+    text = fit if isinstance(fit, str) else ",".join(fit)
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise CalibrationError("names of constants, e.g. shear_modulus,k; allowed: "
+                               + ", ".join(CONSTANTS), column="fit", value=text,
+                               problem="nothing to fit")
+    unknown = [n for n in names if n not in CONSTANTS]
+    if unknown:
+        raise CalibrationError(", ".join(CONSTANTS), column="fit", value=unknown[0],
+                               problem=f"{unknown[0]!r} is not a constant terra can fit")
+    repeated = [n for n in dict.fromkeys(names) if names.count(n) > 1]
+    if repeated:
+        raise CalibrationError("each constant once", column="fit", value=text,
+                               problem=f"{repeated[0]!r} is named more than once")
+    for a, b in (("shear_modulus", "shear_modulus_shared"),
+                 ("carcass_pressure", "carcass_pressure_shared")):
+        if a in names and b in names:
+            raise CalibrationError(f"{a} (one per {CONSTANTS[a].scope}) or {b} (one shared "
+                                   "value), not both", column="fit", value=text,
+                                   problem=f"both {a} and {b}")
+    return names
+
+
 def calibrate(measured=None, fit=(), overrides=None, deflection=None):
     """Fit chosen constants to measured data by least squares, reporting what is determined.
 
     Parameters
     ----------
-    measured : DataFrame or path, optional
-        Measured tests (:func:`terra.validation.read_measured`); needed for every constant
-        but the hard-ground law.
+    measured : MeasuredData or path, optional
+        Measured tests (:func:`terra.analysis.validation.read_measured`); needed for every
+        constant but the hard-ground law.
     fit : sequence of str or comma-separated str
         Constants to fit, names of :data:`CONSTANTS` (see the module docstring).
     overrides : mapping or path, optional
@@ -771,23 +748,15 @@ def calibrate(measured=None, fit=(), overrides=None, deflection=None):
     Raises
     ------
     CalibrationError
-        For an unknown constant name or data missing for a constant asked for.
+        For an unknown or repeated constant name, or data missing for a constant asked for.
+    InputError
+        For a measured-data, load–deflection or overrides file that cannot be used.
     """
-    names = [n.strip() for n in (fit.split(",") if isinstance(fit, str) else fit) if n.strip()]
-    if not names:
-        raise CalibrationError("nothing to fit; name constants with fit=, e.g. "
-                               "shear_modulus,k; allowed: " + ", ".join(CONSTANTS))
-    unknown = [n for n in names if n not in CONSTANTS]
-    if unknown:
-        raise CalibrationError(f"fit: {unknown[0]!r} is not a constant terra can fit; "
-                               "allowed: " + ", ".join(CONSTANTS))
-    for a, b in (("shear_modulus", "shear_modulus_shared"),
-                 ("carcass_pressure", "carcass_pressure_shared")):
-        if a in names and b in names:
-            raise CalibrationError(f"fit: give {a} (one per {CONSTANTS[a].scope}) or {b} "
-                                   "(one shared value), not both")
+    names = parse_fit(fit)
     if isinstance(overrides, (str, Path)):
         overrides = load_overrides(overrides)
+    elif overrides:
+        check_overrides(overrides)
     if isinstance(measured, (str, Path)):
         measured = validation.read_measured(measured)
     if isinstance(deflection, (str, Path)):
@@ -798,14 +767,16 @@ def calibrate(measured=None, fit=(), overrides=None, deflection=None):
     by_data = {kind: [n for n in names if CONSTANTS[n].data == kind]
                for kind in ("tests", "pairs", "deflection")}
     if (by_data["tests"] or by_data["pairs"]) and measured is None:
-        raise CalibrationError("fitting " + ", ".join(by_data["tests"] + by_data["pairs"])
-                               + " needs a measured-data file")
+        raise CalibrationError("a measured-data file", column="measured",
+                               problem="fitting " + ", ".join(by_data["tests"] + by_data["pairs"])
+                               + " needs measured tests")
     if by_data["deflection"] and deflection is None:
-        raise CalibrationError("fitting " + ", ".join(by_data["deflection"]) + " needs a "
-                               "load–deflection file (--deflection)")
+        raise CalibrationError("a load–deflection file (--deflection)", column="deflection",
+                               problem="fitting " + ", ".join(by_data["deflection"])
+                               + " needs load–deflection data")
     if measured is not None:
-        result.measured_path = measured.attrs.get("path", "")
-        result.sources = sorted(set(measured["source"]))
+        result.measured_path = measured.path
+        result.sources = sorted(set(measured.source))
     if by_data["tests"]:
         result.parameters += _fit_tests(measured, by_data["tests"], overrides, result)
     if by_data["pairs"]:
@@ -822,6 +793,8 @@ def calibrate(measured=None, fit=(), overrides=None, deflection=None):
 def main(args):
     """``terra calibrate MEASURED --fit a,b -o overrides.yaml``; returns the exit code."""
     try:
+        check_output(args.output)
+        parse_fit(args.fit)
         result = calibrate(getattr(args, "measured", None), args.fit,
                            overrides=getattr(args, "overrides", None),
                            deflection=getattr(args, "deflection", None))

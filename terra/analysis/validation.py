@@ -6,37 +6,32 @@ by :func:`read_measured`. Without one, :func:`predict_paper_combinations` gives 
 predicted values for every Table 1 × Table 2 combination, to be shown as predictions
 only.
 
-Measured-data CSV schema
-------------------------
-One row per test; headers ``name [unit]`` as for ``terra predict``; blank cells mean
-"not given". Columns:
+Measured-data file
+------------------
+CSV, XLSX (sheet ``measured``) or YAML, read by :func:`terra.io.tables.read_table`; one
+row per test; headers ``name [unit]`` as for ``terra predict``; blank cells mean "not
+given". The columns are :data:`terra.io.schema.TABLES` ``["measured"]``: ``test_id`` and
+``source`` (required, never blank, ``test_id`` unique), the case inputs (a bundled
+``tire`` and/or ``soil`` id and/or their values, ``load``, ``inflation_pressure``,
+``k``, ``law``), the measured quantities ``sinkage``, ``rolling_resistance`` (towed
+wheel), ``max_drawbar_pull`` and ``max_torque`` (100 % slip), at least one per row, and
+``notes``. ``slip`` is not a column: terra predicts s = 0 and s = 1 itself. The full
+schema is in docs/measured-data.md.
 
-``test_id`` (required)
-    Unique, non-blank label of the test.
-``source`` (required)
-    Who measured it, or the figure it was digitised from (e.g. "Fujimoto (1977) Fig. 29,
-    digitised by A. N. Other 2026-12-01"). Never blank.
-``tire`` / tire values
-    A bundled Table 1 ``tire`` id, and/or the tire's values: ``diameter``, ``width``,
-    ``carcass_pressure``, ``deflection_offset``, ``deflection_coefficient``,
-    ``deflection_exponent``, ``hysteresis``, ``deflection``,
-    ``rigid_rolling_resistance_coefficient``. A value given overrides the id's value.
-``soil`` / soil values
-    A bundled Table 2 ``soil`` id and/or ``q`` or ``cone_index``, ``adhesion``,
-    ``friction_angle``, ``shear_modulus``.
-``load``, ``inflation_pressure``
-    The test's wheel load W and inflation pressure pi (from the tire id if blank).
-``k``, ``law`` (optional)
-    The law g(x) of eqs. 17 and 29 and its exponent (default ``1-x^k``, k = 1.5).
-Measured quantities (any may be blank; at least one per row)
-    ``sinkage`` (rut depth of the towed wheel), ``rolling_resistance`` (towed wheel),
-    ``max_drawbar_pull`` and ``max_torque`` (at 100 % slip).
-``notes`` (optional)
-    Free text, kept but not used.
+A file with bad rows is refused as a whole: :class:`MeasuredDataError` lists every bad
+row, one line each (row, column, the value as written, what is allowed). No row is
+dropped quietly, because statistics over a silently shortened set of tests would
+mislead.
 
-Every column with a dimension must carry its unit (``sinkage [cm]``, ``load [kgf]``,
-``max_torque [kgf*m]``); pint spells units (``kgf/cm**2``, ``kN*m``). ``slip`` is not a
-column: terra predicts the towed wheel (s = 0) and 100 % slip (s = 1) itself.
+Predictions run column-wise: one resolved :class:`~terra.io.cases.CaseTable` of the
+tests, predicted towed (s = 0) and at 100 % slip (s = 1) in two vectorised calls.
+
+>>> s = statistics([2.0, 4.0, 6.0, 8.0], [1.0, 5.0, 6.0, 6.0])
+>>> s["n"], s["mean_bias"], round(s["rmse"], 4), round(s["mean_ratio"], 4), s["r2"]
+(4, 0.5, 1.2247, 1.2833, 0.7)
+>>> fit = line_fit([1.0, 2.0, 3.0, 4.0], [0.1, 0.8, 1.4, 2.3])
+>>> round(fit.slope, 3), round(fit.intercept, 3), round(fit.slope_stderr, 4), fit.n
+(0.72, -0.65, 0.0424, 4)
 """
 
 from dataclasses import dataclass
@@ -44,12 +39,16 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pint
 
-from ..io import cases, paper
+from ..io import paper
+from ..io.cases import CaseTable, predict_table, resolve
+from ..io.errors import InputError, TableError
+from ..io.overrides import load_overrides
+from ..io.schema import NON_NEGATIVE
+from ..io.tables import Column, RawTable, read_table
+from ..io.values import column_to_si
 from ..model import STATES
-from ..io.paper import Value, split_header
-from ..units import ureg
+from ..units import convert, paper_unit
 
 #: Measured quantities: name → (SI unit, the paper's unit in Figs. 25–32, Result field, slip).
 QUANTITIES = {
@@ -67,263 +66,165 @@ LABELS = {"sinkage": "sinkage", "rolling_resistance": "rolling resistance (towed
 #: Figure numbers in the paper, by state and quantity.
 FIGURES = {"rigid": dict(zip(QUANTITIES, (25, 26, 27, 28))),
            "elastic": dict(zip(QUANTITIES, (29, 30, 31, 32)))}
-TEXT_COLUMNS = ("test_id", "source", "notes", "tire", "soil", "law")
-INPUT_COLUMNS = tuple(n for n in cases.INPUTS if n != "slip")
 NO_DATA_SENTENCE = ("No measured data were supplied, so the figures below show terra's "
                     "predictions only, for every Table 1 tire on every Table 2 soil; "
                     "they are not a validation.")
+PAPER_SOURCE = "prediction only: Table 1 tire on Table 2 soil, no measurement"
 
 
-class MeasuredDataError(ValueError):
-    """A measured-data file that cannot be used; the message names the row and column."""
+class MeasuredDataError(InputError):
+    """Measured data with rows that cannot be used; one line per bad row.
+
+    ``errors`` holds one :class:`~terra.io.errors.InputError` per bad row (its first
+    problem), in row order; ``row``, ``column``, ``value`` and ``allowed`` are the first's.
+    """
+
+    def __init__(self, errors, path=None):
+        self.errors = [e.at(path=path) if path and not e.path else e for e in errors]
+        first = self.errors[0]
+        super().__init__(first.allowed, column=first.column, value=first.value,
+                         row=first.row, path=first.path, problem=first.problem)
+
+    def _text(self):
+        return "\n".join(str(e) for e in self.errors)
+
+    def at(self, *, row=None, path=None):
+        return type(self)(self.errors, path)
 
 
-def _where(row, column):
-    return f"row {row} (line {row + 1}), column {column!r}"
+@dataclass
+class MeasuredData:
+    """Measured tests: their inputs as one resolved case table, the measurements in SI.
 
+    ``columns`` maps each of :data:`QUANTITIES` to an SI array (m, N, N·m; NaN where not
+    measured), one value per test in file order. ``raw`` is the file as read, kept so the
+    tests can be resolved again with overrides (:meth:`resolved`).
+    """
 
-def _check_unit(column, name, unit, target):
-    """Raise unless ``unit`` is given (for dimensional quantities) and converts to ``target``."""
-    if not target:
-        if unit:
-            try:
-                if not ureg.Quantity(1.0, unit).dimensionless:
-                    raise MeasuredDataError(f"column {column!r}: {name} is a plain number; "
-                                            f"write the header as '{name} [-]' or '{name}'")
-            except pint.errors.PintError:
-                raise MeasuredDataError(f"column {column!r}: unit {unit!r} is not understood")\
-                    from None
-        return
-    if not unit:
-        raise MeasuredDataError(f"column {column!r}: no unit; write it as e.g. "
-                                f"'{name} [{target}]'")
-    try:
-        ureg.Quantity(1.0, unit.replace("alpha", "1")).to(target.replace("alpha", "1"))
-    except pint.DimensionalityError:
-        raise MeasuredDataError(f"column {column!r}: unit {unit!r} is not a unit of "
-                                f"{name}; allowed: a unit convertible to {target}") from None
-    except (pint.errors.PintError, ValueError, TypeError, AttributeError):
-        raise MeasuredDataError(f"column {column!r}: unit {unit!r} is not understood "
-                                f"(write it as pint does, e.g. kgf/cm**2)") from None
+    raw: RawTable
+    table: CaseTable
+    columns: dict
+    path: str = ""
 
+    def __len__(self):
+        return self.table.n
 
-def parse_headers(columns):
-    """{column: (name, unit)} for a measured-data header; raises naming a bad column."""
-    out, seen = {}, {}
-    known = set(TEXT_COLUMNS) | set(INPUT_COLUMNS) | set(QUANTITIES)
-    for column in columns:
-        name, unit = split_header(str(column))
-        if name not in known:
-            hint = " (terra predicts s = 0 and s = 1 itself)" if name == "slip" else ""
-            raise MeasuredDataError(f"column {column!r}: unknown column {name!r}{hint}; "
-                                    "allowed: " + ", ".join(sorted(known)))
-        if name in seen:
-            raise MeasuredDataError(f"column {column!r}: {name!r} appears twice "
-                                    f"(also as {seen[name]!r})")
-        seen[name] = column
-        if name in QUANTITIES:
-            _check_unit(column, name, unit, QUANTITIES[name][0])
-        elif name in INPUT_COLUMNS:
-            _check_unit(column, name, unit, cases.INPUTS[name].si)
-        out[column] = (name, unit)
-    for required in ("test_id", "source"):
-        if required not in seen:
-            raise MeasuredDataError(f"no {required!r} column; every measured-data file needs "
-                                    "'test_id' and 'source'")
-    if not set(seen) & set(QUANTITIES):
-        raise MeasuredDataError("no measured column; give at least one of "
-                                + ", ".join(f"'{q} [unit]'" for q in QUANTITIES))
-    return out
+    def text(self, name):
+        """A label column (test_id, source, notes, tire, soil) as an object array."""
+        return self.table.text.get(name, np.full(self.table.n, "", dtype=object))
 
+    @property
+    def test_id(self):
+        return self.text("test_id")
 
-def _number(text, row, column):
-    try:
-        value = float(text)
-    except ValueError:
-        raise MeasuredDataError(f"{_where(row, column)}: {text!r} is not a number") from None
-    if not np.isfinite(value):
-        raise MeasuredDataError(f"{_where(row, column)}: {text!r} is not a finite number")
-    return value
+    @property
+    def source(self):
+        return self.text("source")
+
+    def matrix(self):
+        """(tests × quantities) measured values in SI, in the order of :data:`QUANTITIES`."""
+        return np.column_stack([self.columns[q] for q in QUANTITIES])
+
+    def resolved(self, overrides=None):
+        """The tests as a fresh :class:`~terra.io.cases.CaseTable`, with ``overrides``."""
+        return resolve(self.raw, overrides)
+
+    def frame(self):
+        """One row per test: row, labels and the measured values in SI, for display."""
+        data = {"row": self.table.rows}
+        data.update({n: self.text(n) for n in ("test_id", "source", "tire", "soil", "notes")})
+        data.update({f"{q} [{QUANTITIES[q][0]}]": v for q, v in self.columns.items()})
+        return pd.DataFrame(data)
 
 
 def read_measured(path):
-    """Read a measured-data CSV (schema in this module's docstring).
+    """Read a measured-data file (CSV, XLSX or YAML; see the module docstring).
 
     Returns
     -------
-    pandas.DataFrame
-        One row per test, in file order: ``test_id``, ``source``, ``notes``, ``tire``,
-        ``soil``, the measured quantities in SI (``sinkage`` [m], ``rolling_resistance``
-        [N], ``max_drawbar_pull`` [N], ``max_torque`` [N·m]; NaN where blank) and
-        ``case``, the test's inputs as a case dict for :mod:`terra.cases`.
-        ``attrs["path"]`` names the file.
+    MeasuredData
+        The tests' inputs resolved as cases (``table``) and the measured quantities in
+        SI (``columns``), in file order.
 
     Raises
     ------
+    TableError
+        For a file that cannot be read at all: no such file, unknown or duplicated
+        column, a unit of the wrong kind, no ``test_id``/``source`` column, no measured
+        column, no data rows.
     MeasuredDataError
-        Naming the row (numbered from 1, as data rows; the file line is one more) and
-        the column at fault: unknown column, value that is not a number, bad or missing
-        unit, blank ``test_id`` or ``source``, duplicate ``test_id``, a row with no
-        measured value, inputs terra cannot run, or a file with no rows.
+        Listing every bad row, one line each: blank ``test_id`` or ``source``, duplicate
+        ``test_id``, a value that is not a finite number, a negative sinkage, rolling
+        resistance or torque, a row with no measured value, or inputs the model cannot
+        run (the first problem of each row).
     """
-    path = Path(path)
-    if not path.exists():
-        raise MeasuredDataError(f"{path}: no such file")
-    try:
-        frame = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True,
-                            comment=None)
-    except pd.errors.EmptyDataError:
-        raise MeasuredDataError(f"{path}: empty file (no header, no rows)") from None
-    except (pd.errors.ParserError, UnicodeDecodeError) as err:
-        raise MeasuredDataError(f"{path}: cannot be read as CSV: {err}") from None
-    try:
-        headers = parse_headers(frame.columns)
-    except MeasuredDataError as err:
-        raise MeasuredDataError(f"{path}: {err}") from None
-    if frame.empty:
-        raise MeasuredDataError(f"{path}: no tests (the header has no data rows below it)")
-    by_name = {name: column for column, (name, _) in headers.items()}
-    records, first_row = [], {}
-    for i, (_, line) in enumerate(frame.iterrows(), start=1):
-        try:
-            records.append(_read_row(i, line, headers, by_name, first_row))
-        except MeasuredDataError as err:
-            raise MeasuredDataError(f"{path}: {err}") from None
-    resolved = [cases.resolve(r["case"]) for r in records]
-    for j, problem in sorted(cases.row_problems(resolved).items()):
-        name = {"radial_stress": "q"}.get(problem.field, problem.field)
-        column = by_name.get(name, f"{name} (from the tire/soil id)")
-        raise MeasuredDataError(f"{path}: {_where(j + 1, column)}: {problem.value:g} (SI) is "
-                                f"outside the model's domain; allowed: {problem.allowed}")
-    out = pd.DataFrame.from_records(records)
-    out.attrs["path"] = str(path)
-    return out
+    raw = read_table(path, "measured")
+    if not any(raw.column(q) for q in QUANTITIES):
+        raise TableError("at least one of " + ", ".join(
+            f"'{q} [{paper_unit(QUANTITIES[q][0])}]'" for q in QUANTITIES),
+            path=raw.path, problem="no measured column")
+    table = resolve(raw)
+    rows = table.rows
+    problems = dict(table.unreadable)            # row number → first InputError
 
+    def refuse(positions, error):
+        for i in np.atleast_1d(positions):
+            problems.setdefault(int(rows[i]), error(int(i)).at(row=int(rows[i]),
+                                                               path=raw.path))
 
-def _read_row(i, line, headers, by_name, first_row):
-    text = {name: str(line[column]).strip() for column, (name, _) in headers.items()}
-    for required in ("test_id", "source"):
-        if not text[required]:
-            raise MeasuredDataError(f"{_where(i, by_name[required])}: blank; every test needs "
-                                    f"a {required}")
-    test_id = text["test_id"]
-    if test_id in first_row:
-        raise MeasuredDataError(f"{_where(i, by_name['test_id'])}: duplicate test_id "
-                                f"{test_id!r} (first in row {first_row[test_id]})")
-    first_row[test_id] = i
-    record = {"test_id": test_id, "source": text["source"], "notes": text.get("notes", ""),
-              "tire": text.get("tire", ""), "soil": text.get("soil", "")}
-    case = {}
-    for column, (name, unit) in headers.items():
-        if not text[name] or name in ("test_id", "source", "notes"):
+    for name, allowed in (("test_id", "a label unique to the test"),
+                          ("source", "who measured it, or the figure it was digitised from")):
+        refuse(np.flatnonzero(table.text[name] == ""),
+               lambda i, name=name, allowed=allowed: InputError(
+                   allowed, column=table.column_name(name)))
+    ids = pd.Series(table.text["test_id"])
+    first = pd.Series(np.arange(table.n)).groupby(ids.to_numpy()).transform("first")
+    duplicate = ids.duplicated().to_numpy() & (ids != "").to_numpy()
+    refuse(np.flatnonzero(duplicate), lambda i: InputError(
+        f"a test_id not used before (it is in row {rows[first[i]]})",
+        column=table.column_name("test_id"), value=ids[i]))
+    columns, measured_any = {}, np.zeros(table.n, dtype=bool)
+    for q, (si, *_) in QUANTITIES.items():
+        column = raw.column(q)
+        if column is None:
+            columns[q] = np.full(table.n, np.nan)
             continue
-        if name in ("tire", "soil", "law"):
-            case[name] = text[name]
-        elif name in QUANTITIES:
-            value = _number(text[name], i, column)
-            record[name] = ureg.Quantity(value, unit).to(QUANTITIES[name][0]).magnitude
-        else:
-            case[name] = (_number(text[name], i, column), unit)
-    for name in QUANTITIES:
-        record.setdefault(name, np.nan)
-    if all(np.isnan(record[name]) for name in QUANTITIES):
-        raise MeasuredDataError(f"row {i} (line {i + 1}): no measured value; give at least "
-                                "one of " + ", ".join(by_name[q] for q in QUANTITIES
-                                                     if q in by_name))
-    try:
-        cases.resolve(case)
-    except cases.CaseError as err:
-        column = by_name.get(err.field, err.field)
-        what = "missing" if err.value is None else f"{err.value!r} is not allowed"
-        raise MeasuredDataError(f"{_where(i, column)}: {what}; allowed: {err.allowed}") from None
-    record["case"] = case
-    return record
+        cells = raw.frame.iloc[:, raw.columns.index(column)]
+        values, given, errors = column_to_si(cells, q, column.unit, column=column.header)
+        for i, err in sorted(errors.items()):
+            refuse(i, lambda _, err=err: err)
+        if q in NON_NEGATIVE:
+            refuse(np.flatnonzero(given & (values < 0)), lambda i, column=column: InputError(
+                f"≥ 0 {column.unit or si} (a measured {q.replace('_', ' ')} is not negative)",
+                column=column.header, value=cells.iloc[i]))
+        measured_any |= given
+        columns[q] = values
+    refuse(np.flatnonzero(~measured_any), lambda i: InputError(
+        "at least one of " + ", ".join(raw.column(q).header for q in QUANTITIES
+                                       if raw.column(q)),
+        problem="no measured value"))
+    for i, err in table.errors.items():        # inputs the model cannot run
+        refuse(i, lambda _, err=err: err)
+    if problems:
+        raise MeasuredDataError([problems[r] for r in sorted(problems)], raw.path)
+    return MeasuredData(raw, table, columns, raw.path)
 
 
 # --------------------------------------------------------------------------- predictions
 
-def _load_overrides(overrides):
-    if overrides is None:
-        return None
-    if isinstance(overrides, (str, Path)):
-        from .calibration import load_overrides
-        return load_overrides(overrides)
-    return overrides
+def predict_tests(table):
+    """``(towed, driven)``: :class:`~terra.model.Result` of every test at s = 0 and s = 1.
 
-
-def test_cases(measured, overrides=None):
-    """The case dict of each test, with ``overrides`` (a mapping or a YAML path) applied."""
-    overrides = _load_overrides(overrides)
-    out = []
-    for case in measured["case"]:
-        if overrides:
-            from .calibration import apply_overrides
-            case = apply_overrides(case, overrides)
-        out.append(dict(case))
-    return out
-
-
-test_cases.__test__ = False  # not a pytest test
-
-
-def resolve_tests(measured, overrides=None):
-    """One resolved case (:func:`terra.cases.resolve`) per test, towed (s = 0)."""
-    return [cases.resolve(case) for case in test_cases(measured, overrides)]
-
-
-def _with_slip(resolved, slip):
-    return [dict(r, slip=Value(slip, "validation", "towed" if slip == 0 else "100 % slip"))
-            for r in resolved]
-
-
-def _predict_many(resolved):
-    """[(Result fields as dict per row) or error text], one vectorised call per law."""
-    out = [None] * len(resolved)
-    groups = {}
-    for j, r in enumerate(resolved):
-        groups.setdefault(r["law"].method, []).append(j)
-    for members in groups.values():
-        try:
-            result = cases.predict_resolved([resolved[j] for j in members])
-            arrays = result.as_dict()
-            for n, j in enumerate(members):
-                out[j] = {name: (value[n] if isinstance(value, np.ndarray) else value)
-                          for name, value in arrays.items()}
-        except ValueError:
-            for j in members:
-                try:
-                    out[j] = cases.predict_resolved([resolved[j]]).as_dict()
-                    out[j] = {k: (v[0] if isinstance(v, np.ndarray) else v)
-                              for k, v in out[j].items()}
-                except ValueError as err:
-                    out[j] = str(err)
-    return out
-
-
-def predict_resolved_tests(resolved):
-    """Predicted quantities (SI) and states for resolved towed cases.
-
-    Returns
-    -------
-    dict
-        ``state`` (towed), ``state_driven`` (s = 1), ``error`` (text, "" if none) and
-        one SI array per key of :data:`QUANTITIES` (NaN where not predicted).
+    Two vectorised calls; rows of ``table`` with an error have state ``""`` and NaN.
     """
-    towed = _predict_many(_with_slip(resolved, 0.0))
-    driven = _predict_many(_with_slip(resolved, 1.0))
-    n = len(resolved)
-    out = {"state": [], "state_driven": [], "error": []}
-    out.update({q: np.full(n, np.nan) for q in QUANTITIES})
-    for j, (a, b) in enumerate(zip(towed, driven)):
-        errors = [x for x in (a, b) if isinstance(x, str)]
-        out["error"].append(errors[0] if errors else "")
-        out["state"].append(a["state"] if isinstance(a, dict) else "error")
-        out["state_driven"].append(b["state"] if isinstance(b, dict) else "error")
-        for q, (_, _, field, slip) in QUANTITIES.items():
-            res = a if slip == 0.0 else b
-            if isinstance(res, dict):
-                out[q][j] = float(res[field])
-    return out
+    return predict_table(table, slip=0.0), predict_table(table, slip=1.0)
+
+
+def predicted_matrix(towed, driven):
+    """(tests × quantities) predicted values in SI, in the order of :data:`QUANTITIES`."""
+    return np.column_stack([np.asarray(getattr(towed if slip == 0.0 else driven, field),
+                                       dtype=float)
+                            for _, _, field, slip in QUANTITIES.values()])
 
 
 def predict_for_tests(measured, overrides=None):
@@ -331,10 +232,10 @@ def predict_for_tests(measured, overrides=None):
 
     Parameters
     ----------
-    measured : pandas.DataFrame
-        From :func:`read_measured`.
+    measured : MeasuredData
+        From :func:`read_measured` (or :func:`paper_combinations`).
     overrides : mapping or path, optional
-        Overrides (see :func:`terra.calibration.load_overrides`) applied to each test.
+        Overrides (:mod:`terra.io.overrides`), applied when the tests are resolved.
 
     Returns
     -------
@@ -347,40 +248,47 @@ def predict_for_tests(measured, overrides=None):
         pull and torque at s = 1. The state decides the figure: rigid → Figs. 25–28,
         elastic → Figs. 29–32; firm and immobilised tests belong to neither.
     """
-    resolved = resolve_tests(measured, overrides)
-    predicted = predict_resolved_tests(resolved)
-    return _comparison(measured, predicted)
+    if isinstance(overrides, (str, Path)):
+        overrides = load_overrides(overrides)
+    table = measured.resolved(overrides) if overrides else measured.table
+    return comparison(measured, table, *predict_tests(table))
 
 
-def _comparison(measured, predicted):
+def comparison(measured, table, towed, driven):
+    """The frame :func:`predict_for_tests` returns, from its predictions (SI)."""
+    state = np.where(towed.state == "", "error", towed.state)
+    errors = np.full(table.n, "", dtype=object)
+    for i, err in table.errors.items():
+        errors[i] = str(err)
     frame = pd.DataFrame({
-        "test_id": list(measured["test_id"]), "source": list(measured["source"]),
-        "tire": list(measured["tire"]), "soil": list(measured["soil"]),
-        "state": predicted["state"], "state_driven": predicted["state_driven"],
-        "error": predicted["error"]})
-    for q, (si, unit, _, _) in QUANTITIES.items():
-        meas = measured[q] if q in measured else np.full(len(frame), np.nan)
-        frame[f"measured_{q}"] = ureg.Quantity(np.asarray(meas, float), si).to(unit).magnitude
-        frame[f"predicted_{q}"] = ureg.Quantity(predicted[q], si).to(unit).magnitude
+        "test_id": measured.test_id, "source": measured.source,
+        "tire": measured.text("tire"), "soil": measured.text("soil"),
+        "state": state.astype(object),
+        "state_driven": np.where(driven.state == "", "error", driven.state).astype(object),
+        "error": errors})
+    predicted = predicted_matrix(towed, driven)
+    for j, (q, (si, unit, _, _)) in enumerate(QUANTITIES.items()):
+        frame[f"measured_{q}"] = convert(measured.columns[q], si, unit)
+        frame[f"predicted_{q}"] = convert(predicted[:, j], si, unit)
     frame.attrs["units"] = {q: spec[1] for q, spec in QUANTITIES.items()}
-    frame.attrs["path"] = measured.attrs.get("path", "")
+    frame.attrs["path"] = measured.path
     return frame
 
 
 def paper_combinations():
-    """A measured-data-shaped frame with every Table 1 tire on every Table 2 soil.
+    """Every Table 1 tire on every Table 2 soil, as :class:`MeasuredData` with no data.
 
     Its measured columns are all NaN and its ``source`` says so: it carries no
     measurement, only the test conditions, for :func:`predict_paper_combinations`.
     """
-    rows = []
-    for tire in paper.tire_ids():
-        for soil in paper.soil_ids():
-            rows.append({"test_id": f"{tire} on {soil}", "notes": "",
-                         "source": "prediction only: Table 1 tire on Table 2 soil, no measurement",
-                         "tire": tire, "soil": soil, "case": {"tire": tire, "soil": soil},
-                         **{q: np.nan for q in QUANTITIES}})
-    return pd.DataFrame.from_records(rows)
+    pairs = [(t, s) for t in paper.tire_ids() for s in paper.soil_ids()]
+    frame = pd.DataFrame({"test_id": [f"{t} on {s}" for t, s in pairs],
+                          "source": PAPER_SOURCE, "tire": [t for t, _ in pairs],
+                          "soil": [s for _, s in pairs]}, dtype=object)
+    raw = RawTable(frame, [Column(n, n, "") for n in frame.columns],
+                   np.arange(1, len(frame) + 1), kind="measured")
+    table = resolve(raw)
+    return MeasuredData(raw, table, {q: np.full(table.n, np.nan) for q in QUANTITIES})
 
 
 def predict_paper_combinations(overrides=None):

@@ -153,8 +153,8 @@ def column_to_si(series, name, unit, alpha=None, column=None):
         isnull = text.isna().to_numpy().copy()
         numbers = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float, copy=True)
         # bools, lists and Quantities go the slow way
-        kinds = text.map(type).to_numpy() if n and not isnull.all() else np.array([])
-        simple = np.isin(kinds, (str, float, int)) if n else np.zeros(0, bool)
+        kinds = text.map(type).to_numpy()
+        simple = np.isin(kinds, (str, float, int))
         odd = ~isnull & (np.isnan(numbers) | ~simple)
         if odd.any():
             blanks = text[odd].map(blank).to_numpy(bool)
