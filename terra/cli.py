@@ -27,7 +27,7 @@ def _predict(args):
     problems = cases.messages(table)
     for message in problems:
         print(message, file=sys.stderr)
-    n = table.n + len(table.unreadable)
+    n = table.n
     warned = len(table.warnings)
     print(f"{n} case{'s' * (n != 1)}: {n - len(problems)} computed, {len(problems)} with "
           f"errors{f', {warned} with warnings' if warned else ''}; written to {args.output}",

@@ -355,9 +355,9 @@ def test_trial_that_loses_a_kept_test_gets_a_guard_and_a_note(tmp_path, monkeypa
 def test_trial_deflection_beyond_the_radius_is_not_run(tmp_path):
     path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:3])
     table = validation.read_measured(path).resolved()
-    assert calibration._runnable(table).all()
+    assert cases.runnable(table).all()
     table.values["load"][0] *= 1e3
-    assert list(calibration._runnable(table)) == [False] + [True] * (table.n - 1)
+    assert list(cases.runnable(table)) == [False] + [True] * (table.n - 1)
 
 
 # ---------------------------------------------------------------- CLI

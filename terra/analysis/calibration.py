@@ -95,7 +95,6 @@ from ..io.overrides import check_overrides, load_overrides, override_values
 from ..io.schema import FIELDS, unit_for
 from ..io.tables import read_table
 from ..io.values import column_to_si, describe_domain, factor
-from ..model import rigid_ground
 from ..units import KGF, KGF_CM2, convert
 from . import validation
 
@@ -402,15 +401,6 @@ def _residual_scale(meas):
     return scale
 
 
-def _runnable(table):
-    """Tests whose trial constants keep the deflection on rigid ground below D/2."""
-    tire, _, load, *_ = cases.model_arguments(table)
-    deflection, _ = rigid_ground(tire, load)
-    v = table.values
-    return (deflection < 0.5 * v["diameter"]) & (v["carcass_pressure"]
-                                                 + v["inflation_pressure"] > 0)
-
-
 def _fit_tests(measured, names, overrides, result):
     table = measured.resolved(overrides)       # a fresh table: the fit writes into it
     ids = measured.test_id
@@ -438,7 +428,7 @@ def _fit_tests(measured, names, overrides, result):
     def predict(x):
         for (name, members, per_unit), value in zip(slots, x):
             table.values[name][members] = value * per_unit
-        runnable = _runnable(table)
+        runnable = cases.runnable(table)
         trial = table
         if not runnable[table.ok].all():       # predict refuses the batch: leave them out
             refused = InputError("a deflection below D/2", column="trial constants")

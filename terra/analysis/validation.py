@@ -165,7 +165,7 @@ def read_measured(path):
             path=raw.path, problem="no measured column")
     table = resolve(raw)
     rows = table.rows
-    problems = dict(table.unreadable)            # row number → first InputError
+    problems = {}                                # row number → first InputError
 
     def refuse(positions, error):
         for i in np.atleast_1d(positions):

@@ -67,8 +67,7 @@ class CaseTable:
     errors: dict = field(default_factory=dict)
     warnings: dict = field(default_factory=dict)
     path: str = ""
-    extra: dict = field(default_factory=dict)   #: other SI columns (measured quantities)
-    unreadable: dict = field(default_factory=dict)  #: row number → error, rows not read
+    extra: dict = field(default_factory=dict)   #: the cells as written, and law_given
 
     @property
     def ok(self):
@@ -113,20 +112,6 @@ class CaseTable:
     def alpha(self):
         alpha = self.values["deflection_exponent"]
         return np.where(np.isnan(alpha), 1.0, alpha)
-
-    def subset(self, mask):
-        """The cases where ``mask`` is True, as a new CaseTable (errors renumbered)."""
-        idx = np.flatnonzero(mask)
-        where = {int(old): new for new, old in enumerate(idx)}
-        return replace(
-            self, n=len(idx), rows=self.rows[idx],
-            values={k: v[idx] for k, v in self.values.items()},
-            sources={k: v[idx] for k, v in self.sources.items()},
-            text={k: v[idx] for k, v in self.text.items()},
-            errors={where[i]: e for i, e in self.errors.items() if i in where},
-            warnings={where[i]: w for i, w in self.warnings.items() if i in where},
-            extra={k: ({c: a[idx] for c, a in v.items()} if isinstance(v, dict) else v[idx])
-                   for k, v in self.extra.items()})
 
 
 # --------------------------------------------------------------------------- resolving
@@ -174,10 +159,7 @@ def resolve(raw, overrides=None):
                       {"_raw": {}})
     position = {int(r): i for i, r in enumerate(table.rows)}
     for row, err in raw.errors.items():          # rows the reader could not use
-        if row in position:
-            table.fail(position[row], lambda _, e=err: e)
-        else:
-            table.unreadable[row] = err
+        table.fail(position[row], lambda _, e=err: e)
     text = {}
     for name in TEXT_INPUTS + ("case", "test_id", "source", "notes"):
         if name in by_name:
@@ -356,13 +338,9 @@ def _check(table):
                                     "deflection_exponent",
                                     column=table.column_name("rigid_rolling_resistance_coefficient")))
     if table.ok.any():
-        ok = table.ok
-        tire, _, load, *_ = model_arguments(table)
-        with np.errstate(all="ignore"):
-            deflection, _ = rigid_ground(tire, load)
+        deflection = rigid_deflection(table)
         radius = 0.5 * v["diameter"]
-        deep = np.flatnonzero(ok & ~(deflection < radius))
-        given = has["deflection"]
+        deep = np.flatnonzero(table.ok & ~(deflection < radius))
         table.fail(deep, lambda i: InputError(
             f"< the radius D/2 = {shown(radius[i], 'deflection', 'cm')}",
             column=table.column_name("deflection"), value=table.written("deflection", i))
@@ -382,6 +360,24 @@ def _check(table):
         table.warn(small, lambda i: (
             f"friction_angle {phi[i]:.3g}° is implausibly small for soil on rubber "
             f"(radians meant? {phi[i]:.3g} rad = {np.degrees(phi[i]):.3g}°)"))
+
+
+def rigid_deflection(table):
+    """δ on rigid ground [m] of every row (eq. 14, or the deflection given)."""
+    tire, _, load, *_ = model_arguments(table)
+    with np.errstate(all="ignore"):
+        return rigid_ground(tire, load)[0]
+
+
+def runnable(table):
+    """Rows whose values the model accepts as they stand now: p0 + pi > 0 and δ < D/2.
+
+    For callers that change a resolved table's values (calibration trials).
+    """
+    v = table.values
+    with np.errstate(invalid="ignore"):
+        return (rigid_deflection(table) < 0.5 * v["diameter"]) & (
+            v["carcass_pressure"] + v["inflation_pressure"] > 0)
 
 
 def _degrees(cell, unit):
@@ -469,8 +465,7 @@ def case_values(table, i=0):
         if not np.isnan(x):
             source, method = table.source(name, i)
             out[name] = Value(float(x), source, method)
-    law_source = SOURCE_USER if table.extra.get("law_given", np.zeros(1, bool))[i] \
-        else SOURCE_DEFAULT
+    law_source = SOURCE_USER if table.extra["law_given"][i] else SOURCE_DEFAULT
     out["law"] = Value(np.nan, law_source, str(table.law[i]))
     return out
 
@@ -517,8 +512,7 @@ def output_frame(table, result, system="si"):
     data["warnings [-]"] = _joined(table.warnings, table.n)
     data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
                                 table.n)
-    frame = pd.DataFrame(data)
-    return frame
+    return pd.DataFrame(data)
 
 
 def _joined(per_row, n):
@@ -550,7 +544,5 @@ def _input_columns(name, values, alpha, system):
 
 
 def messages(table):
-    """One line per row that cannot be computed (or was not read), in row order."""
-    errors = [(int(table.rows[i]), e) for i, e in table.errors.items()]
-    errors += list(table.unreadable.items())
-    return [str(e.at(path="")) for _, e in sorted(errors, key=lambda pair: pair[0])]
+    """One line per row that cannot be computed, in row order."""
+    return [str(table.errors[i].at(path="")) for i in sorted(table.errors)]

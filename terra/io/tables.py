@@ -3,8 +3,9 @@
 :func:`read_table` gives a :class:`RawTable`: the cells as written (strings, or numbers
 where the file holds numbers), one parsed header per column, and each row's number as a
 spreadsheet user counts it (data rows from 1, below the header). It refuses a file it
-cannot read with one :class:`~terra.io.errors.TableError` naming what to change. Rows
-with a wrong number of fields are kept out and reported per row; every other row is read.
+cannot read with one :class:`~terra.io.errors.TableError` naming what to change. A row
+with more values than columns is refused on its own (``RawTable.errors``); the others
+are read.
 
 >>> import tempfile, pathlib
 >>> folder = pathlib.Path(tempfile.mkdtemp())
@@ -17,27 +18,22 @@ with a wrong number of fields are kept out and reported per row; every other row
 import csv
 import difflib
 import os
-import tokenize
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pint
 import yaml
 
-from ..units import ureg
 from .errors import InputError, TableError
 from .schema import FIELDS, TABLES
+from .values import blank, same_dimension
 
 READ_SUFFIXES = (".csv", ".xlsx", ".yaml", ".yml")
 WRITE_SUFFIXES = (".csv", ".xlsx")
 DELIMITERS = (",", ";", "\t")
 XLSX_MAX_ROWS = 1_048_575          # Excel's sheet limit, less the header row
 _ZIP_MAGIC = b"PK\x03\x04"
-#: What pint's unit parser raises on text it cannot read.
-UNIT_ERRORS = (pint.errors.PintError, tokenize.TokenError, AssertionError, ValueError,
-               TypeError, AttributeError, SyntaxError)
 
 
 @dataclass(frozen=True)
@@ -89,12 +85,11 @@ def split_header(header):
 def check_unit(unit, si, column):
     """Raise a TableError unless ``unit`` is understood and has the dimension of ``si``."""
     try:
-        probe = ureg.parse_units(unit.replace("alpha", "1"))
-    except UNIT_ERRORS:
+        dimension_ok = same_dimension(unit.replace("alpha", "1"), si.replace("alpha", "1"))
+    except ValueError:
         raise TableError("write the unit as pint does, e.g. kgf/cm**2, kN*m, deg",
                          column=column, problem=f"unit {unit!r} is not understood") from None
-    target = ureg.parse_units(si.replace("alpha", "1")) if si else ureg.dimensionless
-    if ureg.Quantity(1.0, probe).dimensionality != ureg.Quantity(1.0, target).dimensionality:
+    if not dimension_ok:
         want = f"a unit of {si}" if si else "no unit ([-]) or a dimensionless one (%)"
         raise TableError(want, column=column,
                          problem=f"unit {unit!r} is not a unit of this quantity")
@@ -109,7 +104,7 @@ def parse_headers(headers, kind="cases"):
     spec = TABLES[kind]
     out, seen = [], {}
     for position, header in enumerate(headers, start=1):
-        text = "" if _blank(header) else str(header).strip()
+        text = "" if blank(header) else str(header).strip()
         if not text:
             raise TableError("a header such as 'load [kgf]' over every column",
                              column=f"column {position}", problem="no header")
@@ -272,11 +267,11 @@ def _read_xlsx(path, kind):
     if frame.empty:
         raise TableError("a header row and rows of data", problem=f"sheet {chosen!r} is empty")
     headers = list(frame.iloc[0])
-    while headers and _blank(headers[-1]):
+    while headers and blank(headers[-1]):
         headers.pop()
     frame = frame.iloc[1:, :len(headers)]
     frame = frame.where(frame.notna(), None)
-    names = [split_header_safe(h) for h in headers if not _blank(h)]
+    names = [split_header_safe(h) for h in headers if not blank(h)]
     if len(set(names)) < len(names):
         parse_headers(headers, kind)
     return frame, headers, list(range(1, len(frame) + 1))
@@ -319,18 +314,10 @@ def _read_yaml(path, kind):
     return frame, headers, list(range(1, len(data) + 1)), errors
 
 
-def _blank(value):
-    if value is None:
-        return True
-    if isinstance(value, str):
-        return not value.strip()
-    return isinstance(value, float) and np.isnan(value)
-
-
 def _drop_blank_columns(frame, headers):
     """Leave out columns with no header and no data (a trailing delimiter or cell)."""
     keep = [i for i, h in enumerate(headers)
-            if not _blank(h) or not frame.iloc[:, i].map(_blank).all()]
+            if not blank(h) or not frame.iloc[:, i].map(blank).all()]
     return frame.iloc[:, keep], [headers[i] for i in keep]
 
 
@@ -402,7 +389,7 @@ def _write_xlsx(frame, path):
         row = []
         for is_text, value in zip(text, values):
             if is_text:
-                row.append(None if _blank(value) else _text_cell(sheet, WriteOnlyCell,
+                row.append(None if blank(value) else _text_cell(sheet, WriteOnlyCell,
                                                                 str(value)))
             else:
                 row.append(None if value is None or not np.isfinite(value) else float(value))

@@ -18,13 +18,19 @@ terra.io.errors.InputError: load: '3000' is not allowed; allowed: a value with a
 import functools
 import re
 
+import tokenize
+
 import numpy as np
 import pandas as pd
+import pint
 
 from ..units import ureg
 from .errors import InputError
 from .schema import FIELDS, unit_for
-from .tables import UNIT_ERRORS
+
+#: What pint's unit parser raises on text it cannot read.
+UNIT_ERRORS = (pint.errors.PintError, tokenize.TokenError, AssertionError, ValueError,
+               TypeError, AttributeError, SyntaxError)
 
 # a number, then optionally a unit that starts as units do (never with a digit or comma)
 _NUMBER = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)"
@@ -41,6 +47,25 @@ def blank(value):
     return isinstance(value, float) and np.isnan(value)
 
 
+def parse_unit(unit):
+    """A pint unit from text; ValueError naming it when pint cannot read it."""
+    try:
+        return ureg.parse_units(unit)
+    except UNIT_ERRORS:
+        raise ValueError(f"unit {unit!r} is not understood") from None
+
+
+def _dimension(unit):
+    return dict(ureg.Quantity(1.0, parse_unit(unit) if unit else ureg.dimensionless)
+                .to_base_units().dimensionality)
+
+
+def same_dimension(unit, si):
+    """True when ``unit`` has the dimension of ``si`` (float exponents compared to 1e-9)."""
+    got, want = _dimension(unit), _dimension(si)
+    return set(got) == set(want) and all(abs(got[k] - want[k]) <= 1e-9 for k in want)
+
+
 @functools.lru_cache(maxsize=512)
 def factor(unit, si):
     """The SI value of one ``unit``, checked to have the dimension of ``si``.
@@ -49,16 +74,9 @@ def factor(unit, si):
     not ``.to()`` ``m*Pa**0.93/N``; base units (kg, m, s, rad) are coherent with every SI
     unit used here, so the base magnitude is the SI value. Raises ValueError.
     """
-    try:
-        have = ureg.Quantity(1.0, ureg.parse_units(unit)).to_base_units()
-    except UNIT_ERRORS:
-        raise ValueError(f"unit {unit!r} is not understood") from None
-    want = ureg.Quantity(1.0, ureg.parse_units(si) if si else ureg.dimensionless)
-    want = dict(want.to_base_units().dimensionality)
-    got = dict(have.dimensionality)
-    if set(got) != set(want) or any(abs(got[k] - want[k]) > 1e-9 for k in want):
+    if not same_dimension(unit, si):
         raise ValueError(f"unit {unit!r} is not a unit of {si or 'a plain number'}")
-    return float(have.magnitude)
+    return float(ureg.Quantity(1.0, parse_unit(unit)).to_base_units().magnitude)
 
 
 def _alpha_unit(unit, alpha):
