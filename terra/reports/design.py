@@ -28,7 +28,7 @@ class Design:
     """One tire on one soil: the resolved inputs and the towed and 100 %-slip results."""
 
     inputs: dict          #: {name: terra.io.paper.Value}, SI
-    table: object         #: the one-row terra.io.cases.CaseTable
+    arguments: tuple      #: (Tire, Soil, load, slip, law, k) of terra.predict, scalars
     towed: Result         #: at s = 0 (rut depth, rolling resistance)
     spinning: Result      #: at s = 1 (maximum drawbar pull and torque)
     at_slip: Result       #: at the case's own slip
@@ -45,13 +45,14 @@ def build_case(tire=None, soil=None, load=None, inflation_pressure=None, inputs=
                overrides=None, law=None, k=None):
     """A case from a report's parameters: ids, then overrides, then explicit inputs.
 
-    Values are strings with units (``"3000 kgf"``), pint Quantities, or numbers in SI.
+    Values are strings with units (``"3000 kgf"``) or pint Quantities; plain numbers only
+    for dimensionless inputs (slip, k, ...).
     """
     case = {"tire": tire, "soil": soil}
     for group, values in (("overrides", overrides or {}), ("inputs", inputs or {})):
         if not isinstance(values, dict):
-            raise InputError(f"{group} = {values!r} is not allowed; allowed: a dict of "
-                                   "input names to values with units")
+            raise InputError("a dict of input names to values with units", column=group,
+                             value=values)
         case.update(values)
     for name, value in (("load", load), ("inflation_pressure", inflation_pressure),
                         ("law", law), ("k", k)):
@@ -61,17 +62,14 @@ def build_case(tire=None, soil=None, load=None, inflation_pressure=None, inputs=
 
 
 def design(case):
-    """Resolve a case (see :mod:`terra.cases`) and predict it towed, at 100 % slip and at its slip.
+    """Resolve a case (see :mod:`terra.io.cases`); predict it towed, at 100 % slip and at its slip.
 
-    Raises :class:`terra.InputError` with one clear line for bad input.
+    Raises :class:`terra.io.errors.InputError` with one clear line for bad input.
     """
     table = cases.resolve_case(case)
-    inputs = cases.case_values(table)
     arguments = cases.case_arguments(table)
-    towed = _predict(arguments, slip=0.0)
-    spinning = _predict(arguments, slip=1.0)
-    at_slip = _predict(arguments)
-    return Design(inputs, table, towed, spinning, at_slip)
+    return Design(cases.case_values(table), arguments, _predict(arguments, slip=0.0),
+                  _predict(arguments, slip=1.0), _predict(arguments))
 
 
 def _predict(arguments, **si_values):
@@ -90,10 +88,10 @@ def slip_sweep(d, slip_range=(0.0, 1.0), n=51):
     """P′, T′ and z′0 over a slip range, 0–1 by default (DataFrame in SI, index slip [-])."""
     lo, hi = (float(s) for s in slip_range)
     if not 0.0 <= lo < hi <= 1.0:
-        raise InputError(f"slip_range = {list(slip_range)!r} is not allowed; allowed: "
-                               "[low, high] with 0 ≤ low < high ≤ 1")
+        raise InputError("[low, high] with 0 ≤ low < high ≤ 1", column="slip_range",
+                         value=list(slip_range))
     slip = np.linspace(lo, hi, n)
-    r = _predict(cases.case_arguments(d.table), slip=slip)
+    r = _predict(d.arguments, slip=slip)
     return pd.DataFrame({"drawbar_pull": r.drawbar_pull, "torque": r.torque,
                          "sinkage": r.sinkage, "state": r.state},
                         index=pd.Index(slip, name="slip"))
@@ -113,7 +111,7 @@ def pressure_sweep(d, n=121, low=None, high=None):
     high = 1.5 * top if high is None else high
     pressure = np.linspace(max(low, 1.0), high, n)
     _require_constants(d)
-    r = _predict(cases.case_arguments(d.table), inflation_pressure=pressure, slip=0.0)
+    r = _predict(d.arguments, inflation_pressure=pressure, slip=0.0)
     return pd.DataFrame({"rut_resistance": r.rut_resistance, "tire_resistance": r.tire_resistance,
                          "rolling_resistance": r.rolling_resistance, "sinkage": r.sinkage,
                          "state": r.state}, index=pd.Index(pressure, name="inflation_pressure"))
@@ -146,7 +144,7 @@ def least_resistance_pressure(d):
     lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
 
     def resistance(p):
-        value = _predict(cases.case_arguments(d.table), inflation_pressure=p, slip=0.0).rolling_resistance
+        value = _predict(d.arguments, inflation_pressure=p, slip=0.0).rolling_resistance
         return value if np.isfinite(value) else np.inf
 
     if hi > lo:
@@ -160,7 +158,7 @@ def load_sweep(d, n=61):
     """Towed sinkage and rolling resistance against load, up to 1.5× the case's load."""
     load = np.linspace(0.05, 1.5, n) * d.value("load")
     _require_constants(d)
-    r = _predict(cases.case_arguments(d.table), load=load, slip=0.0)
+    r = _predict(d.arguments, load=load, slip=0.0)
     return pd.DataFrame({"sinkage": r.sinkage, "rolling_resistance": r.rolling_resistance,
                          "state": r.state}, index=pd.Index(load, name="load"))
 
