@@ -25,28 +25,9 @@ overrides file) when n ≤ p, when it lies along a flat direction of JᵀJ (eige
 1e-10 of the largest, in parameters scaled by their values), when it ends on a bound, or
 when its standard error is as large as its value.
 
-Overrides file (YAML)::
-
-    # terra calibration overrides
-    # measured data: tests.csv (sha256 ...)
-    # written: 2026-12-13T23:40:00+00:00 by terra 0.1.0
-    all:
-      k: 1.42
-      shear_modulus: 1.8 cm          # a shared value: every soil
-    soil:
-      volcanic-clay-w75.5:
-        shear_modulus: 1.8 cm
-    tire:
-      10.00-20-10PR-FG:
-        carcass_pressure: 0.62 kgf/cm**2
-        deflection_exponent: 0.93
-        deflection_coefficient: 0.0061 cm*(kgf/cm**2)**0.93/kgf
-    eq31:
-      slope: 0.708
-      intercept: -0.635 kgf/cm**2
-
-Overrides are read and applied by :mod:`terra.io.overrides` (when the tests are resolved);
-this module only writes them (:func:`write_overrides`).
+The overrides file (its format is in :mod:`terra.io.overrides`, which reads and applies
+it) is written by :func:`write_overrides`, with header comments naming the data (path and
+sha256), the date and the terra version.
 
 The tests fit runs on one :class:`~terra.io.cases.CaseTable` of the tests: each trial
 writes its constants into the table's columns and predicts every test at s = 0 and

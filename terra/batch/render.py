@@ -139,9 +139,8 @@ def katex_head(template_dir: Path = TEMPLATES_DIR) -> str:
             f"<script>{auto}</script>\n<script>{start}</script>")
 
 
-@functools.lru_cache(maxsize=4)
-def _html_exporter(template_dir: Path):
-    from nbconvert import HTMLExporter
+def _report_config():
+    """nbconvert settings shared by both exporters: inputs, prompts and tagged cells hidden."""
     from traitlets.config import Config
 
     c = Config()
@@ -150,7 +149,14 @@ def _html_exporter(template_dir: Path):
     c.TemplateExporter.exclude_input = True
     c.TemplateExporter.exclude_input_prompt = True
     c.TemplateExporter.exclude_output_prompt = True
-    return HTMLExporter(config=c, template_name=HTML_TEMPLATE,
+    return c
+
+
+@functools.lru_cache(maxsize=4)
+def _html_exporter(template_dir: Path):
+    from nbconvert import HTMLExporter
+
+    return HTMLExporter(config=_report_config(), template_name=HTML_TEMPLATE,
                         extra_template_basedirs=[str(template_dir)])
 
 
@@ -182,14 +188,8 @@ def render_html(nb, name: str = "report", template_dir: Path = TEMPLATES_DIR) ->
 @functools.lru_cache(maxsize=4)
 def _pdf_exporter(template_dir: Path):
     from nbconvert import PDFExporter
-    from traitlets.config import Config
 
-    c = Config()
-    c.TagRemovePreprocessor.enabled = True
-    c.TagRemovePreprocessor.remove_cell_tags = set(REMOVE_CELL_TAGS)
-    c.TemplateExporter.exclude_input = True
-    c.TemplateExporter.exclude_input_prompt = True
-    c.TemplateExporter.exclude_output_prompt = True
+    c = _report_config()
     c.PDFExporter.latex_count = LATEX_PASSES
     c.PDFExporter.verbose = False
     return PDFExporter(config=c, template_name=LATEX_TEMPLATE,
