@@ -59,10 +59,13 @@ def scalar_case(tire, soil, load, slip, law="1-x^k", k=1.5):
             drawbar_pull=float(rigid_wheel.drawbar_pull(theta0, r, b, q, *shear)),
             torque=float(rigid_wheel.driving_torque(theta0, r, b, *shear)))
     if load <= elastic_tire.firm_load(theta2, r, b, q):
+        sigma = load / (b * 2.0 * r * np.sin(theta2))
+        tau_f = float(soil_strength.max_shear_stress(sigma, soil.adhesion, soil.friction_angle))
+        firm = (tau_f, slip, soil.shear_modulus)
         return "firm", dict(
             sinkage=0.0, rut_resistance=0.0, rolling_resistance=f_prime * load, theta1=theta2,
-            drawbar_pull=float(elastic_tire.firm_drawbar_pull(theta2, r, b, *shear)),
-            torque=float(elastic_tire.firm_axle_torque(theta2, r, b, *shear)))
+            drawbar_pull=float(elastic_tire.firm_drawbar_pull(theta2, r, b, *firm)),
+            torque=float(elastic_tire.firm_axle_torque(theta2, r, b, *firm)))
     if load > elastic_tire.supported_load(HALF_PI, theta2, r, b, q, *shear):
         return "immobilised", nan
     theta1 = brentq(lambda t: elastic_tire.supported_load(t, theta2, r, b, q, *shear) - load,

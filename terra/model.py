@@ -68,6 +68,8 @@ class Result:
     tire_resistance: Any = _unit("N", "f′W", "rolling resistance from tire deformation")
     rolling_resistance: Any = _unit("N", "R′", "total rolling resistance, eq. 30")
     drawbar_pull: Any = _unit("N", "P′", "drawbar pull, eq. 21 (eq. 8 when rigid)")
+    net_drawbar_pull: Any = _unit("N", "P′ − f′W",
+                                  "pull left after the tire's own deformation resistance")
     torque: Any = _unit("N*m", "T′", "driving torque about the axle, eq. 28 (eq. 10)")
     theta0: Any = _unit("rad", "θ0", "central angle of the contact arc at O′, eq. 20")
     theta1: Any = _unit("rad", "θ1", "entry angle at the axle O")
@@ -269,6 +271,12 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     >>> spinning = predict(tire, soil, load=2600 * KGF, slip=1.0)
     >>> round(spinning.drawbar_pull / KGF, 1), round(spinning.torque / KGF, 1)
     (1049.7, 883.9)
+
+    The paper's P′ (eq. 21) leaves out the tire's deformation resistance f′W;
+    ``net_drawbar_pull`` = P′ − f′W is the pull left, −R′ when towed:
+
+    >>> round(r.net_drawbar_pull / KGF, 1), round(spinning.net_drawbar_pull / KGF, 1)
+    (-370.8, 1028.5)
     """
     tire = Tire(*(np.asarray(getattr(tire, f.name), dtype=float) for f in fields(Tire)))
     soil = Soil(*(np.asarray(getattr(soil, f.name), dtype=float) for f in fields(Soil)))
@@ -297,10 +305,17 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     stuck = np.isnan(theta1)
     state = np.select([stuck, np.asarray(ratio >= 1.0), theta1 == theta2],
                       ["immobilised", "rigid", "firm"], "elastic")
-    values = elastic_tire.performance(theta1, theta2, *contact, q, *shear)
+    # below the firm-ground load the soil does not yield: Coulomb's strength at σ = W/(bL)
+    with np.errstate(invalid="ignore"):       # σ = inf where θ2 = 0, never firm
+        tau_f = soil_strength.max_shear_stress(
+            elastic_tire.firm_normal_stress(load, theta2, *contact), soil.adhesion,
+            soil.friction_angle)
+    values = elastic_tire.performance(theta1, theta2, *contact, q, *shear, tau_f)
     values["rolling_resistance"] = elastic_tire.rolling_resistance(
         values["rut_resistance"], f_prime, load)
     values["tire_resistance"] = elastic_tire.rolling_resistance(0.0, f_prime, load)
+    values["net_drawbar_pull"] = elastic_tire.net_drawbar_pull(
+        values["drawbar_pull"], f_prime, load)
     shape = state.shape
     out = dict(values, theta1=theta1,
                theta2=theta2, contact_half_angle=half_angle, deflection=deflection,

@@ -14,6 +14,7 @@ from scipy.integrate import quad
 import terra
 from terra import Soil, Tire
 from terra.equations import cone_index, elastic_tire, rigid_wheel
+from terra.io import paper
 
 from conftest import CM, KGF, KGF_CM2, random_cases, take
 
@@ -294,6 +295,63 @@ def test_elastic_formulas_tend_to_firm_limits(rng):
             assert err < 20 * eps
             assert err <= previous
             previous = err
+
+
+@pytest.mark.parametrize("slip", [0.0, 0.05, 0.2, 1.0])
+def test_firm_traction_within_coulomb_limit(rng, slip):
+    """Below the firm-ground load the flat contact L = 2 r sin θ2 carries W at
+    σ = W/(bL) < q: P′ = b L τf (1 − (K/(sL))(1 − e^(−sL/K))) with τf = c′ + σ tan φ′,
+    so P′ ≤ c′ b L + W tan φ′ (Coulomb), T′ = r cos θ2 P′, and no rut."""
+    tire, soil = _fixed_exit_tire(rng, 200)
+    r = 0.5 * tire.diameter
+    x = (tire.carcass_pressure + tire.inflation_pressure) / soil.radial_stress
+    theta2 = np.arccos(1 - tire.deflection / r) * (1 - x ** 1.5)
+    L = 2 * r * np.sin(theta2)
+    load = tire.width * soil.radial_stress * L * rng.uniform(0.05, 0.999, 200)
+    res = terra.predict(tire, soil, load, slip)
+    assert set(res.state) == {"firm"}
+    coulomb = soil.adhesion * tire.width * L + load * np.tan(soil.friction_angle)
+    X = slip * L / soil.shear_modulus
+    mobilised = 1 - (-np.expm1(-X) / X if slip > 0 else 1.0)
+    assert_allclose(res.drawbar_pull, coulomb * mobilised, rtol=1e-9, atol=1e-9)
+    assert np.all(res.drawbar_pull <= coulomb * (1 + 1e-12))
+    assert_allclose(res.torque, r * np.cos(theta2) * res.drawbar_pull, rtol=1e-12)
+    np.testing.assert_array_equal(res.sinkage, 0.0)
+    if slip == 1.0:    # well mobilised: P′ is most of the Coulomb limit
+        assert np.all(res.drawbar_pull > coulomb * (1 - soil.shear_modulus / L) * (1 - 1e-12))
+
+
+def test_paper_matrix_firm_cases_within_coulomb_limit():
+    """The bundled 13 × 8 matrix at 100 % slip: every firm case's P′ ≤ c′ b L + W tan φ′
+    (the earlier τm-based firm state gave up to P′/W ≈ 1.5 here)."""
+    from terra.io.cases import predict_case, resolve_case
+    firm = 0
+    for tire_id in paper.tire_ids():
+        for soil_id in paper.soil_ids():
+            case = {"tire": tire_id, "soil": soil_id, "slip": 1.0}
+            res = predict_case(case)
+            if res.state != "firm":
+                continue
+            firm += 1
+            v = resolve_case(case).values
+            L = v["diameter"] * np.sin(res.theta2)
+            limit = v["adhesion"] * v["width"] * L + v["load"] * np.tan(v["friction_angle"])
+            assert res.drawbar_pull <= limit * (1 + 1e-12), (tire_id, soil_id)
+            assert res.drawbar_pull / v["load"] < 1.0
+    assert firm >= 10       # 15 with the bundled estimates
+
+
+def test_net_drawbar_pull_is_minus_total_resistance_when_towed(rng):
+    """P′ − f′W: −R′ exactly at s = 0 (eq. 30), and P′ − f′W below P′ by f′W at any slip."""
+    tire, soil, load, _ = random_cases(rng, 300)
+    towed = terra.predict(tire, soil, load, 0.0)
+    ok = towed.state != "immobilised"
+    np.testing.assert_array_equal(towed.net_drawbar_pull[ok], -towed.rolling_resistance[ok])
+    spinning = terra.predict(tire, soil, load, 0.7)
+    ok = spinning.state != "immobilised"
+    assert_allclose(spinning.drawbar_pull[ok] - spinning.net_drawbar_pull[ok],
+                    spinning.tire_resistance[ok], rtol=1e-12, atol=1e-9)
+    assert np.isnan(spinning.net_drawbar_pull[~ok]).all()
 
 
 def test_tire_resistance_tends_to_rigid_ground_eq16():

@@ -24,6 +24,7 @@ from terra.io.cases import predict_case
 PINS = Path(__file__).with_name("data") / "regression_paper_matrix.csv"
 SLIPS = (0.0, 1.0)
 FIELDS = ("sinkage", "rut_resistance", "tire_resistance", "rolling_resistance", "drawbar_pull",
+          "net_drawbar_pull",
           "torque", "theta0", "theta1", "theta2", "deformed_radius", "contact_half_angle",
           "deflection", "tire_resistance_coefficient", "stiffness_ratio", "critical_pressure",
           "load_capacity")

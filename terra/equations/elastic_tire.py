@@ -270,13 +270,15 @@ def _axle_torque(theta0, r_prime, arm, width, max_shear_stress, slip, shear_modu
 
 
 def performance(theta1, theta2, radius, width, radial_stress, max_shear_stress, slip,
-                shear_modulus):
+                shear_modulus, firm_shear_strength):
     """Eqs. 18, 20–23 and 28 at once, the arc's geometry computed once.
 
     Returns a dict: ``theta0`` [rad], ``deformed_radius`` [m], ``sinkage`` [m],
     ``rut_resistance`` [N], ``drawbar_pull`` [N], ``torque`` [N·m]. Where θ1 = θ2
-    (the firm-ground limit) the values are the θ0 → 0 limits: r′ = inf, no rut, and
-    P′ and T′ from :func:`firm_drawbar_pull` and :func:`firm_axle_torque`.
+    (the firm-ground limit) no rut forms: r′ = inf, and P′ and T′ come from
+    :func:`firm_drawbar_pull` and :func:`firm_axle_torque` with the Coulomb strength
+    ``firm_shear_strength`` τf [Pa] at the contact's mean normal stress
+    (:func:`firm_normal_stress`); elsewhere τf is not used.
     """
     theta0 = contact_angle(theta1, theta2)
     firm = theta0 == 0.0
@@ -288,13 +290,16 @@ def performance(theta1, theta2, radius, width, radial_stress, max_shear_stress, 
                               *shear)
         sinkage = rigid_wheel.sinkage(theta0, r_prime)
         rut = rigid_wheel.rut_resistance(theta0, r_prime, width, radial_stress)
+        firm_shear = (firm_shear_strength, slip, shear_modulus)
+        firm_pull = firm_drawbar_pull(theta2, radius, width, *firm_shear)
+        firm_torque = firm_axle_torque(theta2, radius, width, *firm_shear)
     return {
         "theta0": theta0,
         "deformed_radius": np.where(firm, np.inf, r_prime),
         "sinkage": np.where(firm, 0.0, sinkage),
         "rut_resistance": np.where(firm, 0.0, rut),
-        "drawbar_pull": np.where(firm, firm_drawbar_pull(theta2, radius, width, *shear), pull),
-        "torque": np.where(firm, firm_axle_torque(theta2, radius, width, *shear), torque),
+        "drawbar_pull": np.where(firm, firm_pull, pull),
+        "torque": np.where(firm, firm_torque, torque),
     }
 
 
@@ -303,28 +308,65 @@ def firm_load(theta2, radius, width, radial_stress):
     return 2.0 * np.asarray(radius) * width * radial_stress * np.sin(theta2)
 
 
-def firm_drawbar_pull(theta2, radius, width, max_shear_stress, slip, shear_modulus):
-    r"""Drawbar pull on firm ground, the θ0 → 0 limit of eq. 21.
+def firm_contact_length(theta2, radius):
+    """Length L = 2 r sin θ2 [m] of the flat contact on firm ground (no rut)."""
+    return 2.0 * np.asarray(radius) * np.sin(theta2)
 
-    .. math:: P' = b \tau_m L \left[1 - \frac{1 - e^{-sL/K}}{sL/K}\right], \quad L = 2 r \sin\theta_2
 
-    Returns P′ [N]; 0 at s = 0.
+def firm_normal_stress(load, theta2, radius, width):
+    r"""Mean normal stress on the flat contact on firm ground, σ = W/(b L) [Pa].
+
+    At or below :func:`firm_load` the soil does not yield, so σ ≤ q; at the firm-ground
+    limit σ = q. Infinite where θ2 = 0 (no flat contact: never firm).
     """
-    length = 2.0 * np.asarray(radius) * np.sin(theta2)
+    with np.errstate(divide="ignore"):
+        return np.asarray(load) / (np.asarray(width) * firm_contact_length(theta2, radius))
+
+
+def firm_drawbar_pull(theta2, radius, width, shear_strength, slip, shear_modulus):
+    r"""Drawbar pull on firm ground: Janosi–Hanamoto shear along the flat contact.
+
+    .. math:: P' = b L \tau_f \left[1 - \frac{K}{sL}\left(1 - e^{-sL/K}\right)\right],
+              \quad L = 2 r \sin\theta_2, \quad \tau_f = c' + \sigma \tan\varphi'
+
+    with j = s x from the front of the contact. The soil does not yield, so its strength
+    is Coulomb's at the mean normal stress σ = W/(b L) (:func:`firm_normal_stress`), not τm;
+    P′ ≤ b L τf = c′ b L + W tan φ′. At W = :func:`firm_load`, σ = q and τf = τm, and P′
+    is the θ0 → 0 limit of eq. 21: continuous across the boundary.
+
+    Parameters
+    ----------
+    theta2 : array_like
+        θ2 [rad].
+    radius, width : array_like
+        r, b [m].
+    shear_strength : array_like
+        τf [Pa] (:func:`terra.equations.soil.max_shear_stress` at σ).
+    slip : array_like
+        s [-].
+    shear_modulus : array_like
+        K [m].
+
+    Returns
+    -------
+    ndarray
+        P′ [N]; 0 at s = 0.
+    """
+    length = firm_contact_length(theta2, radius)
     x = np.asarray(slip) * length / shear_modulus
-    return np.asarray(width) * max_shear_stress * length * shear_loss(x)
+    return np.asarray(width) * shear_strength * length * shear_loss(x)
 
 
-def firm_axle_torque(theta2, radius, width, max_shear_stress, slip, shear_modulus):
-    r"""Torque about the axle on firm ground, the θ0 → 0 limit of eq. 28.
+def firm_axle_torque(theta2, radius, width, shear_strength, slip, shear_modulus):
+    r"""Torque about the axle on firm ground.
 
     .. math:: T' = r \cos\theta_2 \, P'
 
-    The tangential stress acts along the flat chord at depth r cos θ2 below the axle.
-    Returns T′ [N·m].
+    The tangential stress acts along the flat chord at depth r cos θ2 below the axle;
+    arguments as :func:`firm_drawbar_pull`. Returns T′ [N·m].
     """
     return np.asarray(radius) * np.cos(theta2) * firm_drawbar_pull(
-        theta2, radius, width, max_shear_stress, slip, shear_modulus)
+        theta2, radius, width, shear_strength, slip, shear_modulus)
 
 
 def tire_resistance_coefficient(rigid_ground_coefficient, ratio, law=DEFAULT_LAW,
@@ -357,6 +399,17 @@ def rolling_resistance(rut_resistance, tire_resistance_coefficient, load):
     Returns R′ [N].
     """
     return np.asarray(rut_resistance) + np.asarray(tire_resistance_coefficient) * load
+
+
+def net_drawbar_pull(drawbar_pull, tire_resistance_coefficient, load):
+    r"""Pull left after the tire's own deformation resistance.
+
+    .. math:: P'_{net} = P' - f' W
+
+    The paper's P′ (eq. 21) balances the soil forces only: towed it is −R′1, not −R′
+    (eq. 30). P′ − f′W is −R′ exactly at s = 0. Returns [N].
+    """
+    return np.asarray(drawbar_pull) - np.asarray(tire_resistance_coefficient) * load
 
 
 def _residual(theta1, theta2, radius, sin2, cos2, radial_stress, max_shear_stress, slip,

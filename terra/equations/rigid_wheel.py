@@ -82,8 +82,9 @@ def drawbar_pull(theta0, radius, width, radial_stress, max_shear_stress, slip, s
     theta0 = np.asarray(theta0, dtype=float)
     lam = slip_number(slip, radius, shear_modulus)
     shear = shear_terms(theta0, lam)[1]
-    return np.asarray(radius) * width * (np.asarray(max_shear_stress) * shear
-                                         - np.asarray(radial_stress) * versine(theta0))
+    # written as shear − R so that P = −R exactly (not to rounding) at s = 0
+    return (np.asarray(radius) * width * np.asarray(max_shear_stress) * shear
+            - rut_resistance(theta0, radius, width, radial_stress))
 
 
 def rut_resistance(theta0, radius, width, radial_stress):

@@ -85,14 +85,15 @@ def _predict(arguments, **si_values):
 
 
 def slip_sweep(d, slip_range=(0.0, 1.0), n=51):
-    """P′, T′ and z′0 over a slip range, 0–1 by default (DataFrame in SI, index slip [-])."""
+    """P′, P′ − f′W, T′ and z′0 over a slip range, 0–1 by default (DataFrame in SI, index slip [-])."""
     lo, hi = (float(s) for s in slip_range)
     if not 0.0 <= lo < hi <= 1.0:
         raise InputError("[low, high] with 0 ≤ low < high ≤ 1", column="slip_range",
                          value=list(slip_range))
     slip = np.linspace(lo, hi, n)
     r = _predict(d.arguments, slip=slip)
-    return pd.DataFrame({"drawbar_pull": r.drawbar_pull, "torque": r.torque,
+    return pd.DataFrame({"drawbar_pull": r.drawbar_pull,
+                         "net_drawbar_pull": r.net_drawbar_pull, "torque": r.torque,
                          "sinkage": r.sinkage, "state": r.state},
                         index=pd.Index(slip, name="slip"))
 

@@ -123,11 +123,14 @@ def slip_curves(d, slip_range=(0.0, 1.0)):
              ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
              ("sinkage", 100.0, "sinkage z′0 [cm]", 10.0, "[mm]")]
     for ax, (col, scale, label, si, si_label) in zip(axes, specs):
-        ax.plot(s, sweep[col].values * scale, color="k")
+        ax.plot(s, sweep[col].values * scale, color="k", label="P′ (eq. 21)" if ax is axes[0] else None)
         _mark_states(ax, s, sweep["state"].values)
         ax.set_ylabel(label)
         _si_axis(ax, si, si_label)
         ax.grid(alpha=0.3)
+    axes[0].plot(s, sweep["net_drawbar_pull"].values / KGF, color="k", ls="--",
+                 label="net P′ − f′W")
+    axes[0].legend(loc="lower right", fontsize=8)
     axes[0].axhline(0, color="0.5", lw=0.8)
     axes[-1].set_xlabel("slip s [%]")
     axes[0].set_title("Against slip (s = 100 %: maximum pull and torque)")

@@ -13,7 +13,7 @@ True
 import numpy as np
 
 from ..io.schema import unit_for
-from ..equations.elastic_tire import firm_load
+from ..equations.elastic_tire import firm_contact_length, firm_load
 from ..equations.rigid_wheel import slip_number
 from ..equations.soil import max_shear_stress
 from ..units import convert, to_paper as paper_value
@@ -103,10 +103,17 @@ def calculation_sheet(d):
     out.append("**6. 100 % slip (s = 1): maximum drawbar pull and driving torque**")
     out += _entry(s1, r, b, q, W, towed=False, K=K)
     if s1.state == "firm":
-        L = 2 * r * np.sin(s1.theta2)
+        L = float(firm_contact_length(s1.theta2, r))
+        sigma = W / (b * L)
+        tau_f = float(max_shear_stress(sigma, c, phi))
         out.append(rf"$$ L = 2r\sin\theta_2 = {_f(L)}\ \mathrm{{cm}},\quad "
-                   rf"P' = b\tau_m L\left[1 - \frac{{1 - e^{{-sL/K}}}}{{sL/K}}\right] = "
-                   rf"{_f(kgf(s1.drawbar_pull))}\ \mathrm{{kgf}},\quad T' = r\cos\theta_2\,P' = "
+                   rf"\sigma = \frac{{W}}{{bL}} = {_f(sigma)},\quad "
+                   rf"\tau_f = c' + \sigma\tan\varphi' = {_f(tau_f)}\ \mathrm{{kgf/cm^2}}"
+                   r"\quad\text{(no yield: Coulomb at } \sigma < q) $$")
+        out.append(rf"$$ P' = b L \tau_f\left[1 - \frac{{K}}{{sL}}\left(1 - e^{{-sL/K}}\right)\right] = "
+                   rf"{_f(kgf(s1.drawbar_pull))}\ \mathrm{{kgf}}"
+                   rf"\ \le c'bL + W\tan\varphi' = {_f(c * b * L + W * np.tan(phi))},\quad "
+                   rf"T' = r\cos\theta_2\,P' = "
                    rf"{_f(paper_value(s1.torque, 'N*m')[0])}\ \mathrm{{kgf\,m}} $$")
     elif s1.state != "immobilised":
         rp, th0 = cm(s1.deformed_radius), s1.theta0
@@ -120,6 +127,10 @@ def calculation_sheet(d):
         torque_eq = "28" if s1.theta2 > 0 else "10"
         out.append(_eq(torque_eq, rf"T' = b r' \tau_m\,[\dots] = "
                                   rf"{_f(paper_value(s1.torque, 'N*m')[0])}\ \mathrm{{kgf\,m}}"))
+    if s1.state != "immobilised":
+        out.append(rf"$$ P' - f'W = {_f(kgf(s1.drawbar_pull))} - {_f(s1.tire_resistance_coefficient)}"
+                   rf"\times{_f(W)} = {_f(kgf(s1.net_drawbar_pull))}\ \mathrm{{kgf}}"
+                   r"\quad\text{(net pull: the tire's own deformation loss taken off)} $$")
     return "\n\n".join(out)
 
 

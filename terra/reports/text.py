@@ -102,6 +102,7 @@ def results_table(d):
              ("tire-deformation resistance (towed)", "f′W", d.towed.tire_resistance, "N"),
              ("rolling resistance (towed)", "R′", d.towed.rolling_resistance, "N"),
              ("maximum drawbar pull (s = 1)", "P′", d.spinning.drawbar_pull, "N"),
+             ("net drawbar pull (s = 1)", "P′ − f′W", d.spinning.net_drawbar_pull, "N"),
              ("maximum driving torque (s = 1)", "T′", d.spinning.torque, "N*m"),
              ("rut depth at s = 1", "z′0", d.spinning.sinkage, "m")]
     rows = []
@@ -186,11 +187,13 @@ def summary(d, case):
         "tire_resistance_kgf": kgf(d.towed.tire_resistance),
         "rolling_resistance_kgf": kgf(d.towed.rolling_resistance),
         "max_drawbar_pull_kgf": kgf(d.spinning.drawbar_pull),
+        "max_net_drawbar_pull_kgf": kgf(d.spinning.net_drawbar_pull),
         "max_torque_kgf_m": to_paper(d.spinning.torque, "N*m")[0],
         "load_capacity_kgf": kgf(d.towed.load_capacity),
         "least_resistance_pressure_kgf_cm2": None if best_p is None else best_p / KGF_CM2,
         "sinkage_m": d.towed.sinkage, "rolling_resistance_N": d.towed.rolling_resistance,
-        "max_drawbar_pull_N": d.spinning.drawbar_pull, "max_torque_N_m": d.spinning.torque,
+        "max_drawbar_pull_N": d.spinning.drawbar_pull,
+        "max_net_drawbar_pull_N": d.spinning.net_drawbar_pull, "max_torque_N_m": d.spinning.torque,
         "estimated_inputs": ", ".join(n for n, v in d.inputs.items()
                                       if v.source in ESTIMATED),
     }
