@@ -134,6 +134,8 @@ DOMAIN = {
     "hysteresis": (0.0, True, np.inf, False, "1/m"),
     "deflection": (0.0, True, np.inf, False, "m"),
     "rigid_rolling_resistance_coefficient": (0.0, True, 1.0, False, ""),
+    # not an input of Fujimoto's model: the cone-index cross-check models use it
+    "section_height": (0.0, False, np.inf, False, "m"),
 }
 
 

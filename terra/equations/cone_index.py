@@ -58,3 +58,32 @@ def radial_stress_from_cone_index(cone_index, slope=PAPER_SLOPE,
             f"allowed: cone_index > {limit:.4g} kgf/cm² "
             f"(the fit was made on {FIT_RANGE_KGF_CM2[0]}–{FIT_RANGE_KGF_CM2[1]} kgf/cm²)")
     return q
+
+
+def cone_index_from_radial_stress(radial_stress, slope=PAPER_SLOPE,
+                                  intercept=PAPER_INTERCEPT_KGF_CM2 * KGF_CM2):
+    r"""Cone index from the radial stress: eq. 31 inverted.
+
+    .. math:: \mathrm{CI} = (q + 0.6)/0.7 \quad [\mathrm{kgf/cm^2}]
+
+    An estimate, for models that take CI when only q is known; it carries the scatter of
+    the fit (Table 2's soils lie up to about 0.5 kgf/cm² of CI off the line).
+
+    Parameters
+    ----------
+    radial_stress : array_like
+        q [Pa].
+    slope, intercept : float
+        As :func:`radial_stress_from_cone_index`.
+
+    Returns
+    -------
+    ndarray
+        CI [Pa].
+
+    Examples
+    --------
+    >>> round(float(cone_index_from_radial_stress(2.2 * KGF_CM2)) / KGF_CM2, 4)
+    4.0
+    """
+    return (np.asarray(radial_stress, dtype=float) - intercept) / slope

@@ -8,6 +8,7 @@ Headers read ``name [unit]``; values are converted to SI on load.
 """
 
 import hashlib
+import re
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -24,6 +25,7 @@ TABLE2 = "fujimoto1977_table2_soils.csv"
 ESTIMATES = "estimates.csv"
 SOURCE_TABLE1 = "Fujimoto (1977), Table 1"
 SOURCE_TABLE2 = "Fujimoto (1977), Table 2"
+SOURCE_DERIVED = "derived from Table 1"
 
 #: Columns of the tables that are model inputs: table column → input name.
 TIRE_INPUTS = {"diameter": "diameter", "width": "width",
@@ -104,6 +106,13 @@ def bundled(kind):
     for col, name in columns.items():
         values[name] = frame[col].to_numpy(float) * factor(units[col], unit_for(name))
         sources[name] = [(source, "")] * len(frame)
+    if kind == "tire":
+        rim = [rim_diameter(d) for d in frame["designation"]]
+        values["section_height"] = 0.5 * (values["diameter"] - np.array(rim) * factor("in", "m"))
+        sources["section_height"] = [
+            (SOURCE_DERIVED, f"h = (D − rim diameter)/2, rim {r:g} in "
+                             f"from the designation {d}")
+            for r, d in zip(rim, frame["designation"])]
     est = _estimates()
     est = est[est["kind"] == kind]
     for quantity, part in est.groupby("quantity", sort=False):
@@ -115,6 +124,19 @@ def bundled(kind):
         for ident, src, method in zip(part["id"], part["source"], part["method"]):
             sources.at[ident, quantity] = (src, method)
     return values, sources
+
+
+def rim_diameter(designation):
+    """Rim diameter [in] from a tire designation: the number after the dash.
+
+    >>> rim_diameter("14.00-24 10PR"), rim_diameter("64×31-25 12PR")
+    (24.0, 25.0)
+    """
+    match = re.match(r"^[^-]+-(\d+(?:\.\d+)?)\b", str(designation).strip())
+    if not match:
+        raise ValueError(f"designation = {designation!r} names no rim diameter; allowed: "
+                         "'<section>-<rim in inches> …', e.g. 14.00-24 10PR")
+    return float(match.group(1))
 
 
 def _values(kind, ident):

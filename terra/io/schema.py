@@ -77,6 +77,8 @@ _FIELDS = [
     _q("deflection_exponent", "", "", "α", "pressure exponent of the deflection, eq. 13",
        "tire"),
     _q("hysteresis", "1/m", "1/cm", "a2", "hysteresis constant, eq. 15", "tire"),
+    _q("section_height", "m", "cm", "h",
+       "tire section height (used by the cone-index cross-check models only)", "tire"),
     _q("k", "", "", "k", "exponent of the law g(x), eqs. 17 and 29", "model"),
     Field("tire", "", "", "", "a bundled Table 1 tire id", "tire", "text"),
     Field("soil", "", "", "", "a bundled Table 2 soil id", "soil", "text"),
