@@ -21,14 +21,20 @@ def _predict(args):
     if suffix not in tables.WRITE_SUFFIXES:
         raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
                                 problem=f"unknown output type {suffix or '(none)'!r}")
+    models = ()
+    if args.models:
+        from .crosscheck import parse_models
+
+        models = parse_models(args.models)
     table = cases.read_cases(args.cases)
     result = cases.predict_table(table)
-    tables.write_table(cases.output_frame(table, result, args.units), args.output)
+    frame = cases.output_frame(table, result, args.units, models)
+    tables.write_table(frame, args.output)
     problems = cases.messages(table)
     for message in problems:
         print(message, file=sys.stderr)
     n = table.n
-    warned = len(table.warnings)
+    warned = int((frame["warnings [-]"] != "").sum())
     print(f"{n} case{'s' * (n != 1)}: {n - len(problems)} computed, {len(problems)} with "
           f"errors{f', {warned} with warnings' if warned else ''}; written to {args.output}",
           file=sys.stderr)
@@ -60,6 +66,9 @@ def build_parser():
     p.add_argument("-o", "--output", required=True, help="results file (.csv or .xlsx)")
     p.add_argument("--units", choices=("si", "paper"), default="si",
                    help="units of the output: SI (default) or the paper's kgf, cm, kgf/cm², kgf·m")
+    p.add_argument("--models", metavar="LIST",
+                   help="add the cone-index models beside Fujimoto's results: 'all' or a "
+                        "comma-separated list of wismer-luth, brixius, vti, turnage")
     p.set_defaults(run=_predict)
 
     r = sub.add_parser("reports", help="build the design reports (HTML and PDF) and the index")

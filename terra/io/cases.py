@@ -482,20 +482,51 @@ def estimated_inputs(table):
     return pd.Series(bits).map(words).to_numpy(dtype=object)
 
 
-def output_frame(table, result, system="si"):
+#: The note on a cone index that was not given but inverted from q for the models.
+CI_FROM_Q = "cross-check: CI = (q + 0.6)/0.7 kgf/cm² from eq. 31 inverted (an estimate)"
+
+
+def cross_check_table(table, result, models):
+    """The cone-index models (:func:`terra.crosscheck.cross_check`) for every row.
+
+    Each row's own CI where given (the row, an override or Table 2), else eq. 31
+    inverted from its q; δ from ``result`` (eq. 14 at this load and pressure).
+    Returns ``(check, cone_index)``: the :class:`~terra.crosscheck.CrossCheck` with
+    :data:`CI_FROM_Q` among the notes where CI was inverted, and the CI used [Pa].
+    Rows with an error give NaN.
+    """
+    from ..crosscheck import cross_check
+
+    v = table.values
+    inverted = np.isnan(v["cone_index"]) & table.ok
+    ci = np.where(inverted, eq31.cone_index_from_radial_stress(v["q"]), v["cone_index"])
+    ci[~table.ok] = np.nan
+    check = cross_check(ci, v["width"], v["diameter"], v["load"], v["slip"],
+                        np.asarray(result.deflection, dtype=float), v["section_height"], models)
+    notes = check.notes.copy()
+    notes[inverted] = np.where(notes[inverted] == "", CI_FROM_Q, CI_FROM_Q + "; " + notes[inverted])
+    notes[~table.ok] = ""
+    return replace(check, notes=notes), ci
+
+
+def output_frame(table, result, system="si", models=()):
     """The inputs used and the results, one row per case, ``name [unit]`` headers.
 
     ``system`` is ``"si"`` or ``"paper"`` (kgf, cm, kgf/cm², kgf·m, degrees). Rows with an
-    error keep their labels and inputs, with the error in ``error [-]``.
+    error keep their labels and inputs, with the error in ``error [-]``. ``models`` (keys
+    of :data:`terra.crosscheck.MODEL_KEYS`) adds each model's columns after Fujimoto's,
+    with the cone index they used in ``cone_index`` and why a model's cells are empty in
+    ``warnings``.
     """
+    check = cross_check_table(table, result, models) if models else None
     data = {}
     for name in ("case", "tire", "soil"):
         if name in table.columns:
             data[table.columns[name].header] = table.text[name]
     alpha = table.alpha()
     for name in INPUTS:
-        values = table.values[name]
-        if np.isnan(values).all():
+        values = check[1] if check and name == "cone_index" else table.values[name]
+        if np.isnan(values).all() and not (check and name == "section_height"):
             continue
         data.update(_input_columns(name, values, alpha, system))
     data["law [-]"] = table.law
@@ -509,7 +540,15 @@ def output_frame(table, result, system="si"):
             continue
         target = paper_unit(unit) if system == "paper" else unit
         data[f"{name} [{target or '-'}]"] = convert(value, unit, target)
-    data["warnings [-]"] = _joined(table.warnings, table.n)
+    warnings = _joined(table.warnings, table.n)
+    if check:
+        for name, unit in check[0].units(models).items():
+            target = paper_unit(unit) if system == "paper" else unit
+            data[f"{name} [{target or '-'}]"] = convert(check[0].values[name], unit, target)
+        notes = check[0].notes
+        warnings = np.where((warnings != "") & (notes != ""), warnings + "; " + notes,
+                            warnings + notes)
+    data["warnings [-]"] = warnings
     data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
                                 table.n)
     return pd.DataFrame(data)
