@@ -54,8 +54,32 @@ COLUMNS = {
     ),
 }
 
+#: The slip range drawn as each model's own where its source states none [-]: an
+#: assumption (ordinary working slips of field traction tests), labelled where shown.
+ASSUMED_FITTED_SLIP = (0.0, 0.4)
+
+
+def fitted_slip(model):
+    """``(low, high, stated)``: the slip range a model was fitted on, or the assumed one."""
+    stated = cim.MODELS[model].fitted_slip
+    return (*(stated or ASSUMED_FITTED_SLIP), stated is not None)
+
+
+#: The note where VTI has no net pull: its logarithm needs s > 0.
+VTI_NO_PULL_TOWED = "VTI: no net pull at s = 0 (log10 of the slip)"
 #: Short names for notes and legends.
 SHORT = {"wismer-luth": "Wismer–Luth", "brixius": "Brixius", "vti": "VTI", "turnage": "Turnage"}
+#: What compares with Fujimoto's towed R′ and net pull P′ − f′W: (model, label, towed
+#: resistance column, net pull column or None), one row per comparable pair.
+COMPARABLE = (
+    ("wismer-luth", "Wismer–Luth (1973)", "wismer_luth_motion_resistance", "wismer_luth_net_pull"),
+    ("brixius", "Brixius (1987)", "brixius_motion_resistance", "brixius_net_traction"),
+    ("vti", "VTI (2018 recalibration)", "vti_motion_resistance", "vti_net_pull"),
+    ("vti", "VTI (original resistance)", "vti_original_motion_resistance", None),
+)
+#: Each model's dimensionless numeric.
+NUMERICS = {"wismer-luth": ("wismer_luth_numeric", "Cn"), "brixius": ("brixius_numeric", "Bn"),
+            "vti": ("vti_numeric", "Nc"), "turnage": ("turnage_numeric", "Nc")}
 #: Which models need the section height h.
 NEEDS_SECTION_HEIGHT = tuple(k for k, m in cim.MODELS.items() if m.needs_section_height)
 
@@ -146,7 +170,7 @@ def cross_check(cone_index, width, diameter, load, slip, deflection, section_hei
             values["vti_original_motion_resistance"] = cim.vti_original_motion_resistance(nc) * w
             values["vti_net_pull"] = cim.vti_gross_traction_cap(
                 cim.vti_net_pull(nc, s, b, d), mr) * w
-            note(~(s > 0) & ~np.isnan(nc), "VTI: no net pull at s = 0 (log10 of the slip)")
+            note(~(s > 0) & ~np.isnan(nc), VTI_NO_PULL_TOWED)
         if "turnage" in models:
             values["turnage_numeric"] = cim.turnage_numeric(ci, b, d, w, delta, h)
     return CrossCheck(values, notes)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from terra.reports import build as reports
+from terra.io import paper
 from terra.io.cases import predict_case
 from terra.batch import IndexSpec, build, pdf_available
 from terra.units import KGF
@@ -91,7 +92,7 @@ def test_html_shows_terras_numbers_and_figures(built):
     html = _text(_job(result, "elastic").html)
     for number in _expected_numbers():
         assert f">{number}<" in html.replace(" <", "<").replace("> ", ">"), number
-    assert html.count('src="data:image/png;base64,') >= 4     # rut, slip, pressure, load
+    assert html.count('src="data:image/png;base64,') >= 5     # rut, slip, pressure, load, peers
     assert not re.search(r"""(src|href)=["']https?://""", html)
 
 
@@ -117,6 +118,33 @@ def test_rerun_with_nothing_changed_executes_nothing(built):
     assert again.seconds < 30    # only the failed one ran again
 
 
+def _wismer_luth_by_hand():
+    """Wismer–Luth towed force TF = W (1.2/Cn + 0.04), Cn = CI b d / W, from Tables 1–2 [kgf]."""
+    tire, soil = paper.table1().loc[ELASTIC["tire"]], paper.table2().loc[ELASTIC["soil"]]
+    load = tire["load"]                                     # kgf
+    cn = soil["cone_index"] * (tire["width"] / 10) * (tire["diameter"] / 10) / load  # kgf/cm², cm
+    return load * (1.2 / cn + 0.04)
+
+
+def test_cross_check_section_in_summary_html_and_pdf(built):
+    result, *_ = built
+    job = _job(result, "elastic")
+    r1 = predict_case(dict(ELASTIC, slip=1.0))
+    np.testing.assert_allclose(job.summary["max_net_drawbar_pull_N"], r1.net_drawbar_pull,
+                               rtol=1e-12)
+    assert re.fullmatch(r"\d\.\d\d–\d\.\d\d", job.summary["cross_check_resistance_ratio"])
+    expected = f"{_wismer_luth_by_hand():.4g}"
+    html = _text(job.html).replace(" <", "<").replace("> ", ">")
+    assert "Cross-check against the cone-index models" in html
+    assert f">{expected}<" in html, expected
+    assert "prediction against prediction" in html and "RCI = CI is an assumption" in html
+    if result.pdf:
+        text = _pdf_text(job.pdf)
+        assert "Cross-check against the cone-index models" in text
+        assert f" {expected} " in text, expected
+        assert "RCI = CI is an assumption" in text
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium missing (apt-get install chromium)")
 @pytest.mark.parametrize("page", ["index.html", "report"])
 def test_pages_render_in_chromium(built, tmp_path, page):
@@ -138,5 +166,9 @@ def test_pages_render_in_chromium(built, tmp_path, page):
     visible = re.sub(r"<(script|style)[^>]*>.*?</\1>", "", dom, flags=re.S)
     visible = re.sub(r"<annotation[^>]*>.*?</annotation>", "", visible, flags=re.S)
     assert "$$" not in visible and "\\frac" not in re.sub(r"<[^>]+>", "", visible)
+    if page == "report":       # the cross-check section, as the browser shows it
+        shown = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", visible))
+        assert "Cross-check against the cone-index models" in shown
+        assert f" {_wismer_luth_by_hand():.4g} " in shown
     if page == "report":
         assert 'class="katex' in dom

@@ -486,11 +486,24 @@ def estimated_inputs(table):
 CI_FROM_Q = "cross-check: CI = (q + 0.6)/0.7 kgf/cm² from eq. 31 inverted (an estimate)"
 
 
+def cross_check_cone_index(table):
+    """The CI the cone-index models use [Pa] and where it was inverted from q (eq. 31).
+
+    The row's own CI where given (the row, an override or Table 2); else eq. 31
+    inverted from its q, an estimate. NaN for rows with an error.
+    """
+    v = table.values
+    inverted = np.isnan(v["cone_index"]) & table.ok
+    ci = np.where(inverted, eq31.cone_index_from_radial_stress(v["q"]), v["cone_index"])
+    ci[~table.ok] = np.nan
+    return ci, inverted
+
+
 def cross_check_table(table, result, models):
     """The cone-index models (:func:`terra.crosscheck.cross_check`) for every row.
 
-    Each row's own CI where given (the row, an override or Table 2), else eq. 31
-    inverted from its q; δ from ``result`` (eq. 14 at this load and pressure).
+    CI from :func:`cross_check_cone_index`; δ from ``result`` (eq. 14 at this load and
+    pressure).
     Returns ``(check, cone_index)``: the :class:`~terra.crosscheck.CrossCheck` with
     :data:`CI_FROM_Q` among the notes where CI was inverted, and the CI used [Pa].
     Rows with an error give NaN.
@@ -498,9 +511,7 @@ def cross_check_table(table, result, models):
     from ..crosscheck import cross_check
 
     v = table.values
-    inverted = np.isnan(v["cone_index"]) & table.ok
-    ci = np.where(inverted, eq31.cone_index_from_radial_stress(v["q"]), v["cone_index"])
-    ci[~table.ok] = np.nan
+    ci, inverted = cross_check_cone_index(table)
     check = cross_check(ci, v["width"], v["diameter"], v["load"], v["slip"],
                         np.asarray(result.deflection, dtype=float), v["section_height"], models)
     notes = check.notes.copy()

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize_scalar
 
+from .. import crosscheck
 from ..equations.elastic_tire import firm_load
 from ..io import cases
 from ..io.errors import InputError
@@ -28,6 +29,7 @@ class Design:
     """One tire on one soil: the resolved inputs and the towed and 100 %-slip results."""
 
     inputs: dict          #: {name: terra.io.paper.Value}, SI
+    table: object         #: the one-row terra.io.cases.CaseTable it was resolved from
     arguments: tuple      #: (Tire, Soil, load, slip, law, k) of terra.predict, scalars
     towed: Result         #: at s = 0 (rut depth, rolling resistance)
     spinning: Result      #: at s = 1 (maximum drawbar pull and torque)
@@ -68,7 +70,7 @@ def design(case):
     """
     table = cases.resolve_case(case)
     arguments = cases.case_arguments(table)
-    return Design(cases.case_values(table), arguments, _predict(arguments, slip=0.0),
+    return Design(cases.case_values(table), table, arguments, _predict(arguments, slip=0.0),
                   _predict(arguments, slip=1.0), _predict(arguments))
 
 
@@ -168,3 +170,30 @@ def firm_limit(d):
     """The towed load below which no rut forms, 2 r b q sin θ2 [N]."""
     return float(firm_load(d.towed.theta2, 0.5 * d.value("diameter"), d.value("width"),
                            d.value("q")))
+
+
+#: The slips of a report's cross-check table: towed, 20 % and 100 % [-].
+CROSS_CHECK_SLIPS = (0.0, 0.2, 1.0)
+
+
+def cross_check(d, slip=CROSS_CHECK_SLIPS):
+    """Fujimoto and the cone-index models at each slip, and the notes on them.
+
+    Returns ``(frame, notes)``: a DataFrame in SI indexed by slip [-] with Fujimoto's
+    ``state``, ``rolling_resistance``, ``drawbar_pull`` and ``net_drawbar_pull`` and every
+    column of :data:`terra.crosscheck.COLUMNS`; and the distinct notes (why a model is
+    empty, CI inverted from q) as a list of sentences.
+    """
+    slip = np.atleast_1d(np.asarray(slip, dtype=float))
+    r = _predict(d.arguments, slip=slip)
+    ci, inverted = cases.cross_check_cone_index(d.table)
+    v = d.table.values
+    check = crosscheck.cross_check(ci[0], v["width"][0], v["diameter"][0], v["load"][0], slip,
+                                   d.towed.deflection, v["section_height"][0])
+    frame = pd.DataFrame({"state": r.state, "rolling_resistance": r.rolling_resistance,
+                          "drawbar_pull": r.drawbar_pull, "net_drawbar_pull": r.net_drawbar_pull,
+                          **check.values}, index=pd.Index(slip, name="slip"))
+    notes = [cases.CI_FROM_Q] if inverted[0] else []
+    for text in check.notes:
+        notes += [n for n in text.split("; ") if n and n not in notes]
+    return frame, notes

@@ -21,7 +21,8 @@ from ..io.schema import FIELDS, INPUTS, unit_for
 from ..model import STATE_MEANING
 from ..units import SI_DISPLAY, convert, pretty, to_paper
 from ..units import KGF_CM2
-from .design import firm_limit, least_resistance_pressure
+from ..crosscheck import COMPARABLE, NUMERICS, SHORT, VTI_NO_PULL_TOWED
+from .design import cross_check, firm_limit, least_resistance_pressure
 
 #: Short source labels for the inputs table; the long form goes in its notes.
 SHORT_SOURCE = {paper.SOURCE_TABLE1: "Table 1", paper.SOURCE_TABLE2: "Table 2"}
@@ -45,8 +46,8 @@ def result_notes(d):
                          f"{to_paper(r.load_capacity, 'N')[0]:.4g} kgf "
                          f"({r.load_capacity / 1000:.4g} kN) {label}; the results are blank.")
         elif r.state == "firm":
-            notes.append(f"- {label.capitalize()}: **firm** — no rut forms; R′ = f′W and P′, T′ "
-                         "are the flat-contact limits.")
+            notes.append(f"- {label.capitalize()}: **firm** — no rut forms; R′ = f′W, and P′, T′ "
+                         "come from Coulomb's strength τf = c′ + σ tan φ′ on the flat contact.")
     return "\n".join(notes) or "All results are within the model's range."
 
 
@@ -170,10 +171,93 @@ def assumptions(d):
     return lines
 
 
+def cross_check_table(d):
+    """Towed resistance and net pull at 20 % and 100 % slip: Fujimoto and each model.
+
+    Paper units (kgf); each model's value also as a ratio to Fujimoto's (R′ towed,
+    P′ − f′W at a slip). Returns ``(table, notes)``; the notes say why a cell is empty.
+    """
+    frame, notes = cross_check(d)
+    notes = [n for n in notes if n != VTI_NO_PULL_TOWED]      # the table shows no towed pull
+    kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
+    towed, mid, full = (frame.iloc[i] for i in range(3))
+
+    def ratio(value, reference):
+        return f"{value / reference:.2f}" if np.isfinite(value) and np.isfinite(reference) \
+            and reference != 0 else "—"
+
+    rows = [{"": "Fujimoto (1977): R′, P′ − f′W", "towed resistance [kgf]": _shown(kgf(towed.rolling_resistance)),
+             "÷ F. (towed)": "1", "net pull s = 20 % [kgf]": _shown(kgf(mid.net_drawbar_pull)),
+             "÷ F. (20 %)": "1", "net pull s = 100 % [kgf]": _shown(kgf(full.net_drawbar_pull)),
+             "÷ F. (100 %)": "1"},
+            {"": "Fujimoto (1977): P′ (eq. 21, the paper's)", "towed resistance [kgf]": "",
+             "÷ F. (towed)": "", "net pull s = 20 % [kgf]": _shown(kgf(mid.drawbar_pull)),
+             "÷ F. (20 %)": ratio(mid.drawbar_pull, mid.net_drawbar_pull),
+             "net pull s = 100 % [kgf]": _shown(kgf(full.drawbar_pull)),
+             "÷ F. (100 %)": ratio(full.drawbar_pull, full.net_drawbar_pull)}]
+    for _, label, resistance, pull in COMPARABLE:
+        row = {"": label, "towed resistance [kgf]": _shown(kgf(towed[resistance])),
+               "÷ F. (towed)": ratio(towed[resistance], towed.rolling_resistance)}
+        for at, name in ((mid, "20 %"), (full, "100 %")):
+            value = at[pull] if pull else np.nan
+            row[f"net pull s = {name} [kgf]"] = _shown(kgf(value)) if pull else ""
+            row[f"÷ F. ({name})"] = ratio(value, at.net_drawbar_pull) if pull else ""
+        rows.append(row)
+    numerics = ", ".join(f"{symbol} = {towed[column]:.3g} ({SHORT[model]})"
+                         for model, (column, symbol) in NUMERICS.items()
+                         if np.isfinite(towed[column]))
+    if numerics:
+        notes = [f"Numerics at this load: {numerics}. Turnage's clay numeric has no published "
+                 "pull or resistance equation to go with it."] + notes
+    return pd.DataFrame(rows), notes
+
+
+def cross_check_ranges(d):
+    """{"towed resistance" | "net pull at 100 % slip": (Fujimoto, lowest, highest model)} [N].
+
+    Only quantities where Fujimoto and at least one model give a value.
+    """
+    frame, _ = cross_check(d)
+    towed, full = frame.iloc[0], frame.iloc[-1]
+    out = {}
+    for what, fujimoto, values in (
+            ("towed resistance", towed.rolling_resistance, [towed[r] for _, _, r, _ in COMPARABLE]),
+            ("net pull at 100 % slip", full.net_drawbar_pull,
+             [full[p] for _, _, _, p in COMPARABLE if p])):
+        values = np.array([v for v in values if np.isfinite(v)])
+        if np.isfinite(fujimoto) and len(values):
+            out[what] = (float(fujimoto), float(values.min()), float(values.max()))
+    return out
+
+
+def cross_check_sentence(d):
+    """One sentence on where Fujimoto and the cone-index models agree, from the numbers."""
+    kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
+    parts = []
+    for what, (fujimoto, lo, hi) in cross_check_ranges(d).items():
+        where = ("within the models' range" if lo <= fujimoto <= hi else
+                 "above all of them" if fujimoto > hi else "below all of them")
+        parts.append(f"{what} {kgf(fujimoto):.4g} kgf against the models' "
+                     f"{kgf(lo):.4g}–{kgf(hi):.4g} kgf ({where}; model ÷ Fujimoto "
+                     f"{lo / fujimoto:.2f}–{hi / fujimoto:.2f})")
+    if not parts:
+        return ("Fujimoto's model finds the tire immobilised here, so there is nothing to set "
+                "beside the cone-index models' values.")
+    return "Fujimoto gives " + "; and ".join(parts) + "."
+
+
 def summary(d, case):
     """The flat record the batch reads back from the report (paper units in the names)."""
     kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
     best_p, best_r = least_resistance_pressure(d)
+    ranges = cross_check_ranges(d)
+
+    def ratios(what):
+        if what not in ranges:
+            return "—"
+        fujimoto, lo, hi = ranges[what]
+        return f"{lo / fujimoto:.2f}–{hi / fujimoto:.2f}"
+
     return {
         "tire": case.get("tire", ""), "soil": case.get("soil", ""),
         "title": title(d, case),
@@ -188,6 +272,8 @@ def summary(d, case):
         "rolling_resistance_kgf": kgf(d.towed.rolling_resistance),
         "max_drawbar_pull_kgf": kgf(d.spinning.drawbar_pull),
         "max_net_drawbar_pull_kgf": kgf(d.spinning.net_drawbar_pull),
+        "cross_check_resistance_ratio": ratios("towed resistance"),
+        "cross_check_pull_ratio": ratios("net pull at 100 % slip"),
         "max_torque_kgf_m": to_paper(d.spinning.torque, "N*m")[0],
         "load_capacity_kgf": kgf(d.towed.load_capacity),
         "least_resistance_pressure_kgf_cm2": None if best_p is None else best_p / KGF_CM2,
