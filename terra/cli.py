@@ -22,7 +22,7 @@ def _predict(args):
         raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
                                 problem=f"unknown output type {suffix or '(none)'!r}")
     models = ()
-    if args.models:
+    if args.models is not None:
         from .crosscheck import parse_models
 
         models = parse_models(args.models)

@@ -87,7 +87,7 @@ NEEDS_SECTION_HEIGHT = tuple(k for k, m in cim.MODELS.items() if m.needs_section
 def parse_models(text):
     """Model keys from ``"all"`` or a comma-separated list; ValueError naming the bad one."""
     names = [n.strip().lower() for n in str(text).split(",") if n.strip()]
-    if names == ["all"]:
+    if "all" in names and all(n in MODEL_KEYS + ("all",) for n in names):
         return MODEL_KEYS
     bad = [n for n in names if n not in MODEL_KEYS]
     if bad or not names:

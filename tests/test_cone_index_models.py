@@ -1,4 +1,4 @@
-"""Cone-index tire models against their printed formulas (see /work/shared spec).
+"""Cone-index tire models against their printed formulas (see docs/cross-check.md).
 
 Expected values are recomputed here with plain ``math`` from the published equations,
 never by calling terra; terra's vectorised functions must match them to 1e-12.

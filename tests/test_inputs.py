@@ -278,6 +278,22 @@ def _check_q_from_cone_index(frame, err, tmp_path):
     assert_allclose(float(by_label(frame, "ci4")["q [Pa]"]), 2.2 * KGF_CM2, rtol=1e-12)
 
 
+def _check_section_height_with_models(frame, err, tmp_path):
+    # the same file with the cone-index models: the refused row stays refused, the given
+    # h is used where it is good, and Table 1's (D − rim)/2 where the cell is blank
+    out = tmp_path / "models.csv"
+    assert main(["predict", str(tmp_path / "cases.csv"), "-o", str(out), "--units", "paper",
+                 "--models", "all"]) == 1
+    models = read_output(out)
+    assert_allclose(float(by_label(models, "good")["section_height [cm]"]), 35.8, rtol=1e-12)
+    assert_allclose(float(by_label(models, "good2")["section_height [cm]"]),
+                    (132.6 - 24 * 2.54) / 2, rtol=1e-12)
+    for label in ("good", "good2"):
+        assert np.isfinite(float(by_label(models, label)["brixius_numeric [-]"])), label
+    assert np.isnan(float(by_label(models, "bad")["brixius_numeric [-]"]))
+    assert np.isnan(float(by_label(models, "bad")["wismer_luth_numeric [-]"]))
+
+
 TEXT_LOAD_KGF_DOT_1 = ("case,tire,soil,load [kgf].1\n"
                        f"good,{TIRE},{SOIL},2600\ngood2,{TIRE},{SOIL},3000\n")
 TEXT_DUPLICATE = ("case,tire,soil,load [kgf],load [kgf]\n"
@@ -352,6 +368,15 @@ CATALOGUE = [
     pytest.param(refused([GOOD, bad({"q [kgf/cm**2]": "2.1", "cone_index [kgf/cm**2]": "4"})],
                          "cx", "row 2", "cone_index [kgf/cm**2]", "'4'", "give one of them"),
                  id="q-and-cone-index-both"),
+    pytest.param(refused([row("good", {"section_height [cm]": "35.8"}),
+                          bad({"section_height [cm]": "0"}), GOOD2], "cxc",
+                         "row 2", "section_height [cm]", "'0'", "> 0 cm",
+                         check=_check_section_height_with_models),
+                 id="zero-section-height"),
+    pytest.param(refused([bad({"section_height [cm]": "-35.8"}),
+                          row("good", {"section_height [cm]": "35.8"})], "xc",
+                         "row 1", "section_height [cm]", "'-35.8'", "> 0 cm"),
+                 id="negative-section-height"),
     # ---- units: bare numbers, units in cells, broken or wrong units in headers
     pytest.param(refused([plain_load("2600 kgf", "good"), plain_load("2600", "bad")], "cx",
                          "row 2", "load", "'2600'", "load [kgf]"),
@@ -363,6 +388,10 @@ CATALOGUE = [
                           bad({"friction_angle": "29"})], "cx",
                          "row 2", "friction_angle", "'29'", "deg"),
                  id="bare-angle-unitless-header"),
+    pytest.param(refused([row("good", {"section_height": "35.8 cm"}),
+                          bad({"section_height": "35.8"}), GOOD2], "cxc",
+                         "row 2", "section_height", "'35.8'", "section_height [cm]"),
+                 id="bare-number-unitless-section-height"),
     pytest.param(computes([row("kN", {"load [kgf]": "26 kN"}), GOOD], check=_check_kilonewton),
                  id="kN-in-kgf-column"),
     pytest.param(computes([row("pct", {"slip [%]": "100"}), row("half", {"slip [%]": "50"})],

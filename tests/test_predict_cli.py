@@ -240,3 +240,272 @@ def test_installed_script_end_to_end(tmp_path):
     assert result["state [-]"][0] == expected.state
     assert_allclose(result["sinkage [cm]"][0], expected.sinkage / CM, rtol=1e-12)
     assert_allclose(result["torque [kgf*m]"][0], expected.torque / KGF, rtol=1e-12)
+
+
+# ------------------------------------------------------------------ --models (cross-check)
+#
+# The cone-index models' columns (docs/cross-check.md). Expected values are recomputed
+# here with plain ``math`` from the published formulas, in the paper's units (every
+# numeric is dimensionless, so kgf/cm², cm and kgf give the same numbers as SI), from
+# the printed values of Table 1 (14.00-24 10PR: D 132.6 cm, b 36.7 cm, 1.6 kgf/cm²,
+# 2600 kgf, rim 24 in) and Table 2 (volcanic clay w = 98.2 %: CI 4.0 kgf/cm²).
+
+MODEL_TIRE, MODEL_SOIL = "14.00-24-10PR-FG", "volcanic-clay-w98.2"
+#: (column, SI unit, paper unit) of every model, in the order of ``--models all``.
+MODEL_COLUMNS = {
+    "wismer-luth": (("wismer_luth_numeric", "-", "-"), ("wismer_luth_motion_resistance", "N", "kgf"),
+                    ("wismer_luth_net_pull", "N", "kgf"), ("wismer_luth_torque", "N*m", "kgf*m")),
+    "brixius": (("brixius_numeric", "-", "-"), ("brixius_gross_traction", "N", "kgf"),
+                ("brixius_motion_resistance", "N", "kgf"), ("brixius_net_traction", "N", "kgf")),
+    "vti": (("vti_numeric", "-", "-"), ("vti_motion_resistance", "N", "kgf"),
+            ("vti_original_motion_resistance", "N", "kgf"), ("vti_net_pull", "N", "kgf")),
+    "turnage": (("turnage_numeric", "-", "-"),),
+}
+NEEDS_H = ("brixius", "vti", "turnage")
+
+
+def _headers(models, system):
+    i = 1 if system == "si" else 2
+    return [f"{c[0]} [{c[i]}]" for m in models for c in MODEL_COLUMNS[m]]
+
+
+def _model_cells(frame, i, model, system="si"):
+    return frame.loc[i, _headers([model], system)].to_numpy(float)
+
+
+def _warning(frame, i):
+    text = frame["warnings [-]"][i]
+    return "" if pd.isna(text) else text
+
+
+def _by_hand(slip, load=2600.0, section_height=None):
+    """Every model's values for 14.00-24-10PR-FG on volcanic-clay-w98.2, paper units.
+
+    δ is eq. 14 with the bundled torus estimate (δ0 = 0, α = 1, a1 = 1/(π √(D b)), stored
+    in terra/data/estimates.csv as 0.00456295 cm·(kgf/cm²)/kgf) and the bundled
+    p0 = 0.5 kgf/cm²; h = (D − rim)/2 unless given.
+    """
+    ci, b, d, pi, p0, a1 = 4.0, 36.7, 132.6, 1.6, 0.5, 0.00456295
+    assert_allclose(a1, 1 / (math.pi * math.sqrt(d * b)), rtol=1e-6)
+    w = load
+    h = (d - 24 * 2.54) / 2 if section_height is None else section_height
+    delta = a1 * w / (p0 + pi)                                       # eq. 14 [cm]
+    out = {"deflection": delta, "section_height": h}
+    cn = ci * b * d / w                                              # Wismer & Luth (1973)
+    tf = w * (1.2 / cn + 0.04)
+    torque_ratio = 0.75 * (1 - math.exp(-0.3 * cn * slip))
+    out.update(wismer_luth_numeric=cn, wismer_luth_motion_resistance=tf,
+               wismer_luth_net_pull=w * torque_ratio - tf,
+               wismer_luth_torque=torque_ratio * w * (d / 2 - delta) / 100)   # kgf·m
+    bn = cn * (1 + 5 * delta / h) / (1 + 3 * b / d)                   # Brixius (1987)
+    gt = w * (0.88 * (1 - math.exp(-0.1 * bn)) * (1 - math.exp(-7.5 * slip)) + 0.04)
+    mr = w * (1 / bn + 0.04 + 0.5 * slip / math.sqrt(bn))
+    out.update(brixius_numeric=bn, brixius_gross_traction=gt, brixius_motion_resistance=mr,
+               brixius_net_traction=gt - mr)
+    nc = (cn / (1 - delta / h) ** 1.5 / (1 + b / d) ** 0.75          # VTI (Dettwiller 2018)
+          if delta < h else math.nan)
+    vti_mr = w * (5.07 / nc ** 1.71 + 0.011)
+    ssp = 21 / nc ** 2.5 + 0.005
+    pull = (w * min(0.5 * math.log10(slip / ssp) * (1 + b / d) ** 0.25, 1 - vti_mr / w)
+            if slip > 0 and delta < h else math.nan)
+    out.update(vti_numeric=nc, vti_motion_resistance=vti_mr,
+               vti_original_motion_resistance=w * (12 / nc ** 2 + 0.007), vti_net_pull=pull)
+    out["turnage_numeric"] = cn * math.sqrt(delta / h) / (1 + b / (2 * d))   # Turnage (1972)
+    return out
+
+
+def _bundled(**cells):
+    return {"tire": MODEL_TIRE, "soil": MODEL_SOIL, **cells}
+
+
+@pytest.mark.parametrize("system", ["si", "paper"])
+def test_models_all_adds_exactly_the_documented_columns(tmp_path, system):
+    frame = pd.DataFrame([_bundled(**{"slip [-]": 0.2})])
+    units = ("--units", system)
+    code, plain = _run(tmp_path, frame, extra=units)
+    code_models, models = _run(tmp_path, frame, extra=(*units, "--models", "all"))
+    assert code == code_models == 0
+    added = [c for c in models.columns if c not in plain.columns]
+    assert added == _headers(MODEL_COLUMNS, system)
+    assert [c for c in models.columns if c in plain.columns] == list(plain.columns)
+    # the models' columns sit after Fujimoto's results, before warnings and error
+    assert list(models.columns[-2:]) == ["warnings [-]", "error [-]"]
+    if system == "paper":
+        assert "wismer_luth_net_pull [kgf]" in models.columns
+        assert "wismer_luth_torque [kgf*m]" in models.columns
+
+
+@pytest.mark.parametrize("option, models", [("vti,wismer-luth", ("wismer-luth", "vti")),
+                                            ("Turnage", ("turnage",)),
+                                            (" brixius , vti ", ("brixius", "vti"))])
+def test_models_list_adds_the_named_models_only(tmp_path, option, models):
+    frame = pd.DataFrame([_bundled(**{"slip [-]": 0.2})])
+    _, plain = _run(tmp_path, frame)
+    code, out = _run(tmp_path, frame, extra=("--models", option))
+    assert code == 0
+    assert [c for c in out.columns if c not in plain.columns] == _headers(models, "si")
+
+
+@pytest.mark.parametrize("slip", [0.2, 1.0])
+def test_models_agree_with_the_published_formulas(tmp_path, slip):
+    frame = pd.DataFrame([_bundled(**{"slip [-]": slip})])
+    code, paper = _run(tmp_path, frame, extra=("--units", "paper", "--models", "all"))
+    code_si, si = _run(tmp_path, frame, extra=("--models", "all"))
+    assert code == code_si == 0
+    expected = _by_hand(slip)
+    assert_allclose(paper["deflection [cm]"][0], expected["deflection"], rtol=1e-12)
+    assert_allclose(paper["section_height [cm]"][0], expected["section_height"], rtol=1e-12)
+    assert_allclose(paper["cone_index [kgf/cm**2]"][0], 4.0, rtol=1e-12)
+    assert_allclose(expected["wismer_luth_numeric"], 7.4868, rtol=1e-12)   # 4.0·36.7·132.6/2600
+    to_si = {"-": 1.0, "kgf": KGF, "kgf*m": KGF}
+    for model, columns in MODEL_COLUMNS.items():
+        for name, si_unit, paper_unit in columns:
+            value = expected[name]
+            assert_allclose(paper[f"{name} [{paper_unit}]"][0], value, rtol=1e-12,
+                            err_msg=name)
+            assert_allclose(si[f"{name} [{si_unit}]"][0], value * to_si[paper_unit],
+                            rtol=1e-12, err_msg=name)
+    assert _warning(paper, 0) == ""
+
+
+def test_vti_net_pull_is_capped_at_unit_gross_traction(tmp_path):
+    # a light load on this soil: Nc is large, the log law would give GT/W = DP/W + MR/W > 1
+    frame = pd.DataFrame([_bundled(**{"slip [-]": 1.0, "load [kgf]": 500.0})])
+    code, out = _run(tmp_path, frame, extra=("--units", "paper", "--models", "vti"))
+    assert code == 0
+    expected = _by_hand(1.0, load=500.0)
+    nc = expected["vti_numeric"]
+    uncapped = 0.5 * math.log10(1.0 / (21 / nc ** 2.5 + 0.005)) * (1 + 36.7 / 132.6) ** 0.25
+    assert uncapped > 1 - expected["vti_motion_resistance"] / 500.0    # the cap binds
+    assert_allclose(out["vti_net_pull [kgf]"][0], 500.0 - expected["vti_motion_resistance"],
+                    rtol=1e-12)
+
+
+def test_models_without_section_height_leave_those_cells_empty(tmp_path):
+    # explicit inputs, no tire id: no rim diameter, so no section height
+    e = {k: np.broadcast_to(v, 2)[0] for k, v in EXPLICIT.items() if k != "q"}
+    row = {f"{k} [{u}]": e[k] for k, u in (("diameter", "m"), ("width", "m"),
+                                           ("inflation_pressure", "Pa"),
+                                           ("carcass_pressure", "Pa"), ("load", "N"),
+                                           ("slip", "-"), ("adhesion", "Pa"),
+                                           ("friction_angle", "rad"), ("shear_modulus", "m"),
+                                           ("deflection", "m"),
+                                           ("rigid_rolling_resistance_coefficient", "-"))}
+    row["cone_index [kgf/cm**2]"] = 4.0
+    frame = pd.DataFrame([row, _bundled(**{"slip [-]": 0.2})])
+    code, out = _run(tmp_path, frame, extra=("--models", "all"))
+    assert code == 0
+    assert np.isnan(out["section_height [m]"][0])
+    for model in NEEDS_H:
+        assert np.isnan(_model_cells(out, 0, model)).all(), model
+        assert np.isfinite(_model_cells(out, 1, model)).all(), model
+    wl = _model_cells(out, 0, "wismer-luth")
+    assert np.isfinite(wl).all()
+    assert_allclose(wl[0], 4.0 * KGF_CM2 * e["width"] * e["diameter"] / e["load"], rtol=1e-12)
+    warned = _warning(out, 0)
+    for name in ("Brixius", "VTI", "Turnage"):
+        assert f"{name}: needs section_height" in warned, warned
+    assert "Wismer" not in warned and _warning(out, 1) == ""
+
+
+def test_vti_is_empty_where_the_deflection_reaches_the_section_height(tmp_path):
+    # δ = 5.65 cm at the Table 1 load and pressure; h = 5 cm is given smaller
+    frame = pd.DataFrame([_bundled(**{"slip [-]": 0.2, "section_height [cm]": 5.0}),
+                          _bundled(**{"slip [-]": 0.2})])
+    code, out = _run(tmp_path, frame, extra=("--units", "paper", "--models", "all"))
+    assert code == 0
+    assert out["deflection [cm]"][0] > out["section_height [cm]"][0] == 5.0
+    assert np.isnan(_model_cells(out, 0, "vti", "paper")).all()
+    expected = _by_hand(0.2, section_height=5.0)
+    for model in ("wismer-luth", "brixius", "turnage"):
+        got = _model_cells(out, 0, model, "paper")
+        want = [expected[c[0]] for c in MODEL_COLUMNS[model]]
+        assert_allclose(got, want, rtol=1e-12, err_msg=model)
+    assert np.isfinite(_model_cells(out, 1, "vti", "paper")).all()
+    warned = _warning(out, 0)
+    assert "VTI: δ ≥ h" in warned and "Brixius" not in warned and "Turnage" not in warned, warned
+
+
+def test_vti_has_no_net_pull_at_zero_slip(tmp_path):
+    frame = pd.DataFrame([_bundled(**{"slip [-]": 0.0}), _bundled(**{"slip [-]": 0.2})])
+    code, out = _run(tmp_path, frame, extra=("--models", "vti"))
+    assert code == 0
+    assert np.isnan(out["vti_net_pull [N]"][0]) and np.isfinite(out["vti_net_pull [N]"][1])
+    # the towed motion resistance is there, and does not depend on the slip
+    assert np.isfinite(out["vti_motion_resistance [N]"][0])
+    assert_allclose(out["vti_motion_resistance [N]"][0], out["vti_motion_resistance [N]"][1],
+                    rtol=1e-12)
+    assert_allclose(out["vti_motion_resistance [N]"][0],
+                    _by_hand(0.0)["vti_motion_resistance"] * KGF, rtol=1e-12)
+    assert "VTI: no net pull at s = 0" in _warning(out, 0)
+    assert _warning(out, 1) == ""
+
+
+def test_q_only_row_gets_the_cone_index_from_eq31_inverted(tmp_path):
+    from terra.io.cases import CI_FROM_Q
+
+    code, out = _run(tmp_path, _explicit_frame({}), extra=("--models", "wismer-luth"))
+    assert code == 0
+    q = np.broadcast_to(EXPLICIT["q"], 2)
+    ci = (q / KGF_CM2 + 0.6) / 0.7 * KGF_CM2                          # eq. 31 inverted
+    assert_allclose(out["cone_index [Pa]"], ci, rtol=1e-12)
+    e = {k: np.broadcast_to(v, 2) for k, v in EXPLICIT.items()}
+    assert_allclose(out["wismer_luth_numeric [-]"], ci * e["width"] * e["diameter"] / e["load"],
+                    rtol=1e-12)
+    for i in range(2):
+        assert CI_FROM_Q in _warning(out, i), _warning(out, i)
+    # a row that gives CI (here through its soil id) is used as given, with no such warning
+    code, out = _run(tmp_path, pd.DataFrame([_bundled()]), extra=("--models", "wismer-luth"))
+    assert code == 0 and CI_FROM_Q not in _warning(out, 0)
+
+
+def _mixed_cases():
+    """A bundled row, an explicit q-only row, a row without h, and a refused row."""
+    explicit = _explicit_frame({})
+    return pd.concat([pd.DataFrame([_bundled(**{"slip [-]": 1.0}), _bundled(**{"slip [-]": 0.0}),
+                                    _bundled(**{"slip [-]": 0.5, "section_height [cm]": 5.0})]),
+                      explicit, pd.DataFrame([_bundled(**{"load [N]": -1.0})])],
+                     ignore_index=True)
+
+
+def test_fujimoto_columns_are_the_same_with_and_without_models(tmp_path):
+    frame = _mixed_cases()
+    for system in ("si", "paper"):
+        code, plain = _run(tmp_path, frame, extra=("--units", system))
+        code_models, models = _run(tmp_path, frame, extra=("--units", system, "--models", "all"))
+        assert code == code_models == 1                              # the refused last row
+        ok = plain["error [-]"].isna().to_numpy()
+        for column in plain.columns:
+            if column in ("warnings [-]",) or column.startswith("cone_index"):
+                continue
+            pd.testing.assert_series_equal(plain[column], models[column], check_exact=True,
+                                           obj=column)
+        ci = [c for c in plain.columns if c.startswith("cone_index")][0]
+        given = ok & plain[ci].notna().to_numpy()                   # rows that gave CI
+        assert_allclose(models[ci][given], plain[ci][given], rtol=0)
+        # the models' notes are added to the warnings, never replace them
+        for i in range(len(frame)):
+            assert _warning(models, i).startswith(_warning(plain, i)), i
+
+
+def test_refused_rows_keep_their_cone_index_with_models(tmp_path):
+    frame = pd.DataFrame([_bundled(), _bundled(**{"load [kgf]": -1.0})])
+    _, plain = _run(tmp_path, frame)
+    _, models = _run(tmp_path, frame, extra=("--models", "all"))
+    assert_allclose(plain["cone_index [Pa]"][1], 4.0 * KGF_CM2, rtol=1e-12)
+    assert_allclose(models["cone_index [Pa]"][1], plain["cone_index [Pa]"][1], rtol=0)
+
+
+@pytest.mark.parametrize("option", ["wismer-luth,foo", "bogus", "all,foo", ",", ""])
+def test_unknown_model_exits_2_and_writes_nothing(tmp_path, capsys, option):
+    src = _write(pd.DataFrame([_bundled()]), tmp_path / "cases.csv")
+    out = tmp_path / "results.csv"
+    code = main(["predict", str(src), "-o", str(out), "--models", option])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err
+    line = [x for x in err.splitlines() if x.startswith("terra predict: error: ")]
+    assert len(line) == 1, err
+    assert repr(option) in line[0] and "allowed" in line[0], line[0]
+    assert "all" in line[0] and "wismer-luth, brixius, vti, turnage" in line[0], line[0]
+    assert not out.exists()

@@ -40,10 +40,10 @@ import numpy as np
 
 # ---------------------------------------------------------------------------- sources
 
-# Citations as far as checked; the titles of the first two are not yet confirmed.
-WISMER_LUTH_1973 = ("Wismer, R.D. & Luth, H.J. (1973). Journal of Terramechanics 10(2), "
-                    "49–61.")
-BRIXIUS_1987 = "Brixius, W.W. (1987). ASAE Paper No. 87-1622."
+WISMER_LUTH_1973 = ("Wismer, R.D. & Luth, H.J. (1973). Off-road traction prediction for "
+                    "wheeled vehicles. Journal of Terramechanics 10(2), 49–61.")
+BRIXIUS_1987 = ("Brixius, W.W. (1987). Traction prediction equations for bias ply tires. "
+                "ASAE Paper No. 87-1622.")
 DETTWILLER_2018 = ("Dettwiller, Vahedifard, Rais-Rohani, Mason & Priddy (2018). Improving "
                    "accuracy of vehicle-terrain interface algorithms for wheeled vehicles on "
                    "fine-grained soils through Bayesian calibration. Journal of "

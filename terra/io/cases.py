@@ -536,7 +536,9 @@ def output_frame(table, result, system="si", models=()):
             data[table.columns[name].header] = table.text[name]
     alpha = table.alpha()
     for name in INPUTS:
-        values = check[1] if check and name == "cone_index" else table.values[name]
+        values = table.values[name]
+        if check and name == "cone_index":         # the CI the models used; refused rows as given
+            values = np.where(table.ok, check[1], values)
         if np.isnan(values).all() and not (check and name == "section_height"):
             continue
         data.update(_input_columns(name, values, alpha, system))
