@@ -132,9 +132,11 @@ def test_ratio_summary_is_median_min_max_of_fujimoto_over_model(comparison):
         f = cases[f"fujimoto_{pair.fujimoto}"].to_numpy()[state != "immobilised"]
         m = cases[pair.column].to_numpy()[state != "immobilised"]
         r = f / m
+        same = r[r > 0]                 # a ratio across a change of sign is left out
         got = summary.loc[pair.key]
+        assert got["n"] == len(same)
         assert_allclose([got["median"], got["min"], got["max"]],
-                        [np.median(r), r.min(), r.max()], rtol=1e-12)
+                        [np.median(same), same.min(), same.max()], rtol=1e-12)
         assert got["n_opposite_sign"] == int((r < 0).sum())
     assert list(summary.index) == [p.key for p in mc.PAIRS]
 

@@ -265,12 +265,14 @@ NEEDS_H = ("brixius", "vti", "turnage")
 
 
 def _headers(models, system):
+    """The models' columns, then the column that states what they assume."""
     i = 1 if system == "si" else 2
-    return [f"{c[0]} [{c[i]}]" for m in models for c in MODEL_COLUMNS[m]]
+    return [f"{c[0]} [{c[i]}]" for m in models for c in MODEL_COLUMNS[m]] \
+        + ["cross_check_assumptions [-]"]
 
 
 def _model_cells(frame, i, model, system="si"):
-    return frame.loc[i, _headers([model], system)].to_numpy(float)
+    return frame.loc[i, _headers([model], system)[:-1]].to_numpy(float)
 
 
 def _warning(frame, i):
@@ -330,6 +332,8 @@ def test_models_all_adds_exactly_the_documented_columns(tmp_path, system):
     assert [c for c in models.columns if c in plain.columns] == list(plain.columns)
     # the models' columns sit after Fujimoto's results, before warnings and error
     assert list(models.columns[-2:]) == ["warnings [-]", "error [-]"]
+    assumed = models["cross_check_assumptions [-]"][0]
+    assert "RCI = CI" in assumed and "r = D/2 − δ" in assumed and "rim diameter" in assumed
     if system == "paper":
         assert "wismer_luth_net_pull [kgf]" in models.columns
         assert "wismer_luth_torque [kgf*m]" in models.columns
@@ -509,3 +513,12 @@ def test_unknown_model_exits_2_and_writes_nothing(tmp_path, capsys, option):
     assert repr(option) in line[0] and "allowed" in line[0], line[0]
     assert "all" in line[0] and "wismer-luth, brixius, vti, turnage" in line[0], line[0]
     assert not out.exists()
+
+
+def test_derived_section_height_follows_the_rows_own_diameter(tmp_path):
+    """h = (D − rim)/2 with the row's D: 14.00-24 has a 24 in rim; D = 150 cm gives h = 44.52 cm."""
+    frame = pd.DataFrame([_bundled(), _bundled(**{"diameter [cm]": 150.0})])
+    code, out = _run(tmp_path, frame, extra=("--units", "paper", "--models", "all"))
+    assert code == 0
+    assert_allclose(out["section_height [cm]"], [(132.6 - 24 * 2.54) / 2, (150 - 24 * 2.54) / 2],
+                    rtol=1e-12)

@@ -126,7 +126,7 @@ STAT_HEADERS = {"n": "n", "mean_bias": "mean bias F − m", "rmse": "RMSE",
                 "mean_ratio": "mean F/m", "r2": "R²"}
 #: Headers for the ratio summary.
 RATIO_HEADERS = {"n": "n", "median": "median F/m", "min": "min F/m", "max": "max F/m",
-                 "n_opposite_sign": "n with F/m < 0"}
+                 "n_opposite_sign": "n of opposite sign (left out)"}
 
 
 @dataclass
@@ -284,10 +284,10 @@ def comparison_statistics(comparison, by_state=False):
 def ratio_summary(comparison):
     """Median, min and max over the cases of the ratio Fujimoto / model, per pair.
 
-    Over the cases where both values are finite and the model's is not zero (immobilised
-    cases are already out). A negative ratio means the two predictions have opposite
-    signs (a model or Fujimoto predicting the wheel cannot pull at 100 % slip);
-    ``n_opposite_sign`` counts them.
+    Over the cases where both values are finite and of the same sign (immobilised cases
+    are already out): a ratio across a change of sign (a model or Fujimoto predicting the
+    wheel cannot pull at 100 % slip) has no meaning as a factor, so those cases are left
+    out of n, the median and the range and counted in ``n_opposite_sign``.
 
     Returns
     -------
@@ -302,9 +302,12 @@ def ratio_summary(comparison):
     ok = np.isfinite(p["fujimoto_value"]) & np.isfinite(p["model_value"]) & (p["model_value"] != 0)
     frame = pd.DataFrame({"quantity": p["quantity"], "fujimoto": p["fujimoto"],
                           "model": p["model"], "ratio": ratio})[ok]
-    g = frame.groupby(["quantity", "fujimoto", "model"], sort=False)["ratio"]
-    out = pd.DataFrame({"n": g.size(), "median": g.median(), "min": g.min(), "max": g.max(),
-                        "n_opposite_sign": g.apply(lambda r: int((r < 0).sum()))})
+    keys_ = ["quantity", "fujimoto", "model"]
+    same = frame[frame["ratio"] > 0].groupby(keys_, sort=False)["ratio"]
+    opposite = frame.groupby(keys_, sort=False)["ratio"].apply(lambda r: int((r <= 0).sum()))
+    out = pd.DataFrame({"n": same.size(), "median": same.median(), "min": same.min(),
+                        "max": same.max()}).reindex(opposite.index)
+    out["n_opposite_sign"] = opposite
     keys = [p.key for p in PAIRS]
     out = out.reindex(pd.MultiIndex.from_tuples(keys, names=["quantity", "fujimoto", "model"]))
     out["n"] = out["n"].fillna(0).astype(int)
@@ -404,7 +407,7 @@ def _stats_box(ax, text, x, y):
             break
 
 
-def _stats_text(s, unit):
+def _stats_text(s):
     if not s["n"]:
         return "n = 0"
     r2 = "–" if np.isnan(s["r2"]) else f"{s['r2']:.2f}"
@@ -468,7 +471,7 @@ def plot_model_comparison(comparison, stats=None):
                          f"Fujimoto against {SHORT[pair.model]}")
             key = (*pair.key, "all")
             s = stats.loc[key] if key in stats.index else validation.statistics([], [])
-            boxes.append((ax, _stats_text(s, unit), part["model_value"],
+            boxes.append((ax, _stats_text(s), part["model_value"],
                           part["fujimoto_value"]))
             ax.grid(True, alpha=0.3)
         spare = [grid[r, c] for r in range(3) for c in range(3) if (r, c) not in used]

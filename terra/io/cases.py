@@ -210,6 +210,7 @@ def resolve(raw, overrides=None):
     text["law"] = np.where(law == "", DEFAULT_LAW, law).astype(object)
     table.extra["law_given"] = law != ""
     _radial_stress(table, overrides)
+    _section_height(table, ids["tire"])
     for name, (value, method) in DEFAULTS.items():
         missing = np.isnan(table.values[name])
         table.values[name][missing] = value
@@ -255,6 +256,22 @@ def _override_layers(table, overrides, ids):
             layers.setdefault(name, []).append(
                 (mask, si, (SOURCE_OVERRIDE, f"{scope}{'' if scope == 'all' else ' ' + ident}")))
     return layers
+
+
+def derived(table, name):
+    """Mask of the rows whose ``name`` was derived from Table 1 (not given, not an estimate)."""
+    codes = [j for j, pair in enumerate(table.source_list)
+             if pair and pair[0] == paper.SOURCE_DERIVED]
+    return np.isin(table.sources[name], codes)
+
+
+def _section_height(table, tire_ids):
+    """A derived h follows the row's own D: (D − rim diameter)/2; NaN if that is ≤ 0."""
+    mask = derived(table, "section_height")
+    if not mask.any():
+        return
+    h = 0.5 * (table.values["diameter"][mask] - paper.rim_diameters()[tire_ids[mask]])
+    table.values["section_height"][mask] = np.where(h > 0, h, np.nan)
 
 
 def _radial_stress(table, overrides):
@@ -484,6 +501,10 @@ def estimated_inputs(table):
 
 #: The note on a cone index that was not given but inverted from q for the models.
 CI_FROM_Q = "cross-check: CI = (q + 0.6)/0.7 kgf/cm² from eq. 31 inverted (an estimate)"
+CI_OUTSIDE_FIT = "that CI lies outside 2.5–4.7 kgf/cm², the range eq. 31 was fitted on"
+#: What every cross-check value assumes, for the ``cross_check_assumptions`` column.
+CROSS_CHECK_ASSUMPTIONS = ("RCI = CI (the models take the rating cone index); Wismer–Luth "
+                           "torque with r = D/2 − δ")
 
 
 def cross_check_cone_index(table):
@@ -499,24 +520,30 @@ def cross_check_cone_index(table):
     return ci, inverted
 
 
-def cross_check_table(table, result, models):
+def cross_check_table(table, result, models, slip=None):
     """The cone-index models (:func:`terra.crosscheck.cross_check`) for every row.
 
     CI from :func:`cross_check_cone_index`; δ from ``result`` (eq. 14 at this load and
-    pressure).
+    pressure); ``slip`` [-], if given, replaces the rows' slip (an array broadcasting
+    against them, e.g. a sweep for a one-row table).
     Returns ``(check, cone_index)``: the :class:`~terra.crosscheck.CrossCheck` with
-    :data:`CI_FROM_Q` among the notes where CI was inverted, and the CI used [Pa].
-    Rows with an error give NaN.
+    :data:`CI_FROM_Q` among the notes where CI was inverted (and a note where that CI
+    lies outside the range eq. 31 was fitted on), and the CI used [Pa]. Rows with an
+    error give NaN.
     """
     from ..crosscheck import cross_check
 
     v = table.values
     ci, inverted = cross_check_cone_index(table)
-    check = cross_check(ci, v["width"], v["diameter"], v["load"], v["slip"],
+    check = cross_check(ci, v["width"], v["diameter"], v["load"],
+                        v["slip"] if slip is None else slip,
                         np.asarray(result.deflection, dtype=float), v["section_height"], models)
     notes = check.notes.copy()
-    notes[inverted] = np.where(notes[inverted] == "", CI_FROM_Q, CI_FROM_Q + "; " + notes[inverted])
-    notes[~table.ok] = ""
+    lo, hi = (c * KGF_CM2 for c in eq31.FIT_RANGE_KGF_CM2)
+    for mask, text in ((inverted & ((ci < lo) | (ci > hi)), CI_OUTSIDE_FIT), (inverted, CI_FROM_Q)):
+        mask = np.broadcast_to(mask, notes.shape)
+        notes[mask] = np.where(notes[mask] == "", text, text + "; " + notes[mask])
+    notes[np.broadcast_to(~table.ok, notes.shape)] = ""
     return replace(check, notes=notes), ci
 
 
@@ -561,6 +588,11 @@ def output_frame(table, result, system="si", models=()):
         notes = check[0].notes
         warnings = np.where((warnings != "") & (notes != ""), warnings + "; " + notes,
                             warnings + notes)
+        from_rim = derived(table, "section_height")
+        data["cross_check_assumptions [-]"] = np.where(
+            ~table.ok, "", np.where(from_rim, CROSS_CHECK_ASSUMPTIONS + "; h = (D − rim "
+                                    "diameter)/2 from the tire designation",
+                                    CROSS_CHECK_ASSUMPTIONS))
     data["warnings [-]"] = warnings
     data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
                                 table.n)

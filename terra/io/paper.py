@@ -108,7 +108,7 @@ def bundled(kind):
         sources[name] = [(source, "")] * len(frame)
     if kind == "tire":
         rim = [rim_diameter(d) for d in frame["designation"]]
-        values["section_height"] = 0.5 * (values["diameter"] - np.array(rim) * factor("in", "m"))
+        values["section_height"] = 0.5 * (values["diameter"] - rim_diameters())
         sources["section_height"] = [
             (SOURCE_DERIVED, f"h = (D − rim diameter)/2, rim {r:g} in "
                              f"from the designation {d}")
@@ -124,6 +124,13 @@ def bundled(kind):
         for ident, src, method in zip(part["id"], part["source"], part["method"]):
             sources.at[ident, quantity] = (src, method)
     return values, sources
+
+
+@lru_cache(maxsize=None)
+def rim_diameters():
+    """Rim diameter [m] of every Table 1 tire, in the order of :func:`tire_ids`."""
+    frame = _table(TABLE1)[0]
+    return np.array([rim_diameter(d) for d in frame["designation"]]) * factor("in", "m")
 
 
 def rim_diameter(designation):

@@ -30,10 +30,10 @@ INDEX_COLUMNS = [
     ("sinkage_cm", "Rut depth z′0 [cm]", ".3g"),
     ("rolling_resistance_kgf", "Rolling resist. R′ [kgf]", ".4g"),
     ("max_drawbar_pull_kgf", "Max pull P′ [kgf]", ".4g"),
-    ("max_net_drawbar_pull_kgf", "Net pull P′ − f′W [kgf]", ".4g"),
+    ("max_net_drawbar_pull_kgf", "Net pull P′ − f′W, s = 1 [kgf]", ".4g"),
     ("max_torque_kgf_m", "Max torque T′ [kgf·m]", ".4g"),
-    ("cross_check_resistance_ratio", "Models ÷ F., R′ towed", None),
-    ("cross_check_pull_ratio", "Models ÷ F., net pull s = 1", None),
+    ("cross_check_resistance_ratio", "Cone-index models ÷ F., R′ towed (RCI = CI)", None),
+    ("cross_check_pull_ratio", "Cone-index models ÷ F., net pull s = 1 (RCI = CI)", None),
 ]
 
 

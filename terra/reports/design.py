@@ -186,14 +186,13 @@ def cross_check(d, slip=CROSS_CHECK_SLIPS):
     """
     slip = np.atleast_1d(np.asarray(slip, dtype=float))
     r = _predict(d.arguments, slip=slip)
-    ci, inverted = cases.cross_check_cone_index(d.table)
-    v = d.table.values
-    check = crosscheck.cross_check(ci[0], v["width"][0], v["diameter"][0], v["load"][0], slip,
-                                   d.towed.deflection, v["section_height"][0])
+    check, _ = cases.cross_check_table(d.table, d.towed, crosscheck.MODEL_KEYS, slip=slip)
     frame = pd.DataFrame({"state": r.state, "rolling_resistance": r.rolling_resistance,
                           "drawbar_pull": r.drawbar_pull, "net_drawbar_pull": r.net_drawbar_pull,
                           **check.values}, index=pd.Index(slip, name="slip"))
-    notes = [cases.CI_FROM_Q] if inverted[0] else []
+    notes = []
     for text in check.notes:
         notes += [n for n in text.split("; ") if n and n not in notes]
+    if cases.derived(d.table, "section_height")[0]:
+        notes.append("h = (D − rim diameter)/2 from the tire designation (derived)")
     return frame, notes

@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.patches import Arc, Circle
 
 from .. import crosscheck
+from ..equations.cone_index_models import MODELS
 from ..units import KGF, KGF_CM2
 from . import design as D
 
@@ -231,25 +232,30 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
     used and the legend says so.
     """
     lo, hi = (float(s) for s in slip_range)
-    slip = np.linspace(max(lo, 0.01), hi, 100)
+    slip = np.linspace(lo, hi, 101)
     frame, _ = D.cross_check(d, slip)
     s = slip * 100
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     ax.plot(s, frame["drawbar_pull"] / KGF, color="k", lw=1.8, label="Fujimoto P′ (eq. 21)")
     ax.plot(s, frame["net_drawbar_pull"] / KGF, color="0.45", lw=1.8,
             label="Fujimoto net P′ − f′W")
+    plotted = [frame["drawbar_pull"].values, frame["net_drawbar_pull"].values]
     assumed = False
-    for model, label, _, pull in crosscheck.COMPARABLE:
+    for model, _, _, pull in crosscheck.COMPARABLE:
         if pull is None or not np.isfinite(frame[pull]).any():
             continue
         low, high, stated = crosscheck.fitted_slip(model)
         assumed |= not stated
         inside = (slip >= low) & (slip <= high)
         y = frame[pull].values / KGF
+        plotted.append(frame[pull].values)
         colour = MODEL_COLOURS[model]
-        ax.plot(s, np.where(inside, y, np.nan), color=colour, lw=1.4, label=label)
+        ax.plot(s, np.where(inside, y, np.nan), color=colour, lw=1.4,
+                label=MODELS[model].label)
         beyond = ~inside
-        beyond[np.argmax(beyond) - 1 if beyond.any() and np.argmax(beyond) > 0 else 0] = True
+        first = np.argmax(beyond)
+        if beyond.any() and first > 0:
+            beyond[first - 1] = True                 # join the dashed part to the solid one
         ax.plot(s, np.where(beyond, y, np.nan), color=colour, lw=1.4, ls="--")
     if assumed:
         low, high = crosscheck.ASSUMED_FITTED_SLIP
@@ -258,19 +264,19 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
     if not np.isfinite(frame["drawbar_pull"]).any():
         ax.text(0.5, 0.5, "Fujimoto: immobilised at every slip", transform=ax.transAxes,
                 ha="center", color=STATE_COLOURS["immobilised"])
-    top = np.nanmax(np.abs(frame[[c for c in frame.columns if c.endswith(("pull", "traction"))]]
-                           .to_numpy(float)) / KGF, initial=1.0)
-    bottom = np.nanmin(frame[[c for c in frame.columns if c.endswith(("pull", "traction"))]]
-                       .to_numpy(float) / KGF, initial=0.0)
-    ax.set_ylim(max(bottom * 1.05, -0.6 * top), 1.08 * top)   # VTI's log10 dives as s → 0
+    values = np.concatenate(plotted) / KGF
+    values = values[np.isfinite(values)]
+    top = max(values.max(initial=0.0), 1.0)
+    floor = values.min(initial=0.0)
+    # VTI's log10(s/Ssp) dives without bound as s → 0: keep it from setting the scale
+    ax.set_ylim(max(floor - 0.05 * top, -0.8 * top), 1.08 * top)
     ax.axhline(0, color="0.5", lw=0.8)
     ax.set_xlabel("slip s [%]")
     ax.set_ylabel("net pull [kgf]")
     _si_axis(ax, KGF / 1000, "[kN]")
-    ax.set_title("Pull against slip: Fujimoto and the cone-index models (prediction against prediction)",
-                 fontsize=9)
+    ax.set_title("Pull against slip: Fujimoto and the cone-index models (prediction against "
+                 "prediction; RCI = CI)", fontsize=9)
     ax.legend(loc="lower right", fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
-

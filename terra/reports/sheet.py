@@ -107,7 +107,7 @@ def calculation_sheet(d):
         sigma = W / (b * L)
         tau_f = float(max_shear_stress(sigma, c, phi))
         out.append(rf"$$ L = 2r\sin\theta_2 = {_f(L)}\ \mathrm{{cm}},\quad "
-                   rf"\sigma = \frac{{W}}{{bL}} = {_f(sigma)},\quad "
+                   rf"\sigma = \frac{{W}}{{bL}} = {_f(sigma)}\ \mathrm{{kgf/cm^2}},\quad "
                    rf"\tau_f = c' + \sigma\tan\varphi' = {_f(tau_f)}\ \mathrm{{kgf/cm^2}}"
                    r"\quad\text{(no yield: Coulomb at } \sigma < q) $$")
         out.append(rf"$$ P' = b L \tau_f\left[1 - \frac{{K}}{{sL}}\left(1 - e^{{-sL/K}}\right)\right] = "

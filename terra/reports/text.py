@@ -186,10 +186,14 @@ def cross_check_table(d):
         return f"{value / reference:.2f}" if np.isfinite(value) and np.isfinite(reference) \
             and reference != 0 else "—"
 
-    rows = [{"": "Fujimoto (1977): R′, P′ − f′W", "towed resistance [kgf]": _shown(kgf(towed.rolling_resistance)),
-             "÷ F. (towed)": "1", "net pull s = 20 % [kgf]": _shown(kgf(mid.net_drawbar_pull)),
-             "÷ F. (20 %)": "1", "net pull s = 100 % [kgf]": _shown(kgf(full.net_drawbar_pull)),
-             "÷ F. (100 %)": "1"},
+    one = lambda v: "1" if np.isfinite(v) else "—"  # noqa: E731
+    rows = [{"": "Fujimoto (1977): R′, P′ − f′W",
+             "towed resistance [kgf]": _shown(kgf(towed.rolling_resistance)),
+             "÷ F. (towed)": one(towed.rolling_resistance),
+             "net pull s = 20 % [kgf]": _shown(kgf(mid.net_drawbar_pull)),
+             "÷ F. (20 %)": one(mid.net_drawbar_pull),
+             "net pull s = 100 % [kgf]": _shown(kgf(full.net_drawbar_pull)),
+             "÷ F. (100 %)": one(full.net_drawbar_pull)},
             {"": "Fujimoto (1977): P′ (eq. 21, the paper's)", "towed resistance [kgf]": "",
              "÷ F. (towed)": "", "net pull s = 20 % [kgf]": _shown(kgf(mid.drawbar_pull)),
              "÷ F. (20 %)": ratio(mid.drawbar_pull, mid.net_drawbar_pull),
@@ -209,6 +213,9 @@ def cross_check_table(d):
     if numerics:
         notes = [f"Numerics at this load: {numerics}. Turnage's clay numeric has no published "
                  "pull or resistance equation to go with it."] + notes
+    notes.append("Assumed for every model: RCI = CI; the Wismer–Luth torque takes r = D/2 − δ. "
+                 "Towed resistance is each model's motion resistance at s = 0 (Brixius's "
+                 "includes its +0.04, so its net traction there is −W/Bn, not −MR).")
     return pd.DataFrame(rows), notes
 
 
@@ -230,6 +237,20 @@ def cross_check_ranges(d):
     return out
 
 
+def ratio_range(fujimoto, lo, hi):
+    """"a–b", the models' values ÷ Fujimoto's, or why there is no meaningful ratio.
+
+    >>> ratio_range(100.0, 80.0, 120.0), ratio_range(-112.0, -832.1, 367.5)
+    ('0.80–1.20', 'opposite signs')
+    >>> ratio_range(-100.0, -150.0, -50.0)
+    '0.50–1.50'
+    """
+    if fujimoto == 0 or not (lo > 0 and fujimoto > 0 or hi < 0 and fujimoto < 0):
+        return "opposite signs"
+    a, b = sorted((lo / fujimoto, hi / fujimoto))
+    return f"{a:.2f}–{b:.2f}"
+
+
 def cross_check_sentence(d):
     """One sentence on where Fujimoto and the cone-index models agree, from the numbers."""
     kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
@@ -237,9 +258,11 @@ def cross_check_sentence(d):
     for what, (fujimoto, lo, hi) in cross_check_ranges(d).items():
         where = ("within the models' range" if lo <= fujimoto <= hi else
                  "above all of them" if fujimoto > hi else "below all of them")
+        ratios = ratio_range(fujimoto, lo, hi)
+        ratios = ("some models and Fujimoto differ in sign" if ratios == "opposite signs"
+                  else f"model ÷ Fujimoto {ratios}")
         parts.append(f"{what} {kgf(fujimoto):.4g} kgf against the models' "
-                     f"{kgf(lo):.4g}–{kgf(hi):.4g} kgf ({where}; model ÷ Fujimoto "
-                     f"{lo / fujimoto:.2f}–{hi / fujimoto:.2f})")
+                     f"{kgf(lo):.4g} to {kgf(hi):.4g} kgf ({where}; {ratios})")
     if not parts:
         return ("Fujimoto's model finds the tire immobilised here, so there is nothing to set "
                 "beside the cone-index models' values.")
@@ -253,10 +276,7 @@ def summary(d, case):
     ranges = cross_check_ranges(d)
 
     def ratios(what):
-        if what not in ranges:
-            return "—"
-        fujimoto, lo, hi = ranges[what]
-        return f"{lo / fujimoto:.2f}–{hi / fujimoto:.2f}"
+        return ratio_range(*ranges[what]) if what in ranges else "—"
 
     return {
         "tire": case.get("tire", ""), "soil": case.get("soil", ""),
