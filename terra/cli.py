@@ -26,9 +26,19 @@ def _predict(args):
         from .crosscheck import parse_models
 
         models = parse_models(args.models)
+    if args.uncertainty is not None and args.uncertainty < 1:
+        raise ValueError(f"--uncertainty = {args.uncertainty} is not allowed; allowed: a "
+                         "number of samples ≥ 1 (e.g. 1000)")
     table = cases.read_cases(args.cases)
     result = cases.predict_table(table)
-    frame = cases.output_frame(table, result, args.units, models)
+    propagation = None
+    if args.uncertainty:
+        from .uncertainty import propagate
+
+        propagation = propagate(table, args.uncertainty, args.seed)
+        print(f"uncertainty: {args.uncertainty} samples per case, seed {propagation.seed}",
+              file=sys.stderr)
+    frame = cases.output_frame(table, result, args.units, models, propagation)
     tables.write_table(frame, args.output)
     problems = cases.messages(table)
     for message in problems:
@@ -69,6 +79,13 @@ def build_parser():
     p.add_argument("--models", metavar="LIST",
                    help="add the cone-index models beside Fujimoto's results: 'all' or a "
                         "comma-separated list of wismer-luth, brixius, vti, turnage")
+    p.add_argument("--uncertainty", type=int, metavar="N",
+                   help="propagate the declared ranges of the estimates and assumptions with "
+                        "N Latin-hypercube samples per case: adds 5/50/95 %% percentiles and "
+                        "the probability of each state")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the uncertainty sample (default: a fresh one, written to "
+                        "the output)")
     p.set_defaults(run=_predict)
 
     r = sub.add_parser("reports", help="build the design reports (HTML and PDF) and the index")

@@ -390,6 +390,22 @@ class LineFit:
     n: int
     residuals: pd.DataFrame     #: per point: x, y, fitted, residual (y − fitted)
 
+    def prediction_stderr(self, x):
+        r"""Standard error of a new point's y about the line at ``x``.
+
+        .. math:: s\sqrt{1 + 1/n + (x - \bar x)^2 / S_{xx}}, \quad
+                  s^2 = \sum e^2 / (n - 2)
+
+        NaN for n < 3.
+        """
+        res = self.residuals
+        if self.n < 3:
+            return np.full(np.shape(x), np.nan)
+        s = np.sqrt((res["residual"] ** 2).sum() / (self.n - 2))
+        xs = res.iloc[:, 0].to_numpy(float)
+        sxx = ((xs - xs.mean()) ** 2).sum()
+        return s * np.sqrt(1 + 1 / self.n + (np.asarray(x, dtype=float) - xs.mean()) ** 2 / sxx)
+
     def table(self):
         """Coefficients with standard errors, beside the paper's eq. (31)."""
         from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE

@@ -28,7 +28,7 @@ from ..units import KGF_CM2, convert, paper_unit
 from . import paper
 from .errors import InputError
 from .paper import Value
-from .schema import FIELDS, INPUTS, TEXT_INPUTS, unit_for
+from .schema import FIELDS, INPUTS, RANGE_BOUNDS, TEXT_INPUTS, unit_for
 from .tables import Column, RawTable, read_table
 from .values import blank, cell_unit, column_to_si, describe_domain, factor, shown
 
@@ -337,6 +337,16 @@ def _check(table):
         table.fail(np.flatnonzero(bad), lambda i, name=name, unit=unit: InputError(
             describe_domain(name, unit, alpha[i]), column=table.column_name(name),
             value=table.written(name, i)))
+    for low, high in RANGE_BOUNDS.values():
+        one = np.isnan(v[low]) != np.isnan(v[high])
+        table.fail(np.flatnonzero(one), lambda i, low=low, high=high: InputError(
+            f"both {low} and {high}, or neither (a range needs both ends)",
+            column=table.column_name(high if np.isnan(v[high][i]) else low)))
+        with np.errstate(invalid="ignore"):
+            reversed_ = ~(v[low] < v[high]) & ~np.isnan(v[low]) & ~np.isnan(v[high])
+        table.fail(np.flatnonzero(reversed_), lambda i, low=low, high=high: InputError(
+            f"> {low} ({table.written(low, i)}): a range's high end above its low end",
+            column=table.column_name(high), value=table.written(high, i)))
     p = v["carcass_pressure"] + v["inflation_pressure"]
     table.fail(np.flatnonzero(~(p > 0) & ~np.isnan(p)), lambda i: InputError(
         "p0 + pi > 0 (carcass_pressure "
@@ -547,14 +557,16 @@ def cross_check_table(table, result, models, slip=None):
     return replace(check, notes=notes), ci
 
 
-def output_frame(table, result, system="si", models=()):
+def output_frame(table, result, system="si", models=(), propagation=None):
     """The inputs used and the results, one row per case, ``name [unit]`` headers.
 
     ``system`` is ``"si"`` or ``"paper"`` (kgf, cm, kgf/cm², kgf·m, degrees). Rows with an
     error keep their labels and inputs, with the error in ``error [-]``. ``models`` (keys
     of :data:`terra.crosscheck.MODEL_KEYS`) adds each model's columns after Fujimoto's,
     with the cone index they used in ``cone_index`` and why a model's cells are empty in
-    ``warnings``.
+    ``warnings``. ``propagation`` (a :class:`terra.uncertainty.Propagation` of the rows)
+    adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``
+    and the sample count and seed.
     """
     check = cross_check_table(table, result, models) if models else None
     data = {}
@@ -580,6 +592,19 @@ def output_frame(table, result, system="si", models=()):
             continue
         target = paper_unit(unit) if system == "paper" else unit
         data[f"{name} [{target or '-'}]"] = convert(value, unit, target)
+    if propagation is not None:
+        from ..uncertainty import PERCENTILES
+
+        units = Result.units()
+        for name, values in propagation.percentiles.items():
+            unit = units[name]
+            target = paper_unit(unit) if system == "paper" else unit
+            for j, p in enumerate(PERCENTILES):
+                data[f"{name} p{p:02.0f} [{target or '-'}]"] = convert(values[:, j], unit, target)
+        for state, values in propagation.probabilities.items():
+            data[f"probability_{state} [-]"] = values
+        data["uncertainty_samples [-]"] = np.where(table.ok, propagation.n, 0)
+        data["uncertainty_seed [-]"] = propagation.seed
     warnings = _joined(table.warnings, table.n)
     if check:
         for name, unit in check[0].units(models).items():

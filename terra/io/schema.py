@@ -97,10 +97,23 @@ _FIELDS = [
           "label", "label"),
     Field("notes", "", "", "", "free text, kept but not used", "label", "label"),
 ]
+#: Inputs whose uncertainty range a case may set with ``<name>_low`` and ``<name>_high``.
+RANGED = ("shear_modulus", "carcass_pressure", "k", "rigid_rolling_resistance_coefficient",
+          "deflection", "q")
+_BY_NAME = {f.name: f for f in _FIELDS}
+for _name in RANGED:
+    _base = _BY_NAME[_name]
+    for _end, _word in (("low", "lowest"), ("high", "highest")):
+        _FIELDS.append(Field(f"{_name}_{_end}", _base.si, _base.paper, f"{_base.symbol} {_end}",
+                             f"{_word} value of {_base.description} for the uncertainty "
+                             "analysis (uniform between low and high)", "uncertainty",
+                             model_name=_base.model_name or _name))
 FIELDS = {f.name: f for f in _FIELDS}
 
 #: Model inputs a case may give (quantities), in the order outputs list them.
 INPUTS = tuple(f.name for f in _FIELDS if f.kind == "quantity" and f.owner != "measured")
+#: The ``<name>_low``/``<name>_high`` pairs, by input.
+RANGE_BOUNDS = {name: (f"{name}_low", f"{name}_high") for name in RANGED}
 #: Text inputs the model uses.
 TEXT_INPUTS = ("tire", "soil", "law")
 #: Quantities measured in a test (Figs. 25–32): sinkage and R′ towed, P′ and T′ at s = 1.

@@ -1,0 +1,323 @@
+"""How far to trust each number: the declared ranges of what the paper does not give, propagated.
+
+Every estimate and assumption terra uses has a declared distribution and range, with its
+source, in ``terra/data/uncertainty.csv`` (:func:`declared_ranges`): K, p0, k, the law
+g(x) (a choice of the two readings), R0/W, δ from the torus estimate, and q where it comes
+from the cone index (eq. 31). A value given by the user is taken as given, unless the
+case gives its own range (``<name>_low`` and ``<name>_high``, uniform between them).
+
+:func:`propagate` draws a Latin hypercube sample of the uncertain inputs
+(:mod:`scipy.stats.qmc`), runs the model once on every case × sample, and returns the
+5th, 50th and 95th percentiles of each result over the samples that are not
+immobilised, and the probability of each state. :func:`sensitivity` gives Sobol
+total-order indices (SALib) of a case's results to each uncertain input. The same seed
+gives the same numbers.
+
+A band from assumed ranges covers the assumptions, not the model's own form error.
+
+The 14.00-24 10PR tire on the volcanic clay of w = 98.2 % at its Table 1 load and
+pressure: K, p0, k, the law, R0/W and δ are uncertain; q is Table 2's.
+
+>>> from terra.io.cases import resolve_case
+>>> table = resolve_case({"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2"})
+>>> sorted(n for n, on in case_ranges(table).active.items() if on.any())  # doctest: +NORMALIZE_WHITESPACE
+['carcass_pressure', 'deflection', 'k', 'law', 'rigid_rolling_resistance_coefficient',
+ 'shear_modulus']
+>>> p = propagate(table, n=400, seed=1)
+>>> lo, mid, hi = p.percentiles["sinkage"][0]
+>>> bool(lo < mid < hi), round(float(sum(p.probabilities[s][0] for s in p.probabilities)), 12)
+(True, 1.0)
+"""
+
+from dataclasses import dataclass, fields, replace
+from functools import lru_cache
+from importlib import resources
+
+import numpy as np
+import pandas as pd
+
+from .equations.elastic_tire import LAWS
+from .model import STATES, predict, rigid_ground
+from .units import KGF_CM2
+
+RANGES_FILE = "uncertainty.csv"
+#: The results whose spread is reported.
+OUTPUTS = ("sinkage", "rolling_resistance", "drawbar_pull", "net_drawbar_pull", "torque")
+PERCENTILES = (5.0, 50.0, 95.0)
+#: Derived inputs, uncertain where the constant they come from is an estimate and the
+#: case does not give them directly.
+GOVERNED_BY = {"deflection": "deflection_coefficient",
+               "rigid_rolling_resistance_coefficient": "hysteresis"}
+#: Samples per case in one model call at most: bounds the memory of a large table.
+CHUNK = 1_000_000
+
+
+@dataclass(frozen=True)
+class Range:
+    """One declared range: what it applies to, its shape and bounds, and its source."""
+
+    quantity: str
+    applies_to: tuple      #: sources of the case's value that make it uncertain
+    distribution: str      #: uniform, triangular (mode at the case's value), normal, choice
+    low: float             #: SI, or a factor on the case's value when ``relative``
+    high: float
+    relative: bool
+    source: str            #: "assumption", "literature" or "regression"
+    reasoning: str
+
+
+@lru_cache(maxsize=None)
+def declared_ranges():
+    """{quantity: :class:`Range`} from ``terra/data/uncertainty.csv``, bounds in SI."""
+    from .io.values import factor
+
+    with resources.files("terra.data").joinpath(RANGES_FILE).open(encoding="utf-8") as f:
+        frame = pd.read_csv(f, dtype=str, keep_default_na=False)
+    out = {}
+    for row in frame.itertuples(index=False):
+        relative = row.scale == "relative"
+        scale = 1.0 if relative or not row.unit else factor(row.unit, _si_unit(row.quantity))
+        bound = lambda text: float(text) * scale if text else np.nan  # noqa: E731
+        out[row.quantity] = Range(row.quantity, tuple(row.applies_to.split(",")),
+                                  row.distribution, bound(row.low), bound(row.high), relative,
+                                  row.source, row.reasoning)
+    return out
+
+
+def _si_unit(quantity):
+    from .io.schema import unit_for
+
+    return unit_for(quantity)
+
+
+@dataclass(frozen=True)
+class CaseRanges:
+    """Per row of a case table: which inputs are uncertain, and how.
+
+    For each quantity of :func:`declared_ranges`: ``active`` (bool per row),
+    ``distribution`` (per row: the declared one, or ``"uniform"`` for a user's range),
+    ``low``/``mode``/``high`` in SI (for δ and R0/W declared ranges, factors on the
+    value computed per sample: ``factor`` True), and ``origin`` ("declared" or "user").
+    """
+
+    active: dict
+    distribution: dict
+    low: dict
+    mode: dict
+    high: dict
+    factor: dict
+    origin: dict
+
+    @property
+    def names(self):
+        return tuple(self.active)
+
+    def take(self, mask):
+        """The ranges of the rows in ``mask`` (or at the positions given)."""
+        pick = lambda d: {k: np.asarray(v)[mask] for k, v in d.items()}  # noqa: E731
+        return CaseRanges(*(pick(getattr(self, f.name)) for f in fields(self)))
+
+    def repeat(self, n):
+        """One row's ranges for ``n`` points of a sweep."""
+        pick = lambda d: {k: np.repeat(np.asarray(v)[:1], n) for k, v in d.items()}  # noqa: E731
+        return CaseRanges(*(pick(getattr(self, f.name)) for f in fields(self)))
+
+
+def case_ranges(table, ranges=None):
+    """The :class:`CaseRanges` of a :class:`terra.io.cases.CaseTable`."""
+    from .io.cases import ESTIMATED, SOURCE_DEFAULT, SOURCE_EQ31
+    from .io.schema import RANGE_BOUNDS
+
+    ranges = declared_ranges() if ranges is None else ranges
+    n, v = table.n, table.values
+
+    def sources(name):
+        codes = table.sources.get(name)
+        if codes is None:
+            return np.full(n, "", dtype=object)
+        return np.array([(table.source_list[c] or ("",))[0] for c in codes], dtype=object)
+
+    out = {f.name: {} for f in fields(CaseRanges)}
+    for name, spec in ranges.items():
+        kinds = {"estimate": ESTIMATED, "assumption": ESTIMATED, "default": (SOURCE_DEFAULT,),
+                 "eq. (31)": (SOURCE_EQ31,)}
+        allowed = tuple(s for a in spec.applies_to for s in kinds.get(a.strip(), (a.strip(),)))
+        if name == "law":
+            declared = ~table.extra["law_given"]
+        elif name in GOVERNED_BY:
+            declared = np.isnan(v[name]) & np.isin(sources(GOVERNED_BY[name]), allowed)
+        else:
+            declared = np.isin(sources(name), allowed)
+        nominal = v[name] if name in v else np.full(n, np.nan)
+        low, mode, high = (np.full(n, np.nan) for _ in range(3))
+        if spec.distribution == "normal":            # q from eq. 31: the fit's scatter
+            from .analysis.validation import fig20_fit
+
+            ci = v["cone_index"] / KGF_CM2
+            spread = fig20_fit().prediction_stderr(np.nan_to_num(ci)) * KGF_CM2
+            low, mode, high = spread, nominal, spread  # low/high hold the standard deviation
+        elif spec.distribution != "choice":
+            if spec.relative:
+                low, mode, high = spec.low * nominal, nominal, spec.high * nominal
+            else:
+                low = np.fmin(spec.low, nominal)
+                high = np.fmax(spec.high, nominal)
+                mode = nominal
+        factor = np.full(n, name in GOVERNED_BY and spec.relative)
+        if name in GOVERNED_BY:                      # a factor on the value per sample
+            low, mode, high = (np.full(n, spec.low), np.ones(n), np.full(n, spec.high))
+        distribution = np.full(n, spec.distribution, dtype=object)
+        origin = np.where(declared, "declared", "").astype(object)
+        if name in RANGE_BOUNDS:                     # the case's own range wins
+            lo_name, hi_name = RANGE_BOUNDS[name]
+            user = ~np.isnan(v[lo_name]) & ~np.isnan(v[hi_name])
+            low = np.where(user, v[lo_name], low)
+            high = np.where(user, v[hi_name], high)
+            mode = np.where(user, 0.5 * (v[lo_name] + v[hi_name]), mode)
+            distribution[user] = "uniform"
+            factor = factor & ~user
+            origin[user] = "user"
+            declared = declared | user
+        for key, value in (("active", declared & table.ok), ("distribution", distribution),
+                           ("low", low), ("mode", mode), ("high", high), ("factor", factor),
+                           ("origin", origin)):
+            out[key][name] = value
+    return CaseRanges(**out)
+
+
+def _quantile(name, u, dist, low, mode, high):
+    """Inverse CDF of each row's distribution at the uniforms ``u`` (rows × samples)."""
+    from scipy import stats
+
+    low, mode, high = (np.asarray(a, dtype=float)[:, None] for a in (low, mode, high))
+    dist = np.asarray(dist)[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        width = high - low
+        c = np.where(width > 0, (mode - low) / np.where(width > 0, width, 1.0), 0.5)
+        values = np.select(
+            [dist == "uniform", dist == "triangular", dist == "normal"],
+            [low + u * width,
+             stats.triang.ppf(u, np.clip(c, 0.0, 1.0), loc=low, scale=np.where(width > 0, width, 1.0)),
+             stats.norm.ppf(u, loc=mode, scale=np.where(low > 0, low, 1.0))],
+            mode + 0.0 * u)
+    if name == "q":                                  # the normal's far tail cannot give q ≤ 0
+        values = np.maximum(values, 0.05 * mode)
+    return values
+
+
+def sample_arguments(arguments, ranges, u):
+    """The model's arguments for every case × sample.
+
+    ``arguments`` is ``(Tire, Soil, load, slip, law, k)`` of m cases (arrays of shape
+    (m,)); ``ranges`` their :class:`CaseRanges`; ``u`` uniforms of shape (s, d) with one
+    column per name of ``ranges`` (in order). Returns the arguments with shape (m, s).
+    """
+    tire, soil, load, slip, law, k = arguments
+    m, s = len(np.atleast_1d(load)), len(u)
+    grid = lambda a: np.broadcast_to(np.asarray(a, dtype=float).reshape(-1, 1)  # noqa: E731
+                                     if np.ndim(a) else a, (m, s)).copy()
+    tire = replace(tire, **{f.name: grid(getattr(tire, f.name)) for f in fields(tire)})
+    soil = replace(soil, **{f.name: grid(getattr(soil, f.name)) for f in fields(soil)})
+    load, slip, k = grid(load), grid(slip), grid(k)
+    law = np.broadcast_to(np.asarray(law, dtype=object).reshape(-1, 1), (m, s)).copy()
+    draws = {}
+    for j, name in enumerate(ranges.names):
+        on = ranges.active[name]
+        if not on.any():
+            continue
+        if ranges.distribution[name][on][0] == "choice" and name == "law":
+            pick = np.asarray(list(LAWS), dtype=object)[(u[:, j] >= 0.5).astype(int)]
+            law[on] = pick
+            continue
+        draws[name] = (on, _quantile(name, np.broadcast_to(u[:, j], (m, s)),
+                                     ranges.distribution[name], ranges.low[name],
+                                     ranges.mode[name], ranges.high[name]))
+
+    def put(obj, attr, name):
+        if name in draws and name not in GOVERNED_BY:
+            on, value = draws[name]
+            getattr(obj, attr)[on] = value[on]
+
+    put(tire, "carcass_pressure", "carcass_pressure")
+    put(soil, "shear_modulus", "shear_modulus")
+    put(soil, "radial_stress", "q")
+    if "k" in draws:
+        k[draws["k"][0]] = draws["k"][1][draws["k"][0]]
+    if draws.keys() & GOVERNED_BY.keys():
+        # δ and R0/W at each sample's p0, then the sampled factor (or the user's range)
+        with np.errstate(all="ignore"):
+            deflection, coefficient = rigid_ground(tire, load)
+        for name, value in (("deflection", deflection),
+                            ("rigid_rolling_resistance_coefficient", coefficient)):
+            if name in draws:
+                on, drawn = draws[name]
+                fixed = np.where(ranges.factor[name][:, None], value * drawn, drawn)
+                if name == "deflection":             # a sampled δ cannot reach the radius
+                    fixed = np.minimum(fixed, np.nextafter(0.5 * tire.diameter, 0.0))
+                getattr(tire, name)[on] = fixed[on]
+    return tire, soil, load, slip, law, k
+
+
+@dataclass(frozen=True)
+class Propagation:
+    """Percentiles and state probabilities of m cases over ``n`` samples."""
+
+    n: int
+    seed: int
+    percentiles: dict       #: result name → (m, 3) array: p05, p50, p95 (SI)
+    probabilities: dict     #: state → (m,) array
+    names: tuple            #: the uncertain inputs sampled (in any row)
+
+
+def propagate(table, n=1000, seed=None, mask=None, **si_values):
+    """Latin-hypercube propagation of every row's uncertain inputs through :func:`terra.predict`.
+
+    ``si_values`` replace inputs as in :func:`terra.io.cases.predict_table` (e.g.
+    ``slip=1.0``). Rows with an error, or outside ``mask``, give NaN. Percentiles are
+    taken over the samples that are not immobilised; NaN where every sample is.
+    """
+    from scipy.stats import qmc
+
+    from .io.cases import model_arguments
+
+    seed = int(np.random.SeedSequence().entropy % 2**32) if seed is None else int(seed)
+    ranges = case_ranges(table)
+    ok = table.ok if mask is None else table.ok & mask
+    names = tuple(k for k in ranges.names if ranges.active[k][ok].any())
+    u = qmc.LatinHypercube(d=len(ranges.names), seed=seed).random(n)
+    percentiles = {name: np.full((table.n, len(PERCENTILES)), np.nan) for name in OUTPUTS}
+    probabilities = {state: np.full(table.n, np.nan) for state in STATES}
+    rows = np.flatnonzero(ok)
+    step = max(1, CHUNK // max(n, 1))
+    for start in range(0, len(rows), step):
+        part = rows[start:start + step]
+        chosen = np.zeros(table.n, dtype=bool)
+        chosen[part] = True
+        tire, soil, load, slip, law, k = model_arguments(table, chosen)
+        arguments = (replace(tire, **{f: _pick(v, part) for f, v in si_values.items()
+                                      if hasattr(tire, f)}),
+                     soil, _pick(si_values["load"], part) if "load" in si_values else load,
+                     _pick(si_values["slip"], part) if "slip" in si_values else slip, law, k)
+        result = _run(sample_arguments(arguments, ranges.take(part), u))
+        for name in OUTPUTS:
+            with np.errstate(all="ignore"):
+                import warnings
+
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)   # all-immobilised rows
+                    percentiles[name][part] = np.nanpercentile(
+                        getattr(result, name), PERCENTILES, axis=1).T
+        for state in STATES:
+            probabilities[state][part] = (result.state == state).mean(axis=1)
+    return Propagation(n, seed, percentiles, probabilities, names)
+
+
+def _pick(value, rows):
+    value = np.asarray(value, dtype=float)
+    return value[rows] if value.ndim else np.full(len(rows), float(value))
+
+
+def _run(arguments):
+    tire, soil, load, slip, law, k = arguments
+    with np.errstate(all="ignore"):
+        return predict(tire, soil, load, slip, law.astype(str), k)

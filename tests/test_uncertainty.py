@@ -1,0 +1,180 @@
+"""Uncertainty propagation: declared ranges, percentiles, state probabilities, seeds."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from numpy.testing import assert_allclose
+from scipy import stats
+
+from terra import uncertainty as U
+from terra.cli import main
+from terra.io import paper
+from terra.io.cases import predict_case, predict_table, resolve_case
+from terra.units import KGF, KGF_CM2
+
+CASE = {"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2",
+        "inflation_pressure": "1.2 kgf/cm**2"}
+
+
+def test_every_estimate_and_assumption_has_a_declared_range():
+    declared = U.declared_ranges()
+    covered = {"deflection_offset": "deflection", "deflection_coefficient": "deflection",
+               "deflection_exponent": "deflection",
+               "hysteresis": "rigid_rolling_resistance_coefficient"}
+    for quantity in paper.estimates()["quantity"].unique():
+        assert covered.get(quantity, quantity) in declared, quantity
+    for name in ("k", "law", "q"):
+        assert name in declared
+    for spec in declared.values():
+        assert spec.source in ("assumption", "literature", "regression")
+        assert len(spec.reasoning) > 40, spec.quantity
+        if spec.distribution in ("uniform", "triangular"):
+            assert spec.low < spec.high, spec.quantity
+    k_cm = declared["shear_modulus"]
+    assert_allclose((k_cm.low, k_cm.high), (0.005, 0.03))           # 0.5–3 cm in SI
+
+
+def test_user_values_are_certain_unless_the_case_gives_a_range():
+    given = resolve_case(dict(CASE, shear_modulus="2 cm", law="1-x^k", k=1.5))
+    active = {n for n, on in U.case_ranges(given).active.items() if on[0]}
+    assert {"shear_modulus", "law", "k"}.isdisjoint(active)
+    ranged = resolve_case(dict(CASE, shear_modulus="2 cm", shear_modulus_low="1 cm",
+                               shear_modulus_high="2.5 cm"))
+    r = U.case_ranges(ranged)
+    assert r.active["shear_modulus"][0] and r.origin["shear_modulus"][0] == "user"
+    assert r.distribution["shear_modulus"][0] == "uniform"
+    assert_allclose((r.low["shear_modulus"][0], r.high["shear_modulus"][0]), (0.01, 0.025))
+
+
+def test_q_from_the_cone_index_carries_the_fit_scatter():
+    from terra.analysis.validation import fig20_fit
+
+    table = resolve_case({"tire": "14.00-24-10PR-FG", "cone_index": "3.5 kgf/cm**2",
+                          "adhesion": "0.04 kgf/cm**2", "friction_angle": "29 deg",
+                          "shear_modulus": "1.5 cm"})
+    r = U.case_ranges(table)
+    assert r.active["q"][0] and r.distribution["q"][0] == "normal"
+    # standard deviation: the OLS prediction error of Table 2's 8 soils at CI = 3.5
+    t = paper.table2()
+    fit = stats.linregress(t["cone_index"], t["q"])
+    e = t["q"] - (fit.slope * t["cone_index"] + fit.intercept)
+    s = np.sqrt((e ** 2).sum() / 6)
+    sxx = ((t["cone_index"] - t["cone_index"].mean()) ** 2).sum()
+    sd = s * np.sqrt(1 + 1 / 8 + (3.5 - t["cone_index"].mean()) ** 2 / sxx)
+    assert_allclose(r.low["q"][0] / KGF_CM2, sd, rtol=1e-12)
+    assert_allclose(fig20_fit().prediction_stderr(3.5), sd, rtol=1e-12)
+    p = U.propagate(table, n=2000, seed=5)
+    assert "q" in p.names
+
+
+def test_same_seed_same_numbers_other_seed_other_numbers():
+    table = resolve_case(CASE)
+    a, b, c = (U.propagate(table, n=500, seed=s) for s in (11, 11, 12))
+    for name in U.OUTPUTS:
+        np.testing.assert_array_equal(a.percentiles[name], b.percentiles[name])
+    assert not np.array_equal(a.percentiles["sinkage"], c.percentiles["sinkage"])
+    assert a.seed == 11
+
+
+def test_percentiles_are_the_quantiles_of_the_one_uncertain_input():
+    """Only K uncertain (everything else given): towed sinkage does not depend on K, and
+    the pull at 100 % slip falls with K, so its 5th percentile is the pull at K's 95th
+    percentile of the triangular 0.5–1.5–3 cm (sampling error of 4,000 LHS draws ≪ 0.5 %)."""
+    case = dict(CASE, carcass_pressure="0.5 kgf/cm**2", law="1-x^k", k=1.5, deflection="7 cm",
+                rigid_rolling_resistance_coefficient=0.03, slip=1.0)
+    table = resolve_case(case)
+    r = U.case_ranges(table)
+    assert [n for n in r.names if r.active[n][0]] == ["shear_modulus"]
+    p = U.propagate(table, n=4000, seed=3)
+    dist = stats.triang((1.5 - 0.5) / (3.0 - 0.5), loc=0.5, scale=2.5)      # cm
+    pulls = {q: predict_case(dict(case, shear_modulus=f"{dist.ppf(q):.12g} cm")).drawbar_pull
+             for q in (0.05, 0.5, 0.95)}
+    assert pulls[0.95] < pulls[0.5] < pulls[0.05]
+    assert_allclose(p.percentiles["drawbar_pull"][0], [pulls[0.95], pulls[0.5], pulls[0.05]],
+                    rtol=5e-3)
+    assert p.probabilities["elastic"][0] == 1.0
+
+
+def test_near_the_immobilised_limit_the_probabilities_are_between_0_and_1():
+    nominal = predict_case(CASE)
+    table = resolve_case(dict(CASE, load=f"{nominal.load_capacity / KGF:.6g} kgf"))
+    p = U.propagate(table, n=2000, seed=2)
+    stuck = p.probabilities["immobilised"][0]
+    assert 0.05 < stuck < 0.95
+    assert_allclose(sum(p.probabilities[s][0] for s in p.probabilities), 1.0, rtol=1e-12)
+    # the percentiles are over the samples that carry the load
+    assert np.isfinite(p.percentiles["sinkage"][0]).all()
+
+
+def test_percentiles_bracket_the_point_prediction_where_the_state_is_certain():
+    cases = pd.DataFrame([dict(CASE), dict(CASE, slip=0.5), dict(CASE, slip=1.0)])
+    from terra.io.cases import resolve
+    from terra.io.tables import RawTable, parse_headers
+
+    columns = parse_headers(list(cases.columns), "cases")
+    table = resolve(RawTable(cases.astype(object), columns, np.arange(1, 4)))
+    point = predict_table(table)
+    p = U.propagate(table, n=2000, seed=9)
+    for i in range(3):
+        certain = max(p.probabilities[s][i] for s in p.probabilities) == 1.0
+        assert certain, i
+        for name in U.OUTPUTS:
+            lo, _, hi = p.percentiles[name][i]
+            value = getattr(point, name)[i]
+            assert lo - 1e-9 * abs(value) <= value <= hi + 1e-9 * abs(value), (i, name)
+
+
+def _write(tmp_path, rows):
+    path = tmp_path / "cases.csv"
+    pd.DataFrame(rows).to_csv(path, index=False)
+    return path
+
+
+def test_predict_uncertainty_columns(tmp_path, capsys):
+    src = _write(tmp_path, [{"tire": CASE["tire"], "soil": CASE["soil"],
+                             "inflation_pressure [kgf/cm**2]": 1.2},
+                            {"tire": CASE["tire"], "soil": CASE["soil"], "load [kgf]": -1}])
+    out = tmp_path / "out.csv"
+    code = main(["predict", str(src), "-o", str(out), "--uncertainty", "300", "--seed", "4",
+                 "--units", "paper"])
+    assert code == 1                                   # row 2 refused, row 1 computed
+    assert "seed 4" in capsys.readouterr().err
+    frame = pd.read_csv(out)
+    for name, unit in (("sinkage", "cm"), ("rolling_resistance", "kgf"),
+                       ("drawbar_pull", "kgf"), ("torque", "kgf*m")):
+        for p in ("p05", "p50", "p95"):
+            assert f"{name} {p} [{unit}]" in frame.columns
+    probabilities = [f"probability_{s} [-]" for s in ("rigid", "elastic", "firm", "immobilised")]
+    assert_allclose(frame.loc[0, probabilities].sum(), 1.0, rtol=1e-12)
+    assert frame[probabilities].iloc[1].isna().all()
+    assert frame.loc[0, "uncertainty_seed [-]"] == 4
+    assert frame.loc[0, "uncertainty_samples [-]"] == 300
+    again = tmp_path / "again.csv"
+    main(["predict", str(src), "-o", str(again), "--uncertainty", "300", "--seed", "4",
+          "--units", "paper"])
+    pd.testing.assert_frame_equal(frame, pd.read_csv(again))
+
+
+@pytest.mark.parametrize("n", ["0", "-5"])
+def test_predict_uncertainty_needs_a_positive_sample_count(tmp_path, capsys, n):
+    src = _write(tmp_path, [{"tire": CASE["tire"], "soil": CASE["soil"]}])
+    out = tmp_path / "out.csv"
+    assert main(["predict", str(src), "-o", str(out), "--uncertainty", n]) == 2
+    err = capsys.readouterr().err
+    assert f"--uncertainty = {n}" in err and "allowed" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_a_range_needs_both_ends_and_low_below_high(tmp_path, capsys):
+    src = _write(tmp_path, [{"tire": CASE["tire"], "soil": CASE["soil"],
+                             "shear_modulus_low [cm]": 2, "shear_modulus_high [cm]": 1},
+                            {"tire": CASE["tire"], "soil": CASE["soil"],
+                             "shear_modulus_low [cm]": 1},
+                            {"tire": CASE["tire"], "soil": CASE["soil"]}])
+    out = tmp_path / "out.csv"
+    assert main(["predict", str(src), "-o", str(out), "--uncertainty", "50"]) == 1
+    err = capsys.readouterr().err
+    assert "row 1: shear_modulus_high [cm]: '1.0' is not allowed; allowed: > shear_modulus_low" in err
+    assert "row 2: shear_modulus_high [cm]: missing; allowed: both shear_modulus_low and" in err
+    frame = pd.read_csv(out)
+    assert frame["state [-]"].isna().tolist() == [True, True, False]
