@@ -190,17 +190,21 @@ def _quantile(name, u, dist, low, mode, high):
     from scipy import stats
 
     low, mode, high = (np.asarray(a, dtype=float)[:, None] for a in (low, mode, high))
-    dist = np.asarray(dist)[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        width = high - low
-        c = np.where(width > 0, (mode - low) / np.where(width > 0, width, 1.0), 0.5)
-        values = np.select(
-            [dist == "uniform", dist == "triangular", dist == "normal"],
-            [low + u * width,
-             stats.triang.ppf(u, np.clip(c, 0.0, 1.0), loc=low, scale=np.where(width > 0, width, 1.0)),
-             stats.norm.ppf(u, loc=mode, scale=np.where(low > 0, low, 1.0))],
-            mode + 0.0 * u)
-    if name == "q":                                  # the normal's far tail cannot give q ≤ 0
+    dist = np.asarray(dist)
+    values = np.broadcast_to(mode, u.shape).copy()
+    for kind in np.unique(dist):                 # each distribution only where it is used
+        rows = dist == kind
+        uu, lo, mo, hi = u[rows], low[rows], mode[rows], high[rows]
+        width = hi - lo
+        if kind == "uniform":
+            values[rows] = lo + uu * width
+        elif kind == "triangular":
+            safe = np.where(width > 0, width, 1.0)
+            c = np.clip((mo - lo) / safe, 0.0, 1.0)
+            values[rows] = stats.triang.ppf(uu, c, loc=lo, scale=safe)
+        elif kind == "normal":                   # low holds the standard deviation
+            values[rows] = stats.norm.ppf(uu, loc=mo, scale=np.where(lo > 0, lo, 1.0))
+    if name == "q":                              # the normal's far tail cannot give q ≤ 0
         values = np.maximum(values, 0.05 * mode)
     return values
 
@@ -275,16 +279,14 @@ def propagate(table, n=1000, seed=None, mask=None, **si_values):
     ``si_values`` replace inputs as in :func:`terra.io.cases.predict_table` (e.g.
     ``slip=1.0``). Rows with an error, or outside ``mask``, give NaN. Percentiles are
     taken over the samples that are not immobilised; NaN where every sample is.
+    Rows are run in chunks of at most :data:`CHUNK` case × sample pairs.
     """
-    from scipy.stats import qmc
-
     from .io.cases import model_arguments
 
-    seed = int(np.random.SeedSequence().entropy % 2**32) if seed is None else int(seed)
+    seed = fresh_seed() if seed is None else int(seed)
     ranges = case_ranges(table)
     ok = table.ok if mask is None else table.ok & mask
     names = tuple(k for k in ranges.names if ranges.active[k][ok].any())
-    u = qmc.LatinHypercube(d=len(ranges.names), seed=seed).random(n)
     percentiles = {name: np.full((table.n, len(PERCENTILES)), np.nan) for name in OUTPUTS}
     probabilities = {state: np.full(table.n, np.nan) for state in STATES}
     rows = np.flatnonzero(ok)
@@ -298,18 +300,99 @@ def propagate(table, n=1000, seed=None, mask=None, **si_values):
                                       if hasattr(tire, f)}),
                      soil, _pick(si_values["load"], part) if "load" in si_values else load,
                      _pick(si_values["slip"], part) if "slip" in si_values else slip, law, k)
-        result = _run(sample_arguments(arguments, ranges.take(part), u))
+        spread = propagate_arguments(arguments, ranges.take(part), n, seed)
         for name in OUTPUTS:
-            with np.errstate(all="ignore"):
-                import warnings
-
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", RuntimeWarning)   # all-immobilised rows
-                    percentiles[name][part] = np.nanpercentile(
-                        getattr(result, name), PERCENTILES, axis=1).T
+            percentiles[name][part] = spread.percentiles[name]
         for state in STATES:
-            probabilities[state][part] = (result.state == state).mean(axis=1)
+            probabilities[state][part] = spread.probabilities[state]
     return Propagation(n, seed, percentiles, probabilities, names)
+
+
+def propagate_arguments(arguments, ranges, n, seed):
+    """:func:`propagate` for the model's arguments of m cases (arrays of shape (m,)).
+
+    The same ``n`` Latin-hypercube points (seed ``seed``) serve every case, so the
+    cases of a sweep share their samples and a band drawn over the sweep is smooth.
+    """
+    from scipy.stats import qmc
+
+    u = qmc.LatinHypercube(d=max(len(ranges.names), 1), seed=int(seed)).random(n)
+    result = _run(sample_arguments(arguments, ranges, u))
+    import warnings
+
+    percentiles = {}
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)      # cases immobilised throughout
+        for name in OUTPUTS:
+            percentiles[name] = np.nanpercentile(getattr(result, name), PERCENTILES, axis=1).T
+    probabilities = {state: (result.state == state).mean(axis=1) for state in STATES}
+    names = tuple(k for k in ranges.names if ranges.active[k].any())
+    return Propagation(n, int(seed), percentiles, probabilities, names)
+
+
+def fresh_seed():
+    """A new seed from the operating system's entropy, to be recorded with the result."""
+    return int(np.random.SeedSequence().entropy % 2**32)
+
+
+def sensitivity(arguments, ranges, outputs=("sinkage", "rolling_resistance"), n=512,
+                seed=0):
+    """Sobol total-order indices of one case's results to each of its uncertain inputs.
+
+    Saltelli's sample and Jansen's estimators from SALib, over the case's uncertain
+    inputs mapped from the unit hypercube through their declared distributions (the law,
+    a choice, as u < 0.5 or not). ``arguments`` and ``ranges`` are of one case (arrays of
+    shape (1,)). Samples where the tire is immobilised have no rut depth or resistance:
+    they are given the largest sampled value (being stuck is the worst outcome), and the
+    probability of being immobilised gets its own indices when it lies strictly between
+    0 and 1 (column ``immobilised``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the uncertain inputs; columns: each output (and ``immobilised``); values
+        ST in [0, 1] (NaN where the output does not vary). ``attrs["stuck"]`` holds the
+        share of immobilised samples, ``attrs["n"]`` the model runs.
+    """
+    from SALib.analyze import sobol as analyze
+    from SALib.sample import sobol as sample
+
+    names = [k for k in ranges.names if ranges.active[k][0]]
+    columns = list(outputs)
+    if not names:
+        return pd.DataFrame(index=pd.Index([], name="input"), columns=columns, dtype=float)
+    problem = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}
+    x = sample.sample(problem, n, calc_second_order=False, seed=seed)
+    u = np.full((len(x), len(ranges.names)), 0.5)
+    for j, name in enumerate(names):
+        u[:, ranges.names.index(name)] = x[:, j]
+    u = np.clip(u, 1e-12, 1 - 1e-12)                 # the normal's inverse CDF at 0 or 1
+    result = _run(sample_arguments(arguments, ranges, u))
+    stuck = result.state[0] == "immobilised"
+    indices = {}
+    for name in outputs:
+        y = np.asarray(getattr(result, name)[0], dtype=float).copy()
+        if stuck.all():
+            indices[name] = np.full(len(names), np.nan)
+            continue
+        y[stuck] = np.nanmax(y)
+        indices[name] = _total_order(analyze, problem, y, seed)
+    if 0 < stuck.mean() < 1:
+        indices["immobilised"] = _total_order(analyze, problem, stuck.astype(float), seed)
+    frame = pd.DataFrame(indices, index=pd.Index(names, name="input"))
+    frame.attrs.update(stuck=float(stuck.mean()), n=len(x))
+    return frame
+
+
+def _total_order(analyze, problem, y, seed):
+    if np.ptp(y) <= 1e-12 * max(np.abs(y).max(), 1e-300):
+        return np.full(problem["num_vars"], np.nan)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        si = analyze.analyze(problem, y, calc_second_order=False, seed=seed)
+    return np.clip(np.asarray(si["ST"], dtype=float), 0.0, 1.0)
 
 
 def _pick(value, rows):

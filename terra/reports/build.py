@@ -25,6 +25,7 @@ VALIDATION_KEY = "validation"
 #: Index columns: (summary field, header, format).
 INDEX_COLUMNS = [
     ("state", "State (towed)", None),
+    ("probability_immobilised", "P(stuck), towed", ".0%"),
     ("inflation_pressure_kgf_cm2", "pi [kgf/cm²]", ".3g"),
     ("critical_pressure_kgf_cm2", "Critical q − p0 [kgf/cm²]", ".3g"),
     ("sinkage_cm", "Rut depth z′0 [cm]", ".3g"),

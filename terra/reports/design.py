@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize_scalar
 
-from .. import crosscheck
+from .. import crosscheck, uncertainty
 from ..equations.elastic_tire import firm_load
 from ..io import cases
 from ..io.errors import InputError
@@ -196,3 +196,46 @@ def cross_check(d, slip=CROSS_CHECK_SLIPS):
     if cases.derived(d.table, "section_height")[0]:
         notes.append("h = (D − rim diameter)/2 from the tire designation (derived)")
     return frame, notes
+
+
+#: Samples and seed of a report's uncertainty bands (the seed is printed in the report).
+BAND_SAMPLES = 4000
+SWEEP_BAND_SAMPLES = 1000
+BAND_SEED = 1977
+
+
+def spread(d, n=BAND_SAMPLES, seed=BAND_SEED, **si_values):
+    """The 5–95 % spread of the results from the declared ranges (see terra.uncertainty).
+
+    ``si_values`` replace inputs by SI values or arrays (a sweep); every point of a
+    sweep shares the same ``n`` samples. Returns a :class:`terra.uncertainty.Propagation`
+    over the broadcast shape of ``si_values`` (one point when none is given).
+    """
+    tire, soil, load, slip, law, k = d.arguments
+    shape = np.broadcast(*(np.asarray(v, dtype=float) for v in si_values.values())).shape \
+        if si_values else ()
+    m = int(np.prod(shape)) if shape else 1
+    flat = lambda value: np.broadcast_to(np.asarray(value, dtype=float), shape).ravel() \
+        if shape else np.atleast_1d(np.asarray(value, dtype=float))  # noqa: E731
+    tire = replace(tire, **{f: flat(si_values.get(f, getattr(tire, f)))
+                            for f in tire.__dataclass_fields__})
+    soil = replace(soil, **{f: flat(getattr(soil, f)) for f in soil.__dataclass_fields__})
+    arguments = (tire, soil, flat(si_values.get("load", load)), flat(si_values.get("slip", slip)),
+                 np.full(m, law, dtype=object), flat(si_values.get("k", k)))
+    ranges = uncertainty.case_ranges(d.table).repeat(m)
+    return uncertainty.propagate_arguments(arguments, ranges, n, seed)
+
+
+def result_spread(d, n=BAND_SAMPLES, seed=BAND_SEED):
+    """:func:`spread` towed (first point) and at 100 % slip (second)."""
+    return spread(d, n, seed, slip=np.array([0.0, 1.0]))
+
+
+def sensitivity(d, n=512, seed=BAND_SEED):
+    """Sobol total-order indices of the towed rut depth and rolling resistance."""
+    tire, soil, load, slip, law, k = d.arguments
+    one = lambda v: np.atleast_1d(np.asarray(v, dtype=float))  # noqa: E731
+    arguments = (replace(tire, **{f: one(getattr(tire, f)) for f in tire.__dataclass_fields__}),
+                 replace(soil, **{f: one(getattr(soil, f)) for f in soil.__dataclass_fields__}),
+                 one(load), np.zeros(1), np.array([law], dtype=object), one(k))
+    return uncertainty.sensitivity(arguments, uncertainty.case_ranges(d.table), n=n, seed=seed)

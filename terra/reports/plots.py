@@ -115,7 +115,7 @@ def tire_in_rut(d, result=None, ax=None):
     return fig
 
 
-def slip_curves(d, slip_range=(0.0, 1.0)):
+def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
     """Drawbar pull, torque and sinkage against slip (0–1 by default)."""
     sweep = D.slip_sweep(d, slip_range)
     _require_finite(sweep["drawbar_pull"], "at every slip in the range")
@@ -124,7 +124,9 @@ def slip_curves(d, slip_range=(0.0, 1.0)):
     specs = [("drawbar_pull", 1 / KGF, "drawbar pull P′ [kgf]", KGF / 1000, "[kN]"),
              ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
              ("sinkage", 100.0, "sinkage z′0 [cm]", 10.0, "[mm]")]
+    band = D.spread(d, n, seed, slip=sweep.index.values)
     for ax, (col, scale, label, si, si_label) in zip(axes, specs):
+        _band(ax, s, band.percentiles[col] * scale)
         ax.plot(s, sweep[col].values * scale, color="k", label="P′ (eq. 21)" if ax is axes[0] else None)
         _mark_states(ax, s, sweep["state"].values)
         ax.set_ylabel(label)
@@ -132,12 +134,24 @@ def slip_curves(d, slip_range=(0.0, 1.0)):
         ax.grid(alpha=0.3)
     axes[0].plot(s, sweep["net_drawbar_pull"].values / KGF, color="k", ls="--",
                  label="net P′ − f′W")
+    axes[0].fill_between([], [], [], color=BAND_COLOUR, alpha=0.35,
+                         label=f"5–95 % ({band.n:,} samples of the assumptions)")
     axes[0].legend(loc="lower right", fontsize=8)
     axes[0].axhline(0, color="0.5", lw=0.8)
     axes[-1].set_xlabel("slip s [%]")
     axes[0].set_title("Against slip (s = 100 %: maximum pull and torque)")
     fig.tight_layout()
     return fig
+
+
+BAND_COLOUR = "#9ab3d5"
+
+
+def _band(ax, x, percentiles):
+    """Shade the 5–95 % band of (points × [p05, p50, p95]) percentiles."""
+    percentiles = np.asarray(percentiles, dtype=float)
+    ax.fill_between(x, percentiles[:, 0], percentiles[:, 2], color=BAND_COLOUR, alpha=0.35,
+                    lw=0)
 
 
 def _mark_states(ax, x, states):
@@ -155,7 +169,7 @@ def _mark_states(ax, x, states):
             start = i
 
 
-def pressure_curve(d):
+def pressure_curve(d, seed=D.BAND_SEED):
     """Towed R′ split into R′1 and f′W against inflation pressure, critical and best marked."""
     sweep = D.pressure_sweep(d)
     _require_finite(sweep["rolling_resistance"], "towed at every pressure in the range")
@@ -168,6 +182,12 @@ def pressure_curve(d):
                     label="R′1 (rut formation)")
     ax.fill_between(p, np.where(ok, r1, np.nan), np.where(ok, r1 + fw, np.nan),
                     color="#7aa6c2", alpha=0.7, label="f′W (tire deformation)")
+    grid = np.linspace(p[0], p[-1], 25) * KGF_CM2
+    band = D.spread(d, D.SWEEP_BAND_SAMPLES, seed, slip=0.0, inflation_pressure=grid)
+    ax.fill_between(grid / KGF_CM2, band.percentiles["rolling_resistance"][:, 0] / KGF,
+                    band.percentiles["rolling_resistance"][:, 2] / KGF, facecolor="none",
+                    edgecolor="k", hatch="....", lw=0, alpha=0.5,
+                    label=f"R′ 5–95 % ({band.n:,} samples)")
     ax.plot(p, sweep["rolling_resistance"].values / KGF, color="k", lw=1.5, label="R′ total")
     crit = d.towed.critical_pressure / KGF_CM2
     if crit > 0:
@@ -196,13 +216,19 @@ def pressure_curve(d):
     return fig
 
 
-def load_curve(d):
+def load_curve(d, seed=D.BAND_SEED):
     """Towed sinkage against load, the case's load and the soil's capacity marked."""
     sweep = D.load_sweep(d)
     _require_finite(sweep["sinkage"], "towed at every load in the range")
     w = sweep.index.values / KGF
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    ax.plot(w, sweep["sinkage"].values * 100, color="k")
+    grid = np.linspace(w[0], w[-1], 25) * KGF
+    band = D.spread(d, D.SWEEP_BAND_SAMPLES, seed, slip=0.0, load=grid)
+    _band(ax, grid / KGF, band.percentiles["sinkage"] * 100)
+    ax.fill_between([], [], [], color=BAND_COLOUR, alpha=0.35,
+                    label=f"5–95 % ({band.n:,} samples of the assumptions)")
+    ax.plot(w, sweep["sinkage"].values * 100, color="k", label="z′0")
+    ax.legend(loc="upper left", fontsize=8)
     _mark_states(ax, w, sweep["state"].values)
     ax.axvline(d.value("load") / KGF, color="0.3", ls=":", lw=1)
     ax.text(d.value("load") / KGF, 0, " this load", fontsize=8, va="bottom")
@@ -280,3 +306,39 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
     ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
+
+
+#: Labels of the uncertain inputs in the sensitivity chart.
+INPUT_LABELS = {"shear_modulus": "K (shear modulus)", "carcass_pressure": "p0 (carcass)",
+                "k": "k (law exponent)", "law": "law g(x)",
+                "rigid_rolling_resistance_coefficient": "R0/W (hard ground)",
+                "deflection": "δ (torus estimate)", "q": "q (from CI, eq. 31)"}
+
+
+def sensitivity_chart(d, seed=D.BAND_SEED):
+    """Sobol total-order indices: which assumption matters most for rut depth and R′."""
+    table = D.sensitivity(d, seed=seed)
+    if table.empty or table.isna().all().all():
+        raise ValueError("no uncertain input changes the towed results of this case")
+    columns = [c for c in ("sinkage", "rolling_resistance", "immobilised") if c in table]
+    labels = {"sinkage": "rut depth z′0", "rolling_resistance": "rolling resistance R′",
+              "immobilised": "being immobilised"}
+    order = table[columns].fillna(0).max(axis=1).sort_values().index
+    fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(order) + 1.6))
+    y = np.arange(len(order))
+    height = 0.8 / len(columns)
+    for j, (col, colour) in enumerate(zip(columns, ("#4c72b0", "#dd8452", "#d62728"))):
+        ax.barh(y + (j - (len(columns) - 1) / 2) * height, table.loc[order, col].fillna(0),
+                height, color=colour, label=labels[col])
+    ax.set_yticks(y, [INPUT_LABELS.get(n, n) for n in order])
+    ax.set_xlim(0, 1.05)
+    ax.set_xlabel("Sobol total-order index (share of the variance involving this input)")
+    stuck = table.attrs.get("stuck", 0.0)
+    note = f"; immobilised in {stuck:.0%} of samples (taken as the worst value)" if stuck else ""
+    ax.set_title(f"Which assumption matters most, towed ({table.attrs.get('n', 0):,} model runs"
+                 f"{note})", fontsize=9)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    return fig
+

@@ -19,7 +19,7 @@ from ..io import paper
 from ..io.cases import ESTIMATED
 from ..io.schema import FIELDS, INPUTS, unit_for
 from ..model import STATE_MEANING
-from ..units import SI_DISPLAY, convert, pretty, to_paper
+from ..units import SI_DISPLAY, convert, paper_unit, pretty, to_paper
 from ..units import KGF_CM2
 from ..crosscheck import COMPARABLE, NUMERICS, SHORT, VTI_NO_PULL_TOWED
 from .design import cross_check, firm_limit, least_resistance_pressure
@@ -96,24 +96,95 @@ def inputs_notes(notes):
     return "\n".join(f"{i}. {note}" for i, note in enumerate(notes, start=1))
 
 
-def results_table(d):
-    """The headline results, towed and at 100 % slip, in SI and the paper's units."""
-    items = [("rut depth (towed)", "z′0", d.towed.sinkage, "m"),
-             ("rut resistance (towed)", "R′1", d.towed.rut_resistance, "N"),
-             ("tire-deformation resistance (towed)", "f′W", d.towed.tire_resistance, "N"),
-             ("rolling resistance (towed)", "R′", d.towed.rolling_resistance, "N"),
-             ("maximum drawbar pull (s = 1)", "P′", d.spinning.drawbar_pull, "N"),
-             ("net drawbar pull (s = 1)", "P′ − f′W", d.spinning.net_drawbar_pull, "N"),
-             ("maximum driving torque (s = 1)", "T′", d.spinning.torque, "N*m"),
-             ("rut depth at s = 1", "z′0", d.spinning.sinkage, "m")]
+def results_table(d, spread=None):
+    """The headline results, towed and at 100 % slip, in SI and the paper's units.
+
+    With ``spread`` (:func:`terra.reports.design.result_spread`), a column gives each
+    propagated result's 5–95 % range in the paper's units.
+    """
+    items = [("rut depth (towed)", "z′0", d.towed.sinkage, "m", ("sinkage", 0)),
+             ("rut resistance (towed)", "R′1", d.towed.rut_resistance, "N", None),
+             ("tire-deformation resistance (towed)", "f′W", d.towed.tire_resistance, "N", None),
+             ("rolling resistance (towed)", "R′", d.towed.rolling_resistance, "N",
+              ("rolling_resistance", 0)),
+             ("maximum drawbar pull (s = 1)", "P′", d.spinning.drawbar_pull, "N",
+              ("drawbar_pull", 1)),
+             ("net drawbar pull (s = 1)", "P′ − f′W", d.spinning.net_drawbar_pull, "N",
+              ("net_drawbar_pull", 1)),
+             ("maximum driving torque (s = 1)", "T′", d.spinning.torque, "N*m", ("torque", 1)),
+             ("rut depth at s = 1", "z′0", d.spinning.sinkage, "m", ("sinkage", 1))]
     rows = []
-    for label, symbol, value, unit in items:
+    for label, symbol, value, unit, spread_of in items:
         pv, pu = to_paper(value, unit)
         si_v, si_u = (value / 1000.0, "kN" if unit == "N" else "kN·m") if unit in ("N", "N*m") \
             else (value, "m")
-        rows.append({"result": label, "symbol": symbol, "SI": _shown(si_v), "SI unit": si_u,
-                     "paper": _shown(pv), "paper unit": pretty(pu)})
+        row = {"result": label, "symbol": symbol, "SI": _shown(si_v), "SI unit": si_u,
+               "paper": _shown(pv), "paper unit": pretty(pu)}
+        if spread is not None:
+            row["5–95 % (paper)"] = "" if spread_of is None else _band(
+                spread.percentiles[spread_of[0]][spread_of[1]], unit)
+        rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _band(percentiles, unit):
+    """"lo – hi" of a (p05, p50, p95) triple in the paper's units; "—" if none."""
+    lo, _, hi = (to_paper(v, unit)[0] for v in percentiles)
+    return "—" if not (np.isfinite(lo) and np.isfinite(hi)) else f"{lo:.4g} – {hi:.4g}"
+
+
+#: Above this probability of being immobilised a report says so in its first lines.
+STUCK_WARNING = 0.01
+
+
+def stuck_risk(spread):
+    """A sentence on the probability of being immobilised, if above 1 %; else ""."""
+    towed, driven = (spread.probabilities["immobilised"][i] for i in (0, 1))
+    if max(towed, driven) <= STUCK_WARNING:
+        return ""
+    return (f"**Risk of getting stuck: {towed:.0%} towed, {driven:.0%} at 100 % slip** — the "
+            f"share of {spread.n:,} samples of the uncertain inputs (below) in which the soil "
+            "cannot carry the load (immobilised).")
+
+
+def uncertainty_notes(d, spread):
+    """What the 5–95 % ranges mean, which inputs were varied, and the seed."""
+    from ..uncertainty import case_ranges, declared_ranges
+
+    ranges = case_ranges(d.table)
+    declared = declared_ranges()
+    lines = []
+    for name in ranges.names:
+        if not ranges.active[name][0]:
+            continue
+        label = FIELDS[name].description if name in FIELDS else name
+        if ranges.origin[name][0] == "user":
+            lo, hi = (to_paper(ranges.low[name][0], FIELDS[name].si)[0],
+                      to_paper(ranges.high[name][0], FIELDS[name].si)[0])
+            lines.append(f"{label}: uniform {lo:.4g}–{hi:.4g} "
+                         f"{pretty(paper_unit(FIELDS[name].si))} (the case's own range)")
+        else:
+            spec = declared[name]
+            lines.append(f"{label}: {_describe(spec)} (**{spec.source}**: {spec.reasoning})")
+    intro = (f"5–95 % ranges from {spread.n:,} Latin-hypercube samples (seed {spread.seed}) of "
+             "the inputs below; percentiles over the samples that are not immobilised. They "
+             "cover these assumptions, not the model's own form error; values given in the "
+             "case are taken as exact.")
+    return intro, lines
+
+
+def _describe(spec):
+    if spec.distribution == "choice":
+        return "either reading, equally likely"
+    if spec.distribution == "normal":
+        return "normal about the case's value"
+    if spec.relative:
+        return f"{spec.distribution}, × {spec.low:.3g} to × {spec.high:.3g} the case's value"
+    unit = paper_unit(FIELDS[spec.quantity].si) if spec.quantity in FIELDS else ""
+    lo, hi = (convert(v, FIELDS[spec.quantity].si, unit) for v in (spec.low, spec.high))
+    shape = "triangular, peak at the case's value" if spec.distribution == "triangular" \
+        else spec.distribution
+    return f"{shape}, {lo:.3g}–{hi:.3g}" + (f" {pretty(unit)}" if unit else "")
 
 
 def state_explanation(d):
@@ -269,7 +340,7 @@ def cross_check_sentence(d):
     return "Fujimoto gives " + "; and ".join(parts) + "."
 
 
-def summary(d, case):
+def summary(d, case, spread=None):
     """The flat record the batch reads back from the report (paper units in the names)."""
     kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
     best_p, best_r = least_resistance_pressure(d)
@@ -292,6 +363,17 @@ def summary(d, case):
         "rolling_resistance_kgf": kgf(d.towed.rolling_resistance),
         "max_drawbar_pull_kgf": kgf(d.spinning.drawbar_pull),
         "max_net_drawbar_pull_kgf": kgf(d.spinning.net_drawbar_pull),
+        "probability_immobilised": None if spread is None
+        else float(spread.probabilities["immobilised"][0]),
+        "probability_immobilised_full_slip": None if spread is None
+        else float(spread.probabilities["immobilised"][1]),
+        "sinkage_p05_cm": None if spread is None else to_paper(spread.percentiles["sinkage"][0][0], "m")[0],
+        "sinkage_p95_cm": None if spread is None else to_paper(spread.percentiles["sinkage"][0][2], "m")[0],
+        "rolling_resistance_p05_kgf": None if spread is None
+        else kgf(spread.percentiles["rolling_resistance"][0][0]),
+        "rolling_resistance_p95_kgf": None if spread is None
+        else kgf(spread.percentiles["rolling_resistance"][0][2]),
+        "uncertainty_seed": None if spread is None else spread.seed,
         "cross_check_resistance_ratio": ratios("towed resistance"),
         "cross_check_pull_ratio": ratios("net pull at 100 % slip"),
         "max_torque_kgf_m": to_paper(d.spinning.torque, "N*m")[0],
