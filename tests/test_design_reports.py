@@ -92,7 +92,8 @@ def test_html_shows_terras_numbers_and_figures(built):
     html = _text(_job(result, "elastic").html)
     for number in _expected_numbers():
         assert f">{number}<" in html.replace(" <", "<").replace("> ", ">"), number
-    assert html.count('src="data:image/png;base64,') >= 5     # rut, slip, pressure, load, peers
+    # rut, slip, pressure, load, cross-check, sensitivity
+    assert html.count('src="data:image/png;base64,') >= 6
     assert not re.search(r"""(src|href)=["']https?://""", html)
 
 
@@ -172,3 +173,27 @@ def test_pages_render_in_chromium(built, tmp_path, page):
         assert f" {_wismer_luth_by_hand():.4g} " in shown
     if page == "report":
         assert 'class="katex' in dom
+
+
+def test_uncertainty_in_the_report_and_the_summary(built):
+    """The 5–95 % column, the Sobol chart, the seed, and the stuck risk up front."""
+    from terra import uncertainty
+    from terra.io.cases import resolve_case
+    from terra.reports.design import BAND_SAMPLES, BAND_SEED
+
+    result, *_ = built
+    job = _job(result, "elastic")
+    spread = uncertainty.propagate(resolve_case(dict(ELASTIC, slip=0.0)), BAND_SAMPLES, BAND_SEED)
+    lo, _, hi = spread.percentiles["sinkage"][0] * 100
+    np.testing.assert_allclose([job.summary["sinkage_p05_cm"], job.summary["sinkage_p95_cm"]],
+                               [lo, hi], rtol=1e-9)
+    assert job.summary["probability_immobilised"] == spread.probabilities["immobilised"][0]
+    html = _text(job.html)
+    assert "5–95 % (paper)" in html and f"{lo:.4g} – {hi:.4g}" in html
+    assert "Which assumption matters most" in html and f"seed {BAND_SEED}" in html
+    stuck = _job(result, "immobilised")
+    assert stuck.summary["probability_immobilised"] == 1.0
+    first = _text(stuck.html)
+    assert first.index("Risk of getting stuck: 100% towed") < first.index("Inputs")
+    if result.pdf:
+        assert "Risk of getting stuck" in _pdf_text(stuck.pdf)
