@@ -1,0 +1,104 @@
+"""CPU cost of a design report's uncertainty, against the report's point predictions.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_uncertainty.py [--repeat 5]
+
+A report's uncertainty is: the 5–95 % spread towed and at 100 % slip, the slip band
+(4,000 samples at 51 slips), the pressure and load bands (1,000 samples at 25 points
+each) and the Sobol indices (512 × (d + 2) runs). The baseline, in the same run, is
+``terra.predict`` alone on as many cases (the report's nominal inputs repeated): the
+ratio is what sampling, inverse distributions and percentiles add to the model runs.
+CPU time of this process (all threads), best of ``--repeat``, after one warm-up call so
+that imports and compilation are not counted. Target: under 0.3 s.
+"""
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from terra.reports import design as D
+
+TARGET_CPU = 0.3           # s of CPU per report
+CASES = (("14.00-24-10PR-FG", "volcanic-clay-w98.2", "1.2 kgf/cm**2"),    # elastic
+         ("64x31-25-12PR-G29", "sandy-loam-w6.9", None),                 # firm
+         ("10.00-20-10PR-FG", "sandy-loam-w6.9", None))                  # rigid
+
+
+def uncertainty(d):
+    D.result_spread(d)
+    D.spread(d, D.BAND_SAMPLES, D.BAND_SEED, slip=D.slip_sweep(d).index.values)
+    grid = np.linspace(0.1, 1.5, 25) * max(d.towed.critical_pressure, d.value("inflation_pressure"))
+    D.spread(d, D.SWEEP_BAND_SAMPLES, D.BAND_SEED, slip=0.0, inflation_pressure=grid)
+    D.spread(d, D.SWEEP_BAND_SAMPLES, D.BAND_SEED, slip=0.0,
+             load=np.linspace(0.05, 1.5, 25) * d.value("load"))
+    D.sensitivity(d)
+
+
+def model_runs(d):
+    """How many cases the report's uncertainty runs through the model."""
+    from terra import uncertainty as U
+
+    ranges = U.case_ranges(d.table)
+    dims = sum(bool(ranges.active[n][0]) for n in ranges.names)
+    return (2 * D.BAND_SAMPLES + len(D.slip_sweep(d)) * D.BAND_SAMPLES
+            + 2 * 25 * D.SWEEP_BAND_SAMPLES + 512 * (dims + 2))
+
+
+def baseline(d, n):
+    """terra.predict on n copies of the case's nominal inputs, slip spread over 0–1."""
+    from dataclasses import replace
+
+    from terra import predict
+
+    tire, soil, load, _, law, k = d.arguments
+    many = lambda obj: replace(obj, **{f: np.full(n, getattr(obj, f))  # noqa: E731
+                                       for f in obj.__dataclass_fields__})
+    return lambda _: predict(many(tire), many(soil), np.full(n, load),
+                             np.linspace(0.0, 1.0, n), law, k)
+
+
+def model_has_numba():
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _cpu(fn, d, repeat):
+    fn(d)                                     # warm-up: imports, numba cache load
+    best = np.inf
+    for _ in range(repeat):
+        start = time.process_time()
+        fn(d)
+        best = min(best, time.process_time() - start)
+    return best
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args(argv)
+
+    print(f"terra report-uncertainty benchmark (CPU seconds per report, best of "
+          f"{args.repeat}; numba installed: {model_has_numba()})")
+    worst = 0.0
+    for tire, soil, pressure in CASES:
+        d = D.design(D.build_case(tire=tire, soil=soil, inflation_pressure=pressure))
+        cost = _cpu(uncertainty, d, args.repeat)
+        n = model_runs(d)
+        base = _cpu(baseline(d, n), d, args.repeat)
+        worst = max(worst, cost)
+        print(f"  {tire} on {soil} ({d.towed.state}): uncertainty {cost:.3f} s for {n:,} "
+              f"model runs; terra.predict alone on {n:,} cases {base:.3f} s; ratio "
+              f"{cost / base:.2f}")
+    print(f"  worst uncertainty cost: {worst:.3f} s   target < {TARGET_CPU} s  "
+          f"{'PASS' if worst < TARGET_CPU else 'MISS'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
