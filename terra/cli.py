@@ -35,7 +35,17 @@ def _predict(args):
     if args.uncertainty:
         from .uncertainty import propagate
 
-        propagation = propagate(table, args.uncertainty, args.seed)
+        long = table.n * args.uncertainty >= 5_000_000
+        try:
+            from tqdm import tqdm            # a progress bar where the reports extra is installed
+        except ImportError:
+            long = False
+        if long:
+            with tqdm(total=int(table.ok.sum()), unit="case", desc="uncertainty",
+                      leave=False) as bar:
+                propagation = propagate(table, args.uncertainty, args.seed, progress=bar.update)
+        else:
+            propagation = propagate(table, args.uncertainty, args.seed)
         print(f"uncertainty: {args.uncertainty} samples per case, seed {propagation.seed}",
               file=sys.stderr)
     frame = cases.output_frame(table, result, args.units, models, propagation)

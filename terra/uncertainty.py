@@ -273,13 +273,14 @@ class Propagation:
     names: tuple            #: the uncertain inputs sampled (in any row)
 
 
-def propagate(table, n=1000, seed=None, mask=None, **si_values):
+def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
     """Latin-hypercube propagation of every row's uncertain inputs through :func:`terra.predict`.
 
     ``si_values`` replace inputs as in :func:`terra.io.cases.predict_table` (e.g.
     ``slip=1.0``). Rows with an error, or outside ``mask``, give NaN. Percentiles are
     taken over the samples that are not immobilised; NaN where every sample is.
-    Rows are run in chunks of at most :data:`CHUNK` case × sample pairs.
+    Rows are run in chunks of at most :data:`CHUNK` case × sample pairs; ``progress``,
+    if given, is called with the number of rows done after each chunk.
     """
     from .io.cases import model_arguments
 
@@ -305,6 +306,8 @@ def propagate(table, n=1000, seed=None, mask=None, **si_values):
             percentiles[name][part] = spread.percentiles[name]
         for state in STATES:
             probabilities[state][part] = spread.probabilities[state]
+        if progress is not None:
+            progress(len(part))
     return Propagation(n, seed, percentiles, probabilities, names)
 
 
