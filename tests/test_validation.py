@@ -328,3 +328,218 @@ def test_validation_notebook_runs_with_synthetic_measured_data(tmp_path):
     assert s["measured_data"] == "measured.csv" and s["n_tests"] == len(rows) - 1
     assert s["all_sinkage_ratio"] == pytest.approx(1.1, rel=1e-6)
     assert s["all_max_torque_bias_kgfm"] == pytest.approx(0.0, abs=1e-6)
+    # the 5–95 % band section: every one of the four values of each test is counted
+    assert (s["band_samples"], s["band_seed"]) == (1000, 1977)
+    assert s["band_all_n_measured"] == 4 * (len(rows) - 1)
+    assert s["band_all_n_measured"] == sum(s[f"band_{q}_n_measured"]
+                                           for q in validation.QUANTITIES)
+    assert 0 <= s["band_all_n_inside"] <= s["band_all_n_measured"]
+    text = markdown_outputs(executed)
+    assert re.search(r"\d+ of \d+ measurements fall inside the predicted 5–95 % band", text)
+    assert "seed 1977" in text
+
+
+def markdown_outputs(notebook):
+    return "\n".join("".join(o["data"]["text/markdown"]) for c in notebook["cells"]
+                     for o in c.get("outputs", []) if "text/markdown" in o.get("data", {}))
+
+
+def test_validation_notebook_without_measured_data_has_no_band(tmp_path):
+    """The default build: no measured data, so nothing to compare with a band."""
+    papermill = pytest.importorskip("papermill")
+    from pathlib import Path
+    import json
+
+    notebook = Path(__file__).parents[1] / "notebooks" / "validation.ipynb"
+    out = tmp_path / "out.ipynb"
+    papermill.execute_notebook(str(notebook), str(out), kernel_name="python3",
+                               progress_bar=False, cwd=str(tmp_path))
+    executed = json.loads(out.read_text())
+    text = markdown_outputs(executed)
+    assert "No band coverage: there are no measured data to compare with." in text
+    assert "fall inside the predicted" not in text
+    summary = [o["data"]["application/vnd.terra.summary+json"]
+               for c in executed["cells"] for o in c.get("outputs", [])
+               if "application/vnd.terra.summary+json" in o.get("data", {})][0]
+    assert not any(k.startswith("band_") for k in summary)
+
+
+# ---------------------------------------------------------------- 5–95 % band coverage
+
+ELASTIC = ("14.00-24-10PR-FG", "sandy-loam-w6.9")       # elastic, wide bands (towed)
+STUCK = ("10.00-20-10PR-FG", "volcanic-clay-w115.5")    # immobilised in every sample, s = 0
+BAND_N, BAND_SEED = 200, 11
+
+
+def band_file(tmp_path, rows, name="band.csv"):
+    """A SYNTHETIC measured file: every value below is made up in these tests."""
+    return read_measured(write(tmp_path, "\n".join([HEADER] + rows), name))
+
+
+def fmt(x):
+    return repr(float(x))
+
+
+@pytest.fixture(scope="module")
+def elastic_band(tmp_path_factory):
+    """The band (p05, p50, p95, paper units) of the ELASTIC test, per quantity."""
+    tmp = tmp_path_factory.mktemp("band")
+    m = band_file(tmp, [f"probe,SYNTHETIC,{ELASTIC[0]},{ELASTIC[1]},,1,1,1,1"])
+    tests = validation.band_coverage(m, n=BAND_N, seed=BAND_SEED).tests
+    return {q: tuple(tests.loc[tests["quantity"] == q, ["p05", "p50", "p95"]].iloc[0])
+            for q in validation.QUANTITIES}
+
+
+@pytest.fixture
+def coverage_case(tmp_path, elastic_band):
+    """SYNTHETIC tests of the ELASTIC case: at the band's median, halfway between p05 and
+    the median, on p95, far above; a sinkage below p05; one test stuck throughout."""
+    band = elastic_band.values()
+    values = {"med": [mid for _, mid, _ in band], "low": [(lo + mid) / 2 for lo, mid, _ in band],
+              "edge": [hi for _, _, hi in band],
+              "far": [hi + 10 * (hi - lo) + 100 for lo, _, hi in band]}
+    rows = [f"{name},SYNTHETIC {name},{ELASTIC[0]},{ELASTIC[1]},," + ",".join(map(fmt, v))
+            for name, v in values.items()]
+    rows += [f"below,SYNTHETIC below,{ELASTIC[0]},{ELASTIC[1]},,"
+             f"{fmt(elastic_band['sinkage'][0] / 2)},,,",
+             f"stuck,SYNTHETIC immobilised,{STUCK[0]},{STUCK[1]},,10,,,"]
+    m = band_file(tmp_path, rows)
+    return m, validation.band_coverage(m, n=BAND_N, seed=BAND_SEED)
+
+
+def test_band_is_wide_enough_to_test(elastic_band):
+    for lo, mid, hi in elastic_band.values():
+        assert lo < mid < hi
+    assert elastic_band["sinkage"][0] > 0                # room for a sinkage below p05
+
+
+def test_median_inside_far_outside(coverage_case):
+    _, cov = coverage_case
+    t = cov.tests.set_index(["test_id", "quantity"])
+    for q in validation.QUANTITIES:
+        med, far = t.loc[("med", q)], t.loc[("far", q)]
+        assert med["status"] == "inside" and bool(med["inside"])
+        assert_allclose(med["measured"], med["p50"], rtol=1e-12)
+        assert med["p05"] <= med["measured"] <= med["p95"]
+        assert far["status"] == "outside" and not bool(far["inside"])
+        assert far["measured"] > far["p95"]
+        assert med["probability_immobilised"] == 0.0
+        assert t.loc[("low", q), "status"] == "inside"       # between p05 and the median
+        assert t.loc[("edge", q), "status"] == "inside"      # on p95: the band is closed
+    below = t.loc[("below", "sinkage")]
+    assert below["measured"] < below["p05"] and below["status"] == "outside"
+    # the same inputs give the same band, whatever is measured
+    assert_allclose(t.xs("med")[["p05", "p95"]], t.xs("far")[["p05", "p95"]])
+    assert list(t.xs("med")["unit"]) == ["cm", "kgf", "kgf", "kgf*m"]
+
+
+def test_immobilised_throughout_has_no_band_and_is_counted_apart(coverage_case):
+    _, cov = coverage_case
+    stuck = cov.tests[cov.tests["test_id"] == "stuck"]
+    assert list(stuck["quantity"]) == ["sinkage"]          # only what was measured
+    row = stuck.iloc[0]
+    assert row["status"] == "immobilised" and row["probability_immobilised"] == 1.0
+    assert np.isnan(row["p05"]) and np.isnan(row["p95"]) and not bool(row["inside"])
+    s = cov.summary.loc["sinkage"]
+    assert (s["n_measured"], s["n_band"], s["n_inside"], s["n_outside"],
+            s["n_immobilised"]) == (6, 5, 3, 2, 1)
+    assert s["share_inside"] == 0.6                        # the stuck test is not in it
+
+
+def test_coverage_counts_add_up(coverage_case):
+    _, cov = coverage_case
+    s = cov.summary
+    assert list(s.index) == [*validation.QUANTITIES, "all"]
+    parts = s[["n_inside", "n_outside", "n_immobilised", "n_not_computed"]].sum(axis=1)
+    assert (parts == s["n_measured"]).all()
+    assert (s["n_inside"] + s["n_outside"] == s["n_band"]).all()
+    assert_allclose(s["share_inside"], s["n_inside"] / s["n_band"])
+    assert (s.loc[list(validation.QUANTITIES)].sum().drop("share_inside")
+            == s.loc["all"].drop("share_inside")).all()
+    assert (s.loc["all", "n_measured"], s.loc["all", "n_inside"],
+            s.loc["all", "n_immobilised"]) == (18, 12, 1)
+    assert len(cov.tests) == 18 and cov.n == BAND_N and cov.seed == BAND_SEED
+    sentence = cov.sentence()
+    assert sentence.startswith("12 of 17 measurements fall inside the predicted 5–95 % band")
+    assert "1 without a band: immobilised in every sample" in sentence
+    assert f"{BAND_N} points, seed {BAND_SEED}" in sentence
+    assert "not the model's form error" in sentence
+
+
+def test_band_pairs_slips_like_the_comparison(coverage_case):
+    """Sinkage and resistance bands are towed (s = 0), pull and torque at s = 1."""
+    from terra import uncertainty
+
+    m, cov = coverage_case
+    t = cov.tests.set_index(["test_id", "quantity"])
+    towed = uncertainty.propagate(m.table, n=BAND_N, seed=BAND_SEED, slip=0.0)
+    driven = uncertainty.propagate(m.table, n=BAND_N, seed=BAND_SEED, slip=1.0)
+    i = list(m.test_id).index("med")
+    assert_allclose(t.loc[("med", "sinkage"), ["p05", "p50", "p95"]],
+                    towed.percentiles["sinkage"][i] * 100)
+    assert_allclose(t.loc[("med", "rolling_resistance"), ["p05", "p50", "p95"]],
+                    towed.percentiles["rolling_resistance"][i] / KGF)
+    assert_allclose(t.loc[("med", "max_drawbar_pull"), ["p05", "p50", "p95"]],
+                    driven.percentiles["drawbar_pull"][i] / KGF)
+    assert_allclose(t.loc[("med", "max_torque"), ["p05", "p50", "p95"]],
+                    driven.percentiles["torque"][i] / KGF)
+    assert t.loc[("med", "max_torque"), "slip"] == 1.0
+    comp = validation.predict_for_tests(m)
+    assert t.loc[("stuck", "sinkage"), "state"] == comp["state"][5] == "immobilised"
+    assert t.loc[("med", "max_torque"), "state"] == comp["state_driven"][0]
+
+
+def test_band_is_one_propagation_per_slip(coverage_case, monkeypatch):
+    from terra import uncertainty
+
+    m, _ = coverage_case
+    calls = []
+    real = uncertainty.propagate
+
+    def spy(table, *args, **kwargs):
+        calls.append((kwargs["slip"], int(kwargs["mask"].sum())))
+        return real(table, *args, **kwargs)
+
+    monkeypatch.setattr(uncertainty, "propagate", spy)
+    validation.band_coverage(m, n=50, seed=1)
+    assert calls == [(0.0, 6), (1.0, 4)]        # every measured test in one call per slip
+
+
+def test_same_seed_same_band(coverage_case):
+    m, cov = coverage_case
+    again = validation.band_coverage(m, n=BAND_N, seed=BAND_SEED)
+    pd.testing.assert_frame_equal(cov.tests, again.tests)
+    pd.testing.assert_frame_equal(cov.summary, again.summary)
+    other = validation.band_coverage(m, n=BAND_N, seed=BAND_SEED + 1).tests
+    banded = cov.tests["status"] != "immobilised"
+    assert not np.allclose(other.loc[banded, "p05"], cov.tests.loc[banded, "p05"])
+
+
+def test_band_coverage_uses_overrides(coverage_case):
+    m, cov = coverage_case
+    wide = validation.band_coverage(m, {"all": {"k_low": 0.5, "k_high": 3.0}},
+                                    n=BAND_N, seed=BAND_SEED)
+    def width(c):
+        row = c.tests.set_index(["test_id", "quantity"]).loc[("med", "sinkage")]
+        return row["p95"] - row["p05"]
+
+    assert width(wide) != pytest.approx(width(cov))
+
+
+def test_figure_draws_bands(coverage_case):
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    m, cov = coverage_case
+    comp = validation.predict_for_tests(m)
+    fig = validation.plot_measured_vs_predicted(comp, "elastic", coverage=cov)
+    ax = fig.axes[0]
+    bars = [c for c in ax.collections if isinstance(c, LineCollection)]
+    assert len(bars) == 1 and len(bars[0].get_segments()) == 5
+    lo, hi = (cov.tests.set_index(["test_id", "quantity"]).loc[("med", "sinkage"), c]
+              for c in ("p05", "p95"))
+    assert_allclose(sorted(bars[0].get_segments()[0][:, 0]), [lo, hi])
+    assert "in band 3/5" in ax.texts[0].get_text()
+    assert "5–95 % band" in fig._suptitle.get_text()
+    plt.close(fig)
+    plt.close(validation.plot_measured_vs_predicted(comp, "elastic"))   # without bands

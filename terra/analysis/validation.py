@@ -248,10 +248,19 @@ def predict_for_tests(measured, overrides=None):
         pull and torque at s = 1. The state decides the figure: rigid → Figs. 25–28,
         elastic → Figs. 29–32; firm and immobilised tests belong to neither.
     """
+    table = resolved_tests(measured, overrides)
+    return comparison(measured, table, *predict_tests(table))
+
+
+def resolved_tests(measured, overrides=None):
+    """The resolved :class:`~terra.io.cases.CaseTable` of the tests, with ``overrides``.
+
+    The table :func:`predict_for_tests` and :func:`band_coverage` both predict from:
+    ``measured.table`` itself when there are no overrides.
+    """
     if isinstance(overrides, (str, Path)):
         overrides = load_overrides(overrides)
-    table = measured.resolved(overrides) if overrides else measured.table
-    return comparison(measured, table, *predict_tests(table))
+    return measured.resolved(overrides) if overrides else measured.table
 
 
 def comparison(measured, table, towed, driven):
@@ -376,6 +385,152 @@ def statistics_table(comparison, by="state", total=False):
     return pd.DataFrame(rows).set_index([by, "quantity"])
 
 
+# --------------------------------------------------------------------------- band coverage
+
+#: Band statuses of one measurement, in the order the summary counts them.
+BAND_STATUSES = ("inside", "outside", "immobilised", "not computed")
+#: Samples and seed of the band by default (the design reports use the same seed).
+BAND_SAMPLES, BAND_SEED = 1000, 1977
+#: A measurement on the band's edge within this relative rounding counts as inside.
+BAND_TOLERANCE = 1e-9
+BAND_SENTENCE = ("a band from assumed ranges covers the assumptions, not the model's "
+                 "form error")
+
+
+@dataclass(frozen=True)
+class BandCoverage:
+    """How many measurements fall inside terra's predicted 5–95 % band.
+
+    ``tests`` has one row per test and measured quantity (file order, then the order of
+    :data:`QUANTITIES`): ``test_id``, ``state`` (terra's nominal state at the quantity's
+    slip: ``state`` of the comparison for s = 0, ``state_driven`` for s = 1), ``quantity``,
+    ``slip`` (0 or 1), ``measured``, ``p05``, ``p50``,
+    ``p95`` (paper units, ``unit``), ``inside`` (bool), ``status`` (one of
+    :data:`BAND_STATUSES`) and ``probability_immobilised`` at that slip. ``summary`` has
+    one row per quantity and ``all``: ``n_measured`` = ``n_inside`` + ``n_outside`` +
+    ``n_immobilised`` + ``n_not_computed``, ``n_band`` = ``n_inside`` + ``n_outside``,
+    ``share_inside`` = ``n_inside`` / ``n_band`` (NaN when no measurement has a band),
+    and ``n_zero_width`` (bands of zero width: no uncertain input moves that result).
+    ``n`` and ``seed`` are the propagation's; ``names`` the inputs sampled.
+    """
+
+    tests: pd.DataFrame
+    summary: pd.DataFrame
+    n: int
+    seed: int
+    names: tuple
+
+    def bands(self, quantity):
+        """p05, p95 (paper units), inside and status of ``quantity``, indexed by test_id."""
+        part = self.tests[self.tests["quantity"] == quantity]
+        return part.set_index("test_id")[["p05", "p95", "inside", "status"]]
+
+    def sentence(self):
+        """One sentence: k of n measurements inside, those without a band, the caveat."""
+        total = self.summary.loc["all"]
+        n_band, k = int(total["n_band"]), int(total["n_inside"])
+        if not int(total["n_measured"]):
+            return "No measured values, so no band to compare with."
+        text = (f"{k} of {n_band} measurement{'s' if n_band != 1 else ''} "
+                f"{'fall' if n_band != 1 else 'falls'} inside the predicted 5–95 % band")
+        missing = [f"{int(total[key])} {label}" for key, label in
+                   (("n_immobilised", "without a band: immobilised in every sample"),
+                    ("n_not_computed", "without a band: not computed"))
+                   if int(total[key])]
+        if missing:
+            text += " (" + "; ".join(missing) + ")"
+        flat = int(total["n_zero_width"])
+        if flat:
+            text += (f"; {flat} of the bands have zero width (no uncertain input moves "
+                     "that result for that test)")
+        return (f"{text}; {BAND_SENTENCE}. Latin-hypercube sample of {self.n} points, "
+                f"seed {self.seed}.")
+
+
+def band_coverage(measured, overrides=None, n=BAND_SAMPLES, seed=BAND_SEED):
+    """Propagate each test's uncertain inputs and count the measurements inside the band.
+
+    The tests are resolved as for :func:`predict_for_tests` (:func:`resolved_tests`) and
+    their declared ranges (:func:`terra.uncertainty.case_ranges`) propagated by
+    :func:`terra.uncertainty.propagate`, once towed (s = 0: sinkage, rolling resistance)
+    and once at s = 1 (drawbar pull, torque against the measured maxima), each over every
+    test that has a measurement at that slip, with the same ``n`` samples and ``seed``.
+    The band is the 5th to 95th percentile over the samples that are not immobilised; a
+    measurement is inside when p05 ≤ measured ≤ p95 (within :data:`BAND_TOLERANCE`,
+    relative). A test immobilised in every sample has no band and is counted as
+    ``immobilised``, one whose band is NaN otherwise (an input error, or a result the
+    model does not give) as ``not computed``; neither enters the share inside.
+
+    Parameters
+    ----------
+    measured : MeasuredData
+        From :func:`read_measured`.
+    overrides : mapping or path, optional
+        As for :func:`predict_for_tests`; ranges given there (``<name>_low`` and
+        ``<name>_high``) replace the declared ones.
+    n, seed : int
+        Latin-hypercube samples per test and their seed (the same seed gives the same
+        bands).
+
+    Returns
+    -------
+    BandCoverage
+    """
+    from .. import uncertainty
+
+    table = resolved_tests(measured, overrides)
+    states = {slip: np.where(r.state == "", "error", r.state).astype(object)
+              for slip, r in zip((0.0, 1.0), predict_tests(table))}
+    spreads = {}
+    for slip in sorted({spec[3] for spec in QUANTITIES.values()}):
+        have = np.zeros(table.n, dtype=bool)
+        for q, spec in QUANTITIES.items():
+            if spec[3] == slip:
+                have |= np.isfinite(measured.columns[q])
+        spreads[slip] = uncertainty.propagate(table, n=n, seed=seed, mask=have, slip=slip)
+    parts = []
+    for q, (si, unit, field, slip) in QUANTITIES.items():
+        m = measured.columns[q]
+        rows = np.flatnonzero(np.isfinite(m))
+        spread = spreads[slip]
+        band = spread.percentiles[field][rows]
+        lo, mid, hi = (convert(band[:, j], si, unit) for j in range(3))
+        value = convert(m[rows], si, unit)
+        stuck = spread.probabilities["immobilised"][rows]
+        tol = BAND_TOLERANCE * np.fmax(np.abs(lo), np.abs(hi))
+        with np.errstate(invalid="ignore"):
+            inside = (value >= lo - tol) & (value <= hi + tol)
+        has_band = np.isfinite(lo) & np.isfinite(hi)
+        status = np.where(has_band, np.where(inside, "inside", "outside"),
+                          np.where(stuck == 1.0, "immobilised", "not computed"))
+        parts.append(pd.DataFrame({
+            "test_id": measured.test_id[rows], "state": states[slip][rows],
+            "quantity": q, "slip": slip, "measured": value, "p05": lo, "p50": mid,
+            "p95": hi, "unit": unit, "inside": inside & has_band,
+            "status": status.astype(object), "probability_immobilised": stuck,
+            "_order": rows}))
+    tests = (pd.concat(parts, ignore_index=True).sort_values("_order", kind="stable")
+             .drop(columns="_order").reset_index(drop=True))
+    names = tuple(dict.fromkeys(name for s in spreads.values() for name in s.names))
+    return BandCoverage(tests, coverage_summary(tests), int(n), int(seed), names)
+
+
+def coverage_summary(tests):
+    """The ``summary`` of :class:`BandCoverage` from its ``tests`` frame."""
+    rows = {}
+    for q in (*QUANTITIES, "all"):
+        part = tests if q == "all" else tests[tests["quantity"] == q]
+        counts = {f"n_{s.replace(' ', '_')}": int((part["status"] == s).sum())
+                  for s in BAND_STATUSES}
+        n_band = counts["n_inside"] + counts["n_outside"]
+        banded = part[part["status"].isin(("inside", "outside"))]
+        rows[q] = {"n_measured": len(part), "n_band": n_band, **counts,
+                   "share_inside": counts["n_inside"] / n_band if n_band else np.nan,
+                   "n_zero_width": int((banded["p95"] - banded["p05"] <= BAND_TOLERANCE *
+                                        banded["p95"].abs()).sum())}
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("quantity")
+
+
 # --------------------------------------------------------------------------- Fig. 20
 
 @dataclass(frozen=True)
@@ -487,12 +642,15 @@ def _axis_limit(q, *arrays):
     return top
 
 
-def plot_measured_vs_predicted(comparison, state, stats=None):
+def plot_measured_vs_predicted(comparison, state, stats=None, coverage=None):
     """Figs. 25–28 (``state="rigid"``) or 29–32 (``"elastic"``): measured vs predicted.
 
     One panel per quantity, measured on the vertical axis, predicted on the horizontal,
     the 1:1 line, axes 0–30 cm / 0–3000 kgf / 0–3000 kgf·m (wider if the data need it),
-    and a box with n, mean bias, RMSE, mean ratio and R².
+    and a box with n, mean bias, RMSE, mean ratio and R². With ``coverage`` (a
+    :class:`BandCoverage` of the same tests) each point gets its predicted 5–95 % band as
+    a horizontal bar at the measured value, and the box the number of measurements
+    inside their band.
     """
     import matplotlib.pyplot as plt
 
@@ -501,8 +659,13 @@ def plot_measured_vs_predicted(comparison, state, stats=None):
     fig, axes = plt.subplots(1, 4, figsize=(16, 4.4))
     for ax, q in zip(axes, QUANTITIES):
         meas, pred = part[f"measured_{q}"], part[f"predicted_{q}"]
-        top = _axis_limit(q, meas, pred)
+        band = (coverage.bands(q).reindex(part["test_id"]) if coverage is not None
+                else None)
+        top = _axis_limit(q, meas, pred, *(() if band is None else (band["p95"],)))
         ax.plot([0, top], [0, top], "-", color="0.5", lw=1, label="1:1")
+        if band is not None:
+            ax.hlines(meas.to_numpy(), band["p05"].to_numpy(), band["p95"].to_numpy(),
+                      color="C0", lw=1.6, alpha=0.55, label="predicted 5–95 % band")
         ax.plot(pred, meas, "o", color="k", ms=4, label="measured tests")
         unit = QUANTITIES[q][1].replace("*", "·")
         ax.set(xlim=(0, top), ylim=(0, top), aspect="equal",
@@ -510,11 +673,19 @@ def plot_measured_vs_predicted(comparison, state, stats=None):
                title=f"Fig. {FIGURES[state][q]}: {LABELS[q]}")
         key = (state, q)
         s = stats.loc[key] if key in stats.index else statistics([], [])
-        ax.text(0.04, 0.96, _stats_text(s, unit), transform=ax.transAxes, va="top",
+        text = _stats_text(s, unit)
+        if band is not None and band["status"].notna().any():
+            banded = band["status"].isin(("inside", "outside"))
+            text += f"\nin band {int((band['status'] == 'inside').sum())}/{int(banded.sum())}"
+        ax.text(0.04, 0.96, text, transform=ax.transAxes, va="top",
                 fontsize=8, family="monospace",
                 bbox=dict(boxstyle="round", fc="white", ec="0.7"))
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{state} state (by terra): measured against predicted", y=1.02)
+    title = f"{state} state (by terra): measured against predicted"
+    if coverage is not None:
+        title += (f"; blue bars: predicted 5–95 % band ({coverage.n} samples, "
+                  f"seed {coverage.seed})")
+    fig.suptitle(title, y=1.02)
     fig.tight_layout()
     return fig
 
