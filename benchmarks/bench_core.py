@@ -2,16 +2,26 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/bench_core.py [--n 1000000] [--scalar 3000]
+    .venv/bin/python benchmarks/bench_core.py [--n 1000000] [--scalar 3000] [--repeat 5]
+                                              [--engine auto]
 
-It prints, in one run: cases per second of ``terra.predict`` on N random valid cases
-mixing every state (best of 3); cases per second of a scalar loop that solves eq. 7 or
-eq. 19 per case with ``scipy.optimize.brentq`` on terra's scalar equations and then
-computes the outputs with terra's functions; their ratio; the targets beside them with
-PASS/MISS; and the largest relative difference between the two on the scalar cases.
+It prints, in one run: which engine ``terra.predict`` used (numba's compiled kernel, on
+how many threads, or numpy) and how long its first call took (compiling the kernels, or
+loading them from numba's cache), not counted; cases per second of ``terra.predict`` on
+N random valid cases mixing every state (best of ``--repeat`` calls after that first;
+here the next two or three calls of a fresh process run up to 2x slower, while the
+operating system still assembles the huge pages numpy asks for its large outputs: with
+numpy's huge pages off there is no such warm-up, and every call is ~25 % slower); cases
+per second of a scalar loop that solves eq. 7 or eq. 19 per case with
+``scipy.optimize.brentq`` on terra's scalar equations and then computes the outputs with
+terra's functions; their ratio; the targets beside them with PASS/MISS; and the largest
+relative difference between the two on the scalar cases, with its target. Both cores of
+the machine may be used (issue 9): the compiled kernel runs on numba's threads for a
+batch this large.
 """
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -25,8 +35,9 @@ import terra  # noqa: E402
 from terra.equations import elastic_tire, hard_ground, rigid_wheel, soil as soil_strength  # noqa: E402
 from conftest import random_cases, take  # noqa: E402
 
-TARGET_RATE = 1e6          # cases/s, vectorised
-TARGET_RATIO = 200.0       # vectorised over scalar
+TARGET_RATE = 2.5e6        # cases/s, vectorised
+TARGET_RATIO = 500.0       # vectorised over scalar
+TARGET_AGREEMENT = 1e-10   # largest relative difference from the scalar loop
 HALF_PI = 0.5 * np.pi
 COMPARED = ("sinkage", "rut_resistance", "rolling_resistance", "drawbar_pull", "torque",
             "theta1")
@@ -89,14 +100,21 @@ def main(argv=None):
     parser.add_argument("--n", type=int, default=1_000_000, help="vectorised cases")
     parser.add_argument("--scalar", type=int, default=3000, help="scalar-loop cases")
     parser.add_argument("--seed", type=int, default=2024)
+    parser.add_argument("--repeat", type=int, default=5, help="timed calls (best counts)")
+    parser.add_argument("--engine", choices=terra.model.ENGINES, default="auto",
+                        help="predict's engine (default: auto, numba where installed)")
     args = parser.parse_args(argv)
 
     rng = np.random.default_rng(args.seed)
     tire, soil, load, slip = random_cases(rng, args.n)
+    compiled = terra.model._engine(args.engine)
+    start = time.perf_counter()
+    terra.predict(tire, soil, load, slip, engine=args.engine)
+    first = time.perf_counter() - start
     times = []
-    for _ in range(3):
+    for _ in range(args.repeat):
         start = time.perf_counter()
-        res = terra.predict(tire, soil, load, slip)
+        res = terra.predict(tire, soil, load, slip, engine=args.engine)
         times.append(time.perf_counter() - start)
     vector_rate = args.n / min(times)
     states, counts = np.unique(res.state, return_counts=True)
@@ -120,15 +138,28 @@ def main(argv=None):
         worst[name] = float(np.max(np.abs(got[both] - ref[both]) / scale)) if both.any() else 0.0
         assert np.array_equal(np.isnan(got), np.isnan(ref)), name
 
+    if compiled is None:
+        engine = f"numpy {np.__version__} (vectorised over all cases)"
+    else:
+        import numba
+        threads = numba.get_num_threads() if args.n >= compiled.PARALLEL_MIN_CASES else 1
+        layer = f", {numba.threading_layer()} threading layer" if threads > 1 else ""
+        engine = (f"numba {numba.__version__} compiled kernel on {threads} of "
+                  f"{os.cpu_count()} cores{layer}")
+    agreement = max(worst.values())
     print(f"terra core benchmark (numpy {np.__version__}, {args.n:,} vectorised cases: "
           + ", ".join(f"{s} {c:,}" for s, c in zip(states, counts)) + ")")
-    print(f"  vectorised terra.predict : {vector_rate:14,.0f} cases/s  (best of 3: "
+    print(f"  engine                   : {engine}; first call {first:.3f} s, not timed"
+          + (" (loading or compiling the kernels, then the cases)" if compiled else ""))
+    print(f"  vectorised terra.predict : {vector_rate:14,.0f} cases/s  (best of {args.repeat}: "
           f"{min(times):.3f} s)   target >= {TARGET_RATE:,.0f}  {_verdict(vector_rate >= TARGET_RATE)}")
     print(f"  scalar brentq loop       : {scalar_rate:14,.0f} cases/s  ({m:,} cases)")
     print(f"  ratio vectorised/scalar  : {ratio:14,.0f} x"
           f"{'':33}target >= {TARGET_RATIO:,.0f} x  {_verdict(ratio >= TARGET_RATIO)}")
     print(f"  agreement on {m:,} cases : states differ in {state_mismatch}; max relative "
-          "difference " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
+          "difference " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
+          + f"   target <= {TARGET_AGREEMENT:.0e}, same states  "
+          + _verdict(agreement <= TARGET_AGREEMENT and state_mismatch == 0))
     return 0
 
 

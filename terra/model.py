@@ -218,7 +218,7 @@ def rigid_ground(tire, load):
     return deflection, coefficient
 
 
-def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
+def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT, engine="auto"):
     """Performance of a pneumatic tire on yielding cohesive soil, Fujimoto (1977).
 
     Parameters
@@ -234,6 +234,12 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
         array gives each case its own law.
     k : array_like
         Exponent of the law [-].
+    engine : {"auto", "numpy", "numba"}
+        How the cases are computed: ``"numpy"`` evaluates the equation modules on whole
+        arrays (the reference); ``"numba"`` runs one compiled kernel per case
+        (``terra.equations._compiled``, the same equations and iteration, equal to
+        rounding, several times faster; needs numba); ``"auto"`` (default) is numba
+        where it can be imported, else numpy.
 
     Returns
     -------
@@ -279,7 +285,14 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
 
     >>> round(r.net_drawbar_pull / KGF, 1), round(spinning.net_drawbar_pull / KGF, 1)
     (-370.8, 1028.5)
+
+    Both engines give the same result (to rounding):
+
+    >>> reference = predict(tire, soil, load=2600 * KGF, slip=1.0, engine="numpy")
+    >>> reference.state, round(reference.drawbar_pull / KGF, 1), round(reference.torque / KGF, 1)
+    ('elastic', 1049.7, 883.9)
     """
+    compiled = _engine(engine)
     tire = Tire(*(np.asarray(getattr(tire, f.name), dtype=float) for f in fields(Tire)))
     soil = Soil(*(np.asarray(getattr(soil, f.name), dtype=float) for f in fields(Soil)))
     load, slip, k = (np.asarray(v, dtype=float) for v in (load, slip, k))
@@ -287,6 +300,8 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT):
     if problems:
         raise ValueError(str(problems[0]) + (f" (and {len(problems) - 1} more problems)"
                                              if len(problems) > 1 else ""))
+    if compiled is not None:
+        return _predict_compiled(compiled, tire, soil, load, slip, law, k)
     radius = 0.5 * np.asarray(tire.diameter, dtype=float)
     q = soil.radial_stress
     tau_m = soil_strength.max_shear_stress(q, soil.adhesion, soil.friction_angle)
@@ -334,3 +349,57 @@ def _shaped(value, shape):
     if not shape:
         return float(value)
     return value if value.shape == shape else np.array(np.broadcast_to(value, shape))
+
+
+#: The engines :func:`predict` offers.
+ENGINES = ("auto", "numpy", "numba")
+_compiled_module = []           # [module] once imported, [None] once found missing
+
+
+def _engine(engine):
+    """The compiled module for ``engine``, or None for the numpy path."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine = {engine!r} is not known; allowed: "
+                         + ", ".join(map(repr, ENGINES)))
+    if engine == "numpy":
+        return None
+    if not _compiled_module:
+        try:
+            from .equations import _compiled
+        except ImportError:
+            _compiled = None
+        _compiled_module.append(_compiled)
+    if _compiled_module[0] is None and engine == "numba":
+        raise ImportError("engine='numba' needs the numba package; install it, or use "
+                          "engine='numpy'")
+    return _compiled_module[0]
+
+
+def _predict_compiled(compiled, tire, soil, load, slip, law, k):
+    """predict's cases through the compiled kernel (inputs already checked)."""
+    given = dict({f.name: getattr(tire, f.name) for f in fields(Tire)},
+                 **{f.name: getattr(soil, f.name) for f in fields(Soil)},
+                 load=load, slip=slip, k=k)
+    inputs = [given[name] for name in compiled.INPUTS]
+    names = np.asarray(law)
+    shape = np.broadcast_shapes(names.shape, *(np.shape(v) for v in inputs))
+    codes = np.zeros(names.shape, dtype=np.int64)
+    for code, name in enumerate(LAWS):
+        if code:
+            codes[names == name] = code
+    inputs = [v if v.size == 1 or v.shape == shape else np.broadcast_to(v, shape)
+              for v in inputs]
+    if codes.size != 1 and codes.shape != shape:
+        codes = np.broadcast_to(codes, shape)
+    values, codes, state = compiled.evaluate(shape, inputs, codes)
+    refused = codes == compiled.TOO_DEEP
+    if refused.any():
+        deflection = values[compiled.FIELDS.index("deflection")][refused][0]
+        raise ValueError(f"deflection = {float(deflection):.6g} m on rigid "
+                         f"ground is not allowed; allowed: below the radius D/2 (check load, "
+                         f"pressures and the deflection constants)")
+    state = state.reshape(shape)
+    out = {name: values[j].reshape(shape) if shape else float(values[j, 0])
+           for j, name in enumerate(compiled.FIELDS)}
+    law = str(law) if np.ndim(law) == 0 else np.array(np.broadcast_to(law, shape))
+    return Result(state=str(state) if not shape else state, law=law, **out)
