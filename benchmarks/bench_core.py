@@ -3,7 +3,7 @@
 Run from the repository root::
 
     .venv/bin/python benchmarks/bench_core.py [--n 1000000] [--scalar 3000] [--repeat 5]
-                                              [--engine auto]
+                                              [--engine numba]
 
 It prints, in one run: which engine ``terra.predict`` used (numba's compiled kernel, on
 how many threads, or numpy) and how long its first call took (compiling the kernels, or
@@ -101,8 +101,9 @@ def main(argv=None):
     parser.add_argument("--scalar", type=int, default=3000, help="scalar-loop cases")
     parser.add_argument("--seed", type=int, default=2024)
     parser.add_argument("--repeat", type=int, default=5, help="timed calls (best counts)")
-    parser.add_argument("--engine", choices=terra.model.ENGINES, default="auto",
-                        help="predict's engine (default: auto, numba where installed)")
+    parser.add_argument("--engine", choices=terra.model.ENGINES, default="numba",
+                        help="predict's engine (default: numba; auto uses it from "
+                             f"{terra.model.AUTO_MIN_CASES:,} cases)")
     args = parser.parse_args(argv)
 
     rng = np.random.default_rng(args.seed)

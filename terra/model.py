@@ -238,8 +238,9 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT, eng
         How the cases are computed: ``"numpy"`` evaluates the equation modules on whole
         arrays (the reference); ``"numba"`` runs one compiled kernel per case
         (``terra.equations._compiled``, the same equations and iteration, equal to
-        rounding, several times faster; needs numba); ``"auto"`` (default) is numba
-        where it can be imported, else numpy.
+        rounding, several times faster; needs numba); ``"auto"`` (default) is numba for
+        :data:`AUTO_MIN_CASES` cases or more where it can be imported, else numpy
+        (below that, importing numba costs more than it saves).
 
     Returns
     -------
@@ -300,6 +301,12 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT, eng
     if problems:
         raise ValueError(str(problems[0]) + (f" (and {len(problems) - 1} more problems)"
                                              if len(problems) > 1 else ""))
+    if compiled is not None and engine == "auto":
+        sizes = [np.size(getattr(tire, f.name)) for f in fields(Tire)]
+        sizes += [np.size(getattr(soil, f.name)) for f in fields(Soil)]
+        sizes += [np.size(v) for v in (load, slip, k, np.asarray(law))]
+        if max(sizes) < AUTO_MIN_CASES:
+            compiled = None
     if compiled is not None:
         return _predict_compiled(compiled, tire, soil, load, slip, law, k)
     radius = 0.5 * np.asarray(tire.diameter, dtype=float)
@@ -353,6 +360,9 @@ def _shaped(value, shape):
 
 #: The engines :func:`predict` offers.
 ENGINES = ("auto", "numpy", "numba")
+#: Cases from which ``engine="auto"`` uses the compiled kernel: importing numba and
+#: loading its cache takes about 0.4 s, which numpy's path spends on ~600,000 cases.
+AUTO_MIN_CASES = 1_000_000
 _compiled_module = []           # [module] once imported, [None] once found missing
 
 
