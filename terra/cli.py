@@ -29,6 +29,9 @@ def _predict(args):
     if args.uncertainty is not None and args.uncertainty < 1:
         raise ValueError(f"--uncertainty = {args.uncertainty} is not allowed; allowed: a "
                          "number of samples ≥ 1 (e.g. 1000)")
+    if args.seed is not None and (args.uncertainty is None or not 0 <= args.seed < 2**32):
+        raise ValueError(f"--seed = {args.seed} is not allowed; allowed: an integer 0 to "
+                         f"{2**32 - 1}, with --uncertainty N")
     table = cases.read_cases(args.cases)
     result = cases.predict_table(table)
     propagation = None

@@ -50,6 +50,8 @@ GOVERNED_BY = {"deflection": "deflection_coefficient",
                "rigid_rolling_resistance_coefficient": "hysteresis"}
 #: Samples per case in one model call at most: bounds the memory of a large table.
 CHUNK = 1_000_000
+#: The seed of the reports' samples (design and validation), printed where used.
+DEFAULT_SEED = 1977
 
 
 @dataclass(frozen=True)
@@ -58,7 +60,7 @@ class Range:
 
     quantity: str
     applies_to: tuple      #: sources of the case's value that make it uncertain
-    distribution: str      #: uniform, triangular (mode at the case's value), normal, choice
+    distribution: str      #: uniform, triangular (mode at the case's value), student-t (q), choice
     low: float             #: SI, or a factor on the case's value when ``relative``
     high: float
     relative: bool
@@ -96,8 +98,10 @@ class CaseRanges:
 
     For each quantity of :func:`declared_ranges`: ``active`` (bool per row),
     ``distribution`` (per row: the declared one, or ``"uniform"`` for a user's range),
-    ``low``/``mode``/``high`` in SI (for δ and R0/W declared ranges, factors on the
-    value computed per sample: ``factor`` True), and ``origin`` ("declared" or "user").
+    ``low``/``mode``/``high`` in SI (for q's Student t: scale, centre and degrees of
+    freedom; for δ and R0/W, factors on the value computed per sample, a user's range
+    divided by the case's own value so that it follows a sweep), and ``origin``
+    ("declared" or "user").
     """
 
     active: dict
@@ -150,12 +154,13 @@ def case_ranges(table, ranges=None):
             declared = np.isin(sources(name), allowed)
         nominal = v[name] if name in v else np.full(n, np.nan)
         low, mode, high = (np.full(n, np.nan) for _ in range(3))
-        if spec.distribution == "normal":            # q from eq. 31: the fit's scatter
+        if spec.distribution == "student-t":         # q from eq. 31: the fit's scatter
             from .analysis.validation import fig20_fit
 
+            fit = fig20_fit()
             ci = v["cone_index"] / KGF_CM2
-            spread = fig20_fit().prediction_stderr(np.nan_to_num(ci)) * KGF_CM2
-            low, mode, high = spread, nominal, spread  # low/high hold the standard deviation
+            scale = fit.prediction_stderr(np.nan_to_num(ci)) * KGF_CM2
+            low, mode, high = scale, nominal, np.full(n, fit.n - 2.0)  # scale, centre, dof
         elif spec.distribution != "choice":
             if spec.relative:
                 low, mode, high = spec.low * nominal, nominal, spec.high * nominal
@@ -171,11 +176,14 @@ def case_ranges(table, ranges=None):
         if name in RANGE_BOUNDS:                     # the case's own range wins
             lo_name, hi_name = RANGE_BOUNDS[name]
             user = ~np.isnan(v[lo_name]) & ~np.isnan(v[hi_name])
-            low = np.where(user, v[lo_name], low)
-            high = np.where(user, v[hi_name], high)
-            mode = np.where(user, 0.5 * (v[lo_name] + v[hi_name]), mode)
+            scale = np.ones(n)
+            if name in GOVERNED_BY and user.any():   # as factors on the case's own δ, R0/W
+                scale = np.where(user, _rigid_ground_values(table)[name], 1.0)
+            low = np.where(user, v[lo_name] / scale, low)
+            high = np.where(user, v[hi_name] / scale, high)
+            mode = np.where(user, 0.5 * (v[lo_name] + v[hi_name]) / scale, mode)
             distribution[user] = "uniform"
-            factor = factor & ~user
+            factor = np.where(user, name in GOVERNED_BY, factor)
             origin[user] = "user"
             declared = declared | user
         for key, value in (("active", declared & table.ok), ("distribution", distribution),
@@ -183,6 +191,15 @@ def case_ranges(table, ranges=None):
                            ("origin", origin)):
             out[key][name] = value
     return CaseRanges(**out)
+
+
+def _rigid_ground_values(table):
+    """The case's own δ and R0/W on hard ground (given, or eqs. 14 and 16)."""
+    from .io.cases import model_arguments
+
+    tire, _, load, *_ = model_arguments(table)
+    deflection, coefficient = rigid_ground(tire, load)
+    return {"deflection": deflection, "rigid_rolling_resistance_coefficient": coefficient}
 
 
 def _quantile(name, u, dist, low, mode, high):
@@ -201,10 +218,11 @@ def _quantile(name, u, dist, low, mode, high):
         elif kind == "triangular":
             safe = np.where(width > 0, width, 1.0)
             c = np.clip((mo - lo) / safe, 0.0, 1.0)
-            values[rows] = stats.triang.ppf(uu, c, loc=lo, scale=safe)
-        elif kind == "normal":                   # low holds the standard deviation
-            values[rows] = stats.norm.ppf(uu, loc=mo, scale=np.where(lo > 0, lo, 1.0))
-    if name == "q":                              # the normal's far tail cannot give q ≤ 0
+            values[rows] = np.where(width > 0, stats.triang.ppf(uu, c, loc=lo, scale=safe), lo)
+        elif kind == "student-t":                # low holds the scale, high the dof
+            values[rows] = np.where(lo > 0, stats.t.ppf(uu, np.where(hi > 0, hi, 1.0), loc=mo,
+                                                        scale=np.where(lo > 0, lo, 1.0)), mo)
+    if name == "q":                              # the t's far tail cannot give q ≤ 0
         values = np.maximum(values, 0.05 * mode)
     return values
 
@@ -256,10 +274,22 @@ def sample_arguments(arguments, ranges, u):
             if name in draws:
                 on, drawn = draws[name]
                 fixed = np.where(ranges.factor[name][:, None], value * drawn, drawn)
-                if name == "deflection":             # a sampled δ cannot reach the radius
-                    fixed = np.minimum(fixed, np.nextafter(0.5 * tire.diameter, 0.0))
                 getattr(tire, name)[on] = fixed[on]
     return tire, soil, load, slip, law, k
+
+
+def _outside(tire, load):
+    """Samples the model cannot take (δ reaching the radius, R0/W ≥ 1), and the arguments
+    with a harmless stand-in there, so that one such sample does not stop the others."""
+    with np.errstate(all="ignore"):
+        deflection, coefficient = rigid_ground(tire, load)
+    radius = 0.5 * tire.diameter
+    bad = ~(deflection < radius) | ~(coefficient < 1.0)
+    if bad.any():
+        tire = replace(tire, deflection=np.where(bad, 0.5 * radius, tire.deflection),
+                       rigid_rolling_resistance_coefficient=np.where(
+                           bad, 0.0, tire.rigid_rolling_resistance_coefficient))
+    return tire, bad
 
 
 @dataclass(frozen=True)
@@ -269,8 +299,9 @@ class Propagation:
     n: int
     seed: int
     percentiles: dict       #: result name → (m, 3) array: p05, p50, p95 (SI)
-    probabilities: dict     #: state → (m,) array
+    probabilities: dict     #: state → (m,) array, over the samples the model can take
     names: tuple            #: the uncertain inputs sampled (in any row)
+    excluded: np.ndarray = None  #: (m,) share of samples outside the model (δ ≥ r, R0/W ≥ 1)
 
 
 def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
@@ -290,6 +321,7 @@ def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
     names = tuple(k for k in ranges.names if ranges.active[k][ok].any())
     percentiles = {name: np.full((table.n, len(PERCENTILES)), np.nan) for name in OUTPUTS}
     probabilities = {state: np.full(table.n, np.nan) for state in STATES}
+    excluded = np.full(table.n, np.nan)
     rows = np.flatnonzero(ok)
     step = max(1, CHUNK // max(n, 1))
     for start in range(0, len(rows), step):
@@ -306,9 +338,10 @@ def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
             percentiles[name][part] = spread.percentiles[name]
         for state in STATES:
             probabilities[state][part] = spread.probabilities[state]
+        excluded[part] = spread.excluded
         if progress is not None:
             progress(len(part))
-    return Propagation(n, seed, percentiles, probabilities, names)
+    return Propagation(n, seed, percentiles, probabilities, names, excluded)
 
 
 def propagate_arguments(arguments, ranges, n, seed):
@@ -320,17 +353,20 @@ def propagate_arguments(arguments, ranges, n, seed):
     from scipy.stats import qmc
 
     u = qmc.LatinHypercube(d=max(len(ranges.names), 1), seed=int(seed)).random(n)
-    result = _run(sample_arguments(arguments, ranges, u))
+    result, bad = _run(sample_arguments(arguments, ranges, u))
     import warnings
 
     percentiles = {}
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)      # cases immobilised throughout
         for name in OUTPUTS:
-            percentiles[name] = np.nanpercentile(getattr(result, name), PERCENTILES, axis=1).T
-    probabilities = {state: (result.state == state).mean(axis=1) for state in STATES}
+            values = np.where(bad, np.nan, getattr(result, name))
+            percentiles[name] = np.nanpercentile(values, PERCENTILES, axis=1).T
+        computed = (~bad).sum(axis=1)
+        probabilities = {state: ((result.state == state) & ~bad).sum(axis=1) / computed
+                         for state in STATES}
     names = tuple(k for k in ranges.names if ranges.active[k].any())
-    return Propagation(n, int(seed), percentiles, probabilities, names)
+    return Propagation(n, int(seed), percentiles, probabilities, names, bad.mean(axis=1))
 
 
 def fresh_seed():
@@ -369,9 +405,9 @@ def sensitivity(arguments, ranges, outputs=("sinkage", "rolling_resistance"), n=
     u = np.full((len(x), len(ranges.names)), 0.5)
     for j, name in enumerate(names):
         u[:, ranges.names.index(name)] = x[:, j]
-    u = np.clip(u, 1e-12, 1 - 1e-12)                 # the normal's inverse CDF at 0 or 1
-    result = _run(sample_arguments(arguments, ranges, u))
-    stuck = result.state[0] == "immobilised"
+    u = np.clip(u, 1e-12, 1 - 1e-12)                 # the t inverse CDF at 0 or 1
+    result, bad = _run(sample_arguments(arguments, ranges, u))
+    stuck = (result.state[0] == "immobilised") | bad[0]
     indices = {}
     for name in outputs:
         y = np.asarray(getattr(result, name)[0], dtype=float).copy()
@@ -404,6 +440,8 @@ def _pick(value, rows):
 
 
 def _run(arguments):
+    """predict on sampled arguments: (Result, mask of samples outside the model)."""
     tire, soil, load, slip, law, k = arguments
+    tire, bad = _outside(tire, load)
     with np.errstate(all="ignore"):
-        return predict(tire, soil, load, slip, law.astype(str), k)
+        return predict(tire, soil, load, slip, law.astype(str), k), bad

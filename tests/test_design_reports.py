@@ -190,7 +190,8 @@ def test_uncertainty_in_the_report_and_the_summary(built):
     assert job.summary["probability_immobilised"] == spread.probabilities["immobilised"][0]
     html = _text(job.html)
     assert "5–95 % (paper)" in html and f"{lo:.4g} – {hi:.4g}" in html
-    assert "Which assumption matters most" in html and f"seed {BAND_SEED}" in html
+    assert f"seed {BAND_SEED}" in html
+    assert "Not drawn" not in html           # every figure drawn, the Sobol chart included
     stuck = _job(result, "immobilised")
     assert stuck.summary["probability_immobilised"] == 1.0
     first = _text(stuck.html)

@@ -53,7 +53,7 @@ def test_q_from_the_cone_index_carries_the_fit_scatter():
                           "adhesion": "0.04 kgf/cm**2", "friction_angle": "29 deg",
                           "shear_modulus": "1.5 cm"})
     r = U.case_ranges(table)
-    assert r.active["q"][0] and r.distribution["q"][0] == "normal"
+    assert r.active["q"][0] and r.distribution["q"][0] == "student-t"
     # standard deviation: the OLS prediction error of Table 2's 8 soils at CI = 3.5
     t = paper.table2()
     fit = stats.linregress(t["cone_index"], t["q"])
@@ -62,9 +62,28 @@ def test_q_from_the_cone_index_carries_the_fit_scatter():
     sxx = ((t["cone_index"] - t["cone_index"].mean()) ** 2).sum()
     sd = s * np.sqrt(1 + 1 / 8 + (3.5 - t["cone_index"].mean()) ** 2 / sxx)
     assert_allclose(r.low["q"][0] / KGF_CM2, sd, rtol=1e-12)
+    assert r.high["q"][0] == 6                               # n − 2 degrees of freedom
     assert_allclose(fig20_fit().prediction_stderr(3.5), sd, rtol=1e-12)
-    p = U.propagate(table, n=2000, seed=5)
+    p = U.propagate(table, n=4000, seed=5)
     assert "q" in p.names
+    # the band of q itself: Student's t quantiles, wider than a normal's
+    q0 = table.values["q"][0] / KGF_CM2
+    u = np.array([[0.05], [0.95]])
+    got = U._quantile("q", u.T, np.array(["student-t"]), r.low["q"], r.mode["q"], r.high["q"])
+    assert_allclose(got[0] / KGF_CM2, q0 + sd * stats.t.ppf([0.05, 0.95], 6), rtol=1e-12)
+
+
+def test_a_sample_outside_the_model_is_left_out_not_fatal():
+    """A given a1 that puts δ near the radius: some p0 samples take δ past it. Those
+    samples are left out and counted; the run goes on."""
+    case = dict(CASE, deflection_coefficient="0.039 cm*(kgf/cm**2)/kgf",
+                deflection_offset="0 cm", deflection_exponent=1.0)
+    table = resolve_case(case)
+    r = predict_case(case)
+    assert 0.5 * 1.326 * 0.75 < r.deflection < 0.5 * 1.326          # valid at the nominal p0
+    p = U.propagate(table, n=1000, seed=1)
+    assert 0 < p.excluded[0] < 1
+    assert_allclose(sum(p.probabilities[s][0] for s in p.probabilities), 1.0, rtol=1e-12)
 
 
 def test_same_seed_same_numbers_other_seed_other_numbers():
@@ -178,3 +197,13 @@ def test_a_range_needs_both_ends_and_low_below_high(tmp_path, capsys):
     assert "row 2: shear_modulus_high [cm]: missing; allowed: both shear_modulus_low and" in err
     frame = pd.read_csv(out)
     assert frame["state [-]"].isna().tolist() == [True, True, False]
+
+
+@pytest.mark.parametrize("argv", [["--uncertainty", "10", "--seed", "-1"], ["--seed", "3"]])
+def test_a_seed_needs_uncertainty_and_a_non_negative_value(tmp_path, capsys, argv):
+    src = _write(tmp_path, [{"tire": CASE["tire"], "soil": CASE["soil"]}])
+    out = tmp_path / "out.csv"
+    assert main(["predict", str(src), "-o", str(out), *argv]) == 2
+    err = capsys.readouterr().err
+    assert "--seed = " in err and "allowed: an integer 0 to 4294967295" in err
+    assert not out.exists()

@@ -46,6 +46,7 @@ from ..io.errors import InputError, TableError
 from ..io.overrides import load_overrides
 from ..io.schema import NON_NEGATIVE
 from ..io.tables import Column, RawTable, read_table
+from ..uncertainty import DEFAULT_SEED
 from ..io.values import column_to_si
 from ..model import STATES
 from ..units import convert, paper_unit
@@ -390,7 +391,7 @@ def statistics_table(comparison, by="state", total=False):
 #: Band statuses of one measurement, in the order the summary counts them.
 BAND_STATUSES = ("inside", "outside", "immobilised", "not computed")
 #: Samples and seed of the band by default (the design reports use the same seed).
-BAND_SAMPLES, BAND_SEED = 1000, 1977
+BAND_SAMPLES, BAND_SEED = 1000, DEFAULT_SEED
 #: A measurement on the band's edge within this relative rounding counts as inside.
 BAND_TOLERANCE = 1e-9
 BAND_SENTENCE = ("a band from assumed ranges covers the assumptions, not the model's "

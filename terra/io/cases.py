@@ -565,8 +565,8 @@ def output_frame(table, result, system="si", models=(), propagation=None):
     of :data:`terra.crosscheck.MODEL_KEYS`) adds each model's columns after Fujimoto's,
     with the cone index they used in ``cone_index`` and why a model's cells are empty in
     ``warnings``. ``propagation`` (a :class:`terra.uncertainty.Propagation` of the rows)
-    adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``
-    and the sample count and seed.
+    adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``,
+    the sample count, the share of samples left out as outside the model, and the seed.
     """
     check = cross_check_table(table, result, models) if models else None
     data = {}
@@ -604,6 +604,7 @@ def output_frame(table, result, system="si", models=(), propagation=None):
         for state, values in propagation.probabilities.items():
             data[f"probability_{state} [-]"] = values
         data["uncertainty_samples [-]"] = np.where(table.ok, propagation.n, 0)
+        data["uncertainty_excluded [-]"] = propagation.excluded
         data["uncertainty_seed [-]"] = propagation.seed
     warnings = _joined(table.warnings, table.n)
     if check:

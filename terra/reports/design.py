@@ -201,7 +201,7 @@ def cross_check(d, slip=CROSS_CHECK_SLIPS):
 #: Samples and seed of a report's uncertainty bands (the seed is printed in the report).
 BAND_SAMPLES = 4000
 SWEEP_BAND_SAMPLES = 1000
-BAND_SEED = 1977
+BAND_SEED = uncertainty.DEFAULT_SEED
 
 
 def spread(d, n=BAND_SAMPLES, seed=BAND_SEED, **si_values):
@@ -209,7 +209,8 @@ def spread(d, n=BAND_SAMPLES, seed=BAND_SEED, **si_values):
 
     ``si_values`` replace inputs by SI values or arrays (a sweep); every point of a
     sweep shares the same ``n`` samples. Returns a :class:`terra.uncertainty.Propagation`
-    over the broadcast shape of ``si_values`` (one point when none is given).
+    over the points of ``si_values`` broadcast and flattened (one point when none is
+    given). Only tire inputs, ``load``, ``slip`` and ``k`` may be swept.
     """
     tire, soil, load, slip, law, k = d.arguments
     shape = np.broadcast(*(np.asarray(v, dtype=float) for v in si_values.values())).shape \
@@ -232,10 +233,23 @@ def result_spread(d, n=BAND_SAMPLES, seed=BAND_SEED):
 
 
 def sensitivity(d, n=512, seed=BAND_SEED):
-    """Sobol total-order indices of the towed rut depth and rolling resistance."""
+    """Sobol total-order indices of the towed rut depth and rolling resistance.
+
+    Where no uncertain input moves them (a towed rigid wheel depends on q, b and r alone;
+    a tire immobilised in every sample has none), the maximum pull and torque at 100 %
+    slip instead. ``attrs["slip"]`` says which.
+    """
     tire, soil, load, slip, law, k = d.arguments
     one = lambda v: np.atleast_1d(np.asarray(v, dtype=float))  # noqa: E731
-    arguments = (replace(tire, **{f: one(getattr(tire, f)) for f in tire.__dataclass_fields__}),
-                 replace(soil, **{f: one(getattr(soil, f)) for f in soil.__dataclass_fields__}),
-                 one(load), np.zeros(1), np.array([law], dtype=object), one(k))
-    return uncertainty.sensitivity(arguments, uncertainty.case_ranges(d.table), n=n, seed=seed)
+    ranges = uncertainty.case_ranges(d.table)
+    table = None
+    for at, outputs in ((0.0, ("sinkage", "rolling_resistance")),
+                        (1.0, ("drawbar_pull", "torque"))):
+        arguments = (replace(tire, **{f: one(getattr(tire, f)) for f in tire.__dataclass_fields__}),
+                     replace(soil, **{f: one(getattr(soil, f)) for f in soil.__dataclass_fields__}),
+                     one(load), np.full(1, at), np.array([law], dtype=object), one(k))
+        table = uncertainty.sensitivity(arguments, ranges, outputs, n=n, seed=seed)
+        table.attrs["slip"] = at
+        if len(table) and not table[list(outputs)].isna().all().all():
+            break
+    return table

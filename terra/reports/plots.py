@@ -135,7 +135,8 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
     axes[0].plot(s, sweep["net_drawbar_pull"].values / KGF, color="k", ls="--",
                  label="net P′ − f′W")
     axes[0].fill_between([], [], [], color=BAND_COLOUR, alpha=0.35,
-                         label=f"5–95 % ({band.n:,} samples of the assumptions)")
+                         label=f"5–95 % ({band.n:,} samples of the assumptions; "
+                               "not immobilised)")
     axes[0].legend(loc="lower right", fontsize=8)
     axes[0].axhline(0, color="0.5", lw=0.8)
     axes[-1].set_xlabel("slip s [%]")
@@ -187,7 +188,7 @@ def pressure_curve(d, seed=D.BAND_SEED):
     ax.fill_between(grid / KGF_CM2, band.percentiles["rolling_resistance"][:, 0] / KGF,
                     band.percentiles["rolling_resistance"][:, 2] / KGF, facecolor="none",
                     edgecolor="k", hatch="....", lw=0, alpha=0.5,
-                    label=f"R′ 5–95 % ({band.n:,} samples)")
+                    label=f"R′ 5–95 % ({band.n:,} samples; not immobilised)")
     ax.plot(p, sweep["rolling_resistance"].values / KGF, color="k", lw=1.5, label="R′ total")
     crit = d.towed.critical_pressure / KGF_CM2
     if crit > 0:
@@ -226,7 +227,7 @@ def load_curve(d, seed=D.BAND_SEED):
     band = D.spread(d, D.SWEEP_BAND_SAMPLES, seed, slip=0.0, load=grid)
     _band(ax, grid / KGF, band.percentiles["sinkage"] * 100)
     ax.fill_between([], [], [], color=BAND_COLOUR, alpha=0.35,
-                    label=f"5–95 % ({band.n:,} samples of the assumptions)")
+                    label=f"5–95 % ({band.n:,} samples of the assumptions; not immobilised)")
     ax.plot(w, sweep["sinkage"].values * 100, color="k", label="z′0")
     ax.legend(loc="upper left", fontsize=8)
     _mark_states(ax, w, sweep["state"].values)
@@ -318,10 +319,18 @@ INPUT_LABELS = {"shear_modulus": "K (shear modulus)", "carcass_pressure": "p0 (c
 def sensitivity_chart(d, seed=D.BAND_SEED):
     """Sobol total-order indices: which assumption matters most for rut depth and R′."""
     table = D.sensitivity(d, seed=seed)
-    if table.empty or table.isna().all().all():
-        raise ValueError("no uncertain input changes the towed results of this case")
-    columns = [c for c in ("sinkage", "rolling_resistance", "immobilised") if c in table]
+    if table.empty:
+        raise ValueError("no input of this case has a declared uncertainty (every value is "
+                         "given), so there is no sensitivity to show")
+    if table.attrs.get("stuck", 0.0) == 1.0:
+        raise ValueError("the tire is immobilised in every sample of the uncertain inputs, "
+                         "towed and at 100 % slip")
+    if table.isna().all().all():
+        raise ValueError("no uncertain input changes this case's results")
+    columns = [c for c in ("sinkage", "rolling_resistance", "drawbar_pull", "torque",
+                           "immobilised") if c in table]
     labels = {"sinkage": "rut depth z′0", "rolling_resistance": "rolling resistance R′",
+              "drawbar_pull": "max. drawbar pull P′", "torque": "max. torque T′",
               "immobilised": "being immobilised"}
     order = table[columns].fillna(0).max(axis=1).sort_values().index
     fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(order) + 1.6))
@@ -335,8 +344,10 @@ def sensitivity_chart(d, seed=D.BAND_SEED):
     ax.set_xlabel("Sobol total-order index (share of the variance involving this input)")
     stuck = table.attrs.get("stuck", 0.0)
     note = f"; immobilised in {stuck:.0%} of samples (taken as the worst value)" if stuck else ""
-    ax.set_title(f"Which assumption matters most, towed ({table.attrs.get('n', 0):,} model runs"
-                 f"{note})", fontsize=9)
+    where = "towed" if table.attrs.get("slip", 0.0) == 0.0 else \
+        "at 100 % slip (no declared input moves the towed results)"
+    ax.set_title(f"Which assumption matters most, {where}\n({table.attrs.get('n', 0):,} model "
+                 f"runs{note})", fontsize=9)
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()

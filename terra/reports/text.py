@@ -130,7 +130,11 @@ def results_table(d, spread=None):
 def _band(percentiles, unit):
     """"lo – hi" of a (p05, p50, p95) triple in the paper's units; "—" if none."""
     lo, _, hi = (to_paper(v, unit)[0] for v in percentiles)
-    return "—" if not (np.isfinite(lo) and np.isfinite(hi)) else f"{lo:.4g} – {hi:.4g}"
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "—"
+    if f"{lo:.4g}" == f"{hi:.4g}":
+        return "no declared uncertainty moves it"
+    return f"{lo:.4g} – {hi:.4g}"
 
 
 #: Above this probability of being immobilised a report says so in its first lines.
@@ -168,8 +172,9 @@ def uncertainty_notes(d, spread):
             lines.append(f"{label}: {_describe(spec)} (**{spec.source}**: {spec.reasoning})")
     intro = (f"5–95 % ranges from {spread.n:,} Latin-hypercube samples (seed {spread.seed}) of "
              "the inputs below; percentiles over the samples that are not immobilised. They "
-             "cover these assumptions, not the model's own form error; values given in the "
-             "case are taken as exact.")
+             "cover these assumptions, not the model's own form error. Everything else is "
+             "taken as exact: values given in the case, overrides (a calibration's too), and "
+             "the paper's Tables 1 and 2 (D, b, W, q, c′, φ′).")
     return intro, lines
 
 
