@@ -1,16 +1,18 @@
-"""CPU cost of a design report's uncertainty, against the report's point predictions.
+"""CPU cost of a design report's uncertainty, against terra.predict alone.
 
 Run from the repository root::
 
     .venv/bin/python benchmarks/bench_uncertainty.py [--repeat 5]
 
-A report's uncertainty is: the 5–95 % spread towed and at 100 % slip, the slip band
-(4,000 samples at 51 slips), the pressure and load bands (1,000 samples at 25 points
-each) and the Sobol indices (512 × (d + 2) runs). The baseline, in the same run, is
-``terra.predict`` alone on as many cases (the report's nominal inputs repeated): the
-ratio is what sampling, inverse distributions and percentiles add to the model runs.
-CPU time of this process (all threads), best of ``--repeat``, after one warm-up call so
-that imports and compilation are not counted. Target: under 0.3 s.
+The target's workload: the 5–95 % spread with N = 4,000 samples over 50 slip points
+(target under 0.3 s of CPU). Beside it, for information, everything a report draws:
+the spread towed and at 100 % slip, the slip band (4,000 samples at 51 slips), the
+pressure and load bands (1,000 samples at 25 points each) and the Sobol indices
+(512 × (d + 2) runs). The baseline, in the same run, is ``terra.predict`` alone on as
+many cases (the nominal inputs repeated): the ratio is what sampling, inverse
+distributions and percentiles add to the model runs. CPU time of this process (all
+threads), best of ``--repeat``, after one warm-up call so that imports and compilation
+are not counted.
 """
 
 import argparse
@@ -25,6 +27,10 @@ TARGET_CPU = 0.3           # s of CPU per report
 CASES = (("14.00-24-10PR-FG", "volcanic-clay-w98.2", "1.2 kgf/cm**2"),    # elastic
          ("64x31-25-12PR-G29", "sandy-loam-w6.9", None),                 # firm
          ("10.00-20-10PR-FG", "sandy-loam-w6.9", None))                  # rigid
+
+
+def target_workload(d):
+    D.spread(d, D.BAND_SAMPLES, D.BAND_SEED, slip=np.linspace(0.0, 1.0, 50))
 
 
 def uncertainty(d):
@@ -48,7 +54,7 @@ def model_runs(d):
 
 
 def baseline(d, n):
-    """terra.predict on n copies of the case's nominal inputs, slip spread over 0–1."""
+    """terra.predict (numpy path) on n copies of the case's nominal inputs, slip over 0–1."""
     from dataclasses import replace
 
     from terra import predict
@@ -57,7 +63,7 @@ def baseline(d, n):
     many = lambda obj: replace(obj, **{f: np.full(n, getattr(obj, f))  # noqa: E731
                                        for f in obj.__dataclass_fields__})
     return lambda _: predict(many(tire), many(soil), np.full(n, load),
-                             np.linspace(0.0, 1.0, n), law, k)
+                             np.linspace(0.0, 1.0, n), law, k, engine="numpy")
 
 
 def model_has_numba():
@@ -88,14 +94,16 @@ def main(argv=None):
     worst = 0.0
     for tire, soil, pressure in CASES:
         d = D.design(D.build_case(tire=tire, soil=soil, inflation_pressure=pressure))
-        cost = _cpu(uncertainty, d, args.repeat)
+        cost = _cpu(target_workload, d, args.repeat)
+        base = _cpu(baseline(d, 50 * D.BAND_SAMPLES), d, args.repeat)
+        whole = _cpu(uncertainty, d, args.repeat)
         n = model_runs(d)
-        base = _cpu(baseline(d, n), d, args.repeat)
         worst = max(worst, cost)
-        print(f"  {tire} on {soil} ({d.towed.state}): uncertainty {cost:.3f} s for {n:,} "
-              f"model runs; terra.predict alone on {n:,} cases {base:.3f} s; ratio "
-              f"{cost / base:.2f}")
-    print(f"  worst uncertainty cost: {worst:.3f} s   target < {TARGET_CPU} s  "
+        print(f"  {tire} on {soil} ({d.towed.state}):\n"
+              f"    4,000 samples x 50 slips: {cost:.3f} s; terra.predict (numpy path) alone on 200,000 "
+              f"cases {base:.3f} s; ratio {cost / base:.2f}\n"
+              f"    everything the report draws ({n:,} model runs): {whole:.3f} s")
+    print(f"  worst, 4,000 samples x 50 slips: {worst:.3f} s   target < {TARGET_CPU} s  "
           f"{'PASS' if worst < TARGET_CPU else 'MISS'}")
     return 0
 

@@ -439,9 +439,20 @@ def _pick(value, rows):
     return value[rows] if value.ndim else np.full(len(rows), float(value))
 
 
+#: From this many case × sample pairs the compiled engine runs them, where installed:
+#: a report's bands (about 270,000) then cost a third of the CPU, for numba's import
+#: (about 0.4 s, once per process).
+COMPILED_FROM = 100_000
+
+
 def _run(arguments):
     """predict on sampled arguments: (Result, mask of samples outside the model)."""
+    from .model import _engine
+
     tire, soil, load, slip, law, k = arguments
     tire, bad = _outside(tire, load)
+    engine = "numba" if load.size >= COMPILED_FROM and _engine("auto") is not None else "auto"
+    first = law.flat[0]
+    law = first if (law == first).all() else law.astype(str)   # one law: no string array
     with np.errstate(all="ignore"):
-        return predict(tire, soil, load, slip, law.astype(str), k), bad
+        return predict(tire, soil, load, slip, law, k, engine=engine), bad
