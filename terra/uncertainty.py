@@ -71,6 +71,7 @@ class Range:
 @lru_cache(maxsize=None)
 def declared_ranges():
     """{quantity: :class:`Range`} from ``terra/data/uncertainty.csv``, bounds in SI."""
+    from .io.schema import unit_for
     from .io.values import factor
 
     with resources.files("terra.data").joinpath(RANGES_FILE).open(encoding="utf-8") as f:
@@ -78,18 +79,12 @@ def declared_ranges():
     out = {}
     for row in frame.itertuples(index=False):
         relative = row.scale == "relative"
-        scale = 1.0 if relative or not row.unit else factor(row.unit, _si_unit(row.quantity))
+        scale = 1.0 if relative or not row.unit else factor(row.unit, unit_for(row.quantity))
         bound = lambda text: float(text) * scale if text else np.nan  # noqa: E731
         out[row.quantity] = Range(row.quantity, tuple(row.applies_to.split(",")),
                                   row.distribution, bound(row.low), bound(row.high), relative,
                                   row.source, row.reasoning)
     return out
-
-
-def _si_unit(quantity):
-    from .io.schema import unit_for
-
-    return unit_for(quantity)
 
 
 @dataclass(frozen=True)
@@ -141,10 +136,11 @@ def case_ranges(table, ranges=None):
             return np.full(n, "", dtype=object)
         return np.array([(table.source_list[c] or ("",))[0] for c in codes], dtype=object)
 
+    # the words of the ranges file's applies_to, as the input layer's sources
+    kinds = {"estimate": ESTIMATED, "assumption": ESTIMATED, "default": (SOURCE_DEFAULT,),
+             "eq. (31)": (SOURCE_EQ31,)}
     out = {f.name: {} for f in fields(CaseRanges)}
     for name, spec in ranges.items():
-        kinds = {"estimate": ESTIMATED, "assumption": ESTIMATED, "default": (SOURCE_DEFAULT,),
-                 "eq. (31)": (SOURCE_EQ31,)}
         allowed = tuple(s for a in spec.applies_to for s in kinds.get(a.strip(), (a.strip(),)))
         if name == "law":
             declared = ~table.extra["law_given"]
@@ -313,7 +309,7 @@ def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
     Rows are run in chunks of at most :data:`CHUNK` case × sample pairs; ``progress``,
     if given, is called with the number of rows done after each chunk.
     """
-    from .io.cases import model_arguments
+    from .io.cases import model_arguments, replaced
 
     seed = fresh_seed() if seed is None else int(seed)
     ranges = case_ranges(table)
@@ -328,11 +324,7 @@ def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
         part = rows[start:start + step]
         chosen = np.zeros(table.n, dtype=bool)
         chosen[part] = True
-        tire, soil, load, slip, law, k = model_arguments(table, chosen)
-        arguments = (replace(tire, **{f: _pick(v, part) for f, v in si_values.items()
-                                      if hasattr(tire, f)}),
-                     soil, _pick(si_values["load"], part) if "load" in si_values else load,
-                     _pick(si_values["slip"], part) if "slip" in si_values else slip, law, k)
+        arguments = replaced(model_arguments(table, chosen), chosen, **si_values)
         spread = propagate_arguments(arguments, ranges.take(part), n, seed)
         for name in OUTPUTS:
             percentiles[name][part] = spread.percentiles[name]
@@ -432,11 +424,6 @@ def _total_order(analyze, problem, y, seed):
         warnings.simplefilter("ignore")
         si = analyze.analyze(problem, y, calc_second_order=False, seed=seed)
     return np.clip(np.asarray(si["ST"], dtype=float), 0.0, 1.0)
-
-
-def _pick(value, rows):
-    value = np.asarray(value, dtype=float)
-    return value[rows] if value.ndim else np.full(len(rows), float(value))
 
 
 #: From this many case × sample pairs the compiled engine runs them, where installed:

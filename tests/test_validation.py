@@ -288,8 +288,8 @@ def test_figures_draw(tmp_path):
 
 
 def test_axis_widens_only_when_data_need():
-    assert validation._axis_limit("sinkage", [5.0, 12.0]) == 30.0
-    assert validation._axis_limit("max_torque", [3500.0]) > 3500.0
+    assert validation.axis_limit("sinkage", [5.0, 12.0]) == 30.0
+    assert validation.axis_limit("max_torque", [3500.0]) > 3500.0
 
 
 # ---------------------------------------------------------------- notebook

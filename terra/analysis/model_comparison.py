@@ -101,7 +101,7 @@ class Pair:
         return QUANTITIES[self.quantity][1]
 
 
-# the models' comparable columns have one home, terra.crosscheck.COMPARABLE
+# the columns come from terra.crosscheck.COMPARABLE; these are this page's short axis names
 _PULL_LABEL = {"wismer-luth": "Wismer–Luth net pull", "brixius": "Brixius net traction NT",
                "vti": "VTI net pull"}
 _RESISTANCE_LABEL = {"wismer-luth": "Wismer–Luth TF", "brixius": "Brixius MR",
@@ -373,7 +373,7 @@ def caption(comparison):
 
 def _limits(quantity, values):
     """Square axis limits for a quantity: the paper's 0–3000, widened to fit the data."""
-    top = validation._axis_limit(QUANTITIES[quantity][3], values)
+    top = validation.axis_limit(QUANTITIES[quantity][3], values)
     step = validation.PAPER_AXES[QUANTITIES[quantity][3]] / 3.0
     values = np.asarray(values, dtype=float)
     low = np.nanmin(values) if np.isfinite(values).any() else 0.0

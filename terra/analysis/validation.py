@@ -633,7 +633,8 @@ def plot_fig20(fit=None, ax=None):
 
 # --------------------------------------------------------------------------- figures
 
-def _axis_limit(q, *arrays):
+def axis_limit(q, *arrays):
+    """Upper axis limit for quantity ``q``: the paper's (PAPER_AXES), widened to fit the data."""
     values = np.concatenate([np.asarray(a, float)[np.isfinite(np.asarray(a, float))]
                              for a in arrays] or [np.array([])])
     top = PAPER_AXES[q]
@@ -662,7 +663,7 @@ def plot_measured_vs_predicted(comparison, state, stats=None, coverage=None):
         meas, pred = part[f"measured_{q}"], part[f"predicted_{q}"]
         band = (coverage.bands(q).reindex(part["test_id"]) if coverage is not None
                 else None)
-        top = _axis_limit(q, meas, pred, *(() if band is None else (band["p95"],)))
+        top = axis_limit(q, meas, pred, *(() if band is None else (band["p95"],)))
         ax.plot([0, top], [0, top], "-", color="0.5", lw=1, label="1:1")
         if band is not None:
             ax.hlines(meas.to_numpy(), band["p05"].to_numpy(), band["p95"].to_numpy(),
@@ -713,7 +714,7 @@ def plot_predictions_by_state(predictions, state):
     fig, axes = plt.subplots(1, 4, figsize=(16, 4.4), sharey=True)
     for ax, q in zip(axes, QUANTITIES):
         pred = part[f"predicted_{q}"]
-        top = _axis_limit(q, pred)
+        top = axis_limit(q, pred)
         y = [soils.index(s) if s in soils else np.nan for s in part["soil"]]
         ax.plot(pred, y, "s", mfc="none", color="C0", ms=5)
         unit = QUANTITIES[q][1].replace("*", "·")

@@ -429,6 +429,24 @@ def model_arguments(table, mask=None):
     return tire, soil, v["load"], v["slip"], np.asarray(law, dtype=str), v["k"]
 
 
+def replaced(arguments, rows=None, **si_values):
+    """The model's arguments ``(Tire, Soil, load, slip, law, k)`` with inputs replaced.
+
+    ``si_values`` are SI values or arrays by input name (``q`` is the soil's radial
+    stress). With ``rows`` (a mask over a table's rows), an array with one value per
+    table row is cut to those rows; anything else is passed as given.
+    """
+    if rows is not None:
+        si_values = {n: _pick(v, rows) for n, v in si_values.items()}
+    tire, soil, load, slip, law, k = arguments
+    tire = replace(tire, **{n: v for n, v in si_values.items() if hasattr(tire, n)})
+    soil_fields = {n: v for n, v in si_values.items() if hasattr(soil, n)}
+    if "q" in si_values:
+        soil_fields["radial_stress"] = si_values["q"]
+    return (tire, replace(soil, **soil_fields), si_values.get("load", load),
+            si_values.get("slip", slip), law, si_values.get("k", k))
+
+
 def predict_table(table, **si_values):
     """:func:`terra.predict` for every computable row, in one vectorised call.
 
@@ -442,18 +460,8 @@ def predict_table(table, **si_values):
     out["state"] = np.full(table.n, "", dtype=object)
     out["law"] = np.asarray(table.law, dtype=object).copy()
     if ok.any():
-        tire, soil, load, slip, law, k = model_arguments(table, ok)
-        tire = replace(tire, **{n: _pick(v, ok) for n, v in si_values.items()
-                                if hasattr(tire, n)})
-        soil_fields = {n: _pick(v, ok) for n, v in si_values.items() if hasattr(soil, n)}
-        if "q" in si_values:
-            soil_fields["radial_stress"] = _pick(si_values["q"], ok)
-        soil = replace(soil, **soil_fields)
-        load = _pick(si_values.get("load", load), ok)
-        slip = _pick(si_values.get("slip", slip), ok)
-        k = _pick(si_values.get("k", k), ok)
         with np.errstate(all="ignore"):
-            result = predict(tire, soil, load, slip, law, k)
+            result = predict(*replaced(model_arguments(table, ok), ok, **si_values))
         for name in result_fields:
             value = getattr(result, name)
             out[name][ok] = value

@@ -107,10 +107,10 @@ def bundled(kind):
         values[name] = frame[col].to_numpy(float) * factor(units[col], unit_for(name))
         sources[name] = [(source, "")] * len(frame)
     if kind == "tire":
-        rim = [rim_diameter(d) for d in frame["designation"]]
-        values["section_height"] = 0.5 * (values["diameter"] - rim_diameters())
+        rim = rim_diameters()
+        values["section_height"] = 0.5 * (values["diameter"] - rim)
         sources["section_height"] = [
-            (SOURCE_DERIVED, f"h = (D − rim diameter)/2, rim {r:g} in "
+            (SOURCE_DERIVED, f"h = (D − rim diameter)/2, rim {r / factor('in', 'm'):g} in "
                              f"from the designation {d}")
             for r, d in zip(rim, frame["designation"])]
     est = _estimates()

@@ -10,7 +10,7 @@ in :mod:`terra.reports.plots`.
 ('elastic', 4.54, 1049)
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 import pandas as pd
@@ -76,14 +76,17 @@ def design(case):
 
 def _predict(arguments, **si_values):
     """predict() with some inputs replaced by SI values or arrays."""
+    return predict(*cases.replaced(arguments, **si_values))
+
+
+def _flattened(arguments, shape):
+    """Every argument broadcast to ``shape`` and flattened: m cases of 1-D arrays."""
     tire, soil, load, slip, law, k = arguments
-    tire_fields = {n: v for n, v in si_values.items() if hasattr(tire, n)}
-    soil_fields = {n: v for n, v in si_values.items() if hasattr(soil, n)}
-    if "q" in si_values:
-        soil_fields["radial_stress"] = si_values["q"]
-    tire, soil = replace(tire, **tire_fields), replace(soil, **soil_fields)
-    return predict(tire, soil, si_values.get("load", load), si_values.get("slip", slip), law,
-                   si_values.get("k", k))
+    flat = lambda value: np.broadcast_to(np.asarray(value, dtype=float), shape).ravel()  # noqa: E731
+    size = int(np.prod(shape))
+    return (replace(tire, **{f.name: flat(getattr(tire, f.name)) for f in fields(tire)}),
+            replace(soil, **{f.name: flat(getattr(soil, f.name)) for f in fields(soil)}),
+            flat(load), flat(slip), np.full(size, law, dtype=object), flat(k))
 
 
 def slip_sweep(d, slip_range=(0.0, 1.0), n=51):
@@ -210,20 +213,13 @@ def spread(d, n=BAND_SAMPLES, seed=BAND_SEED, **si_values):
     ``si_values`` replace inputs by SI values or arrays (a sweep); every point of a
     sweep shares the same ``n`` samples. Returns a :class:`terra.uncertainty.Propagation`
     over the points of ``si_values`` broadcast and flattened (one point when none is
-    given). Only tire inputs, ``load``, ``slip`` and ``k`` may be swept.
+    given).
     """
-    tire, soil, load, slip, law, k = d.arguments
     shape = np.broadcast(*(np.asarray(v, dtype=float) for v in si_values.values())).shape \
         if si_values else ()
-    m = int(np.prod(shape)) if shape else 1
-    flat = lambda value: np.broadcast_to(np.asarray(value, dtype=float), shape).ravel() \
-        if shape else np.atleast_1d(np.asarray(value, dtype=float))  # noqa: E731
-    tire = replace(tire, **{f: flat(si_values.get(f, getattr(tire, f)))
-                            for f in tire.__dataclass_fields__})
-    soil = replace(soil, **{f: flat(getattr(soil, f)) for f in soil.__dataclass_fields__})
-    arguments = (tire, soil, flat(si_values.get("load", load)), flat(si_values.get("slip", slip)),
-                 np.full(m, law, dtype=object), flat(si_values.get("k", k)))
-    ranges = uncertainty.case_ranges(d.table).repeat(m)
+    shape = shape or (1,)
+    arguments = _flattened(cases.replaced(d.arguments, **si_values), shape)
+    ranges = uncertainty.case_ranges(d.table).repeat(int(np.prod(shape)))
     return uncertainty.propagate_arguments(arguments, ranges, n, seed)
 
 
@@ -239,15 +235,11 @@ def sensitivity(d, n=512, seed=BAND_SEED):
     a tire immobilised in every sample has none), the maximum pull and torque at 100 %
     slip instead. ``attrs["slip"]`` says which.
     """
-    tire, soil, load, slip, law, k = d.arguments
-    one = lambda v: np.atleast_1d(np.asarray(v, dtype=float))  # noqa: E731
     ranges = uncertainty.case_ranges(d.table)
     table = None
     for at, outputs in ((0.0, ("sinkage", "rolling_resistance")),
                         (1.0, ("drawbar_pull", "torque"))):
-        arguments = (replace(tire, **{f: one(getattr(tire, f)) for f in tire.__dataclass_fields__}),
-                     replace(soil, **{f: one(getattr(soil, f)) for f in soil.__dataclass_fields__}),
-                     one(load), np.full(1, at), np.array([law], dtype=object), one(k))
+        arguments = _flattened(cases.replaced(d.arguments, slip=at), (1,))
         table = uncertainty.sensitivity(arguments, ranges, outputs, n=n, seed=seed)
         table.attrs["slip"] = at
         if len(table) and not table[list(outputs)].isna().all().all():

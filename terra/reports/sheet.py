@@ -13,7 +13,7 @@ True
 import numpy as np
 
 from ..io.schema import unit_for
-from ..equations.elastic_tire import firm_contact_length, firm_load
+from ..equations.elastic_tire import firm_contact_length, firm_load, firm_normal_stress
 from ..equations.rigid_wheel import slip_number
 from ..equations.soil import max_shear_stress
 from ..units import convert, to_paper as paper_value
@@ -104,7 +104,7 @@ def calculation_sheet(d):
     out += _entry(s1, r, b, q, W, towed=False, K=K)
     if s1.state == "firm":
         L = float(firm_contact_length(s1.theta2, r))
-        sigma = W / (b * L)
+        sigma = float(firm_normal_stress(W, s1.theta2, r, b))   # in the sheet's kgf, cm
         tau_f = float(max_shear_stress(sigma, c, phi))
         out.append(rf"$$ L = 2r\sin\theta_2 = {_f(L)}\ \mathrm{{cm}},\quad "
                    rf"\sigma = \frac{{W}}{{bL}} = {_f(sigma)}\ \mathrm{{kgf/cm^2}},\quad "
