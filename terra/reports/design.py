@@ -20,7 +20,7 @@ from .. import crosscheck, uncertainty
 from ..equations.elastic_tire import firm_load
 from ..io import cases
 from ..io.errors import InputError
-from ..model import Result, predict
+from ..model import Result, predict, rigid_ground
 from ..units import KGF, KGF_CM2, to_paper
 
 
@@ -103,11 +103,11 @@ def slip_sweep(d, slip_range=(0.0, 1.0), n=51):
                         index=pd.Index(slip, name="slip"))
 
 
-def pressure_sweep(d, n=121, low=None, high=None):
-    """Towed R′1, f′W and R′ against inflation pressure (DataFrame in SI, index pi [Pa]).
+def pressure_grid(d, n=121, low=None, high=None):
+    """The inflation pressures [Pa] of a report's pressure curve (:func:`pressure_sweep`).
 
-    The range runs from a tenth of the critical pressure q − p0 (or of the tire's own
-    pressure) to 1.5 times the larger of the two, so both regimes show.
+    From a tenth of the critical pressure q − p0 (or of the tire's own pressure, the
+    smaller of the two) to 1.5 times the larger of the two, so both regimes show.
     """
     critical = d.towed.critical_pressure
     own = d.value("inflation_pressure")
@@ -115,7 +115,16 @@ def pressure_sweep(d, n=121, low=None, high=None):
     if low is None:
         low = 0.1 * (min(own, critical) if critical > 0 else own)
     high = 1.5 * top if high is None else high
-    pressure = np.linspace(max(low, 1.0), high, n)
+    return np.linspace(max(low, 1.0), high, n)
+
+
+def pressure_sweep(d, n=121, low=None, high=None):
+    """Towed R′1, f′W and R′ against inflation pressure (DataFrame in SI, index pi [Pa]).
+
+    Over :func:`pressure_grid`: from a tenth of the critical pressure q − p0 (or of the
+    tire's own pressure) to 1.5 times the larger of the two, so both regimes show.
+    """
+    pressure = pressure_grid(d, n, low, high)
     _require_constants(d)
     r = _predict(d.arguments, inflation_pressure=pressure, slip=0.0)
     return pd.DataFrame({"rut_resistance": r.rut_resistance, "tire_resistance": r.tire_resistance,
@@ -173,6 +182,133 @@ def firm_limit(d):
     """The towed load below which no rut forms, 2 r b q sin θ2 [N]."""
     return float(firm_load(d.towed.theta2, 0.5 * d.value("diameter"), d.value("width"),
                            d.value("q")))
+
+
+def _carried(d, slip, **si_values):
+    """Whether the soil carries the tire (state not immobilised) with inputs replaced.
+
+    One array input in ``si_values`` (a load or an inflation pressure, SI) gives one
+    answer per value. Values at which the deflection on rigid ground would reach the
+    radius are outside the model and count as not carried.
+    """
+    (name, values), = si_values.items()
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    tire, soil, load, *_ = cases.replaced(d.arguments, slip=slip, **{name: values})
+    deflection, _ = rigid_ground(tire, load)
+    inside = np.broadcast_to(np.asarray(deflection) < 0.5 * d.value("diameter"), values.shape)
+    out = np.zeros(values.shape, dtype=bool)
+    if inside.any():
+        r = _predict(d.arguments, slip=slip, **{name: values[inside]})
+        out[inside] = np.atleast_1d(r.state) != "immobilised"
+    return out
+
+
+def _edge(d, slip, name, carried, lost, rtol):
+    """Bisect between a value of ``name`` the soil carries and one it does not [SI]."""
+    while abs(lost - carried) > rtol * max(abs(carried), abs(lost)):
+        middle = 0.5 * (carried + lost)
+        if _carried(d, slip, **{name: middle})[0]:
+            carried = middle
+        else:
+            lost = middle
+    return carried
+
+
+#: Relative tolerance of the loads and pressures found by bisection (:func:`max_load`,
+#: :func:`carrying_pressures`); the value returned is always one the soil carries.
+MOBILITY_RTOL = 1e-6
+
+
+def max_load(d, slip=0.0, rtol=MOBILITY_RTOL, n=200):
+    """The largest load [N] the soil carries at this tire, inflation pressure and slip.
+
+    Every load from a small one up to the value returned is carried (state not
+    immobilised); just above it the tire is immobilised. The load changes the deflection
+    δ (eq. 14), hence θ2 and the capacity W(θ1 = π/2), so this is the root of
+    W = W(π/2; W), not the capacity reported at the case's own load. Found on a
+    logarithmic grid of ``n`` loads and refined by bisection with :func:`terra.predict`
+    to ``rtol``; the value returned is one the soil carries. Where the deflection on
+    rigid ground reaches the radius before the soil fails, the limit is that load (the
+    model's edge). NaN if even 1 % of the case's load is not carried.
+
+    Where δ and R0/W are given directly they are held at their values, so the result is
+    the capacity ``load_capacity`` of the case's own result at that slip.
+
+    >>> d = design(build_case(tire="10.00-20-10PR-FG", soil="volcanic-clay-w75.5"))
+    >>> d.towed.state, round(max_load(d) / KGF), round(max_load(d, slip=1.0) / KGF)
+    ('immobilised', 2178, 3952)
+    """
+    own = d.value("load")
+    reference = _predict(d.arguments, slip=slip).load_capacity
+    if any(name in d.inputs for name in ("deflection", "rigid_rolling_resistance_coefficient")):
+        return float(reference)
+    top = 4.0 * max(own, float(reference) if np.isfinite(reference) else own)
+    grid = np.geomspace(0.01 * own, top, n)
+    for _ in range(8):                       # widen until the soil fails or δ reaches r
+        carried = _carried(d, slip, load=grid)
+        if not carried.all():
+            break
+        grid = np.geomspace(grid[-1], 4.0 * grid[-1], n)
+    else:
+        return np.inf
+    first = int(np.argmin(carried))
+    if first == 0:
+        return np.nan
+    return float(_edge(d, slip, "load", grid[first - 1], grid[first], rtol))
+
+
+def carrying_pressures(d, slip=0.0, rtol=MOBILITY_RTOL, n=121):
+    """The inflation pressures [Pa] at which the soil carries this load, as intervals.
+
+    Scans the range of the report's pressure curve (:func:`pressure_grid`) at the case's
+    load and the given slip; returns ``(intervals, (low, high))``: a list of
+    ``(from, to)`` pairs where the state is not immobilised, each edge refined by
+    bisection to ``rtol`` (the edges returned are carried; an edge at the end of the
+    range is that end), and the range scanned. ``None, range`` where δ or R0/W are given
+    directly (they hold at one pressure only).
+    """
+    grid = pressure_grid(d, n)
+    scanned = (float(grid[0]), float(grid[-1]))
+    try:
+        _require_constants(d)
+    except ValueError:
+        return None, scanned
+    carried = _carried(d, slip, inflation_pressure=grid)
+    intervals, start = [], None
+    for i, ok in enumerate(carried):
+        if ok and start is None:
+            start = grid[0] if i == 0 else _edge(d, slip, "inflation_pressure", grid[i],
+                                                grid[i - 1], rtol)
+        if start is not None and (not ok or i == len(grid) - 1):
+            end = grid[i] if ok else _edge(d, slip, "inflation_pressure", grid[i - 1],
+                                           grid[i], rtol)
+            intervals.append((float(start), float(end)))
+            start = None
+    return intervals, scanned
+
+
+def mobility(d):
+    """What would make the tire mobile, towed and at 100 % slip.
+
+    ``{"max_load": (towed, full slip) [N] from :func:`max_load`, "limited_by": (towed,
+    full slip), each "soil" (immobilised just above) or "deflection" (δ reaches r just
+    above), "pressures": (towed, full slip) intervals [Pa] from
+    :func:`carrying_pressures`, "range": the pressures scanned (low, high) [Pa]}``.
+    """
+    towed, towed_range = carrying_pressures(d, 0.0)
+    full, _ = carrying_pressures(d, 1.0)
+    loads = (max_load(d, 0.0), max_load(d, 1.0))
+    return {"max_load": loads, "limited_by": tuple(_limited_by(d, w) for w in loads),
+            "pressures": (towed, full), "range": towed_range}
+
+
+def _limited_by(d, load):
+    """"soil" where the soil fails just above ``load``; "deflection" where δ reaches r."""
+    if not np.isfinite(load):
+        return "soil"
+    tire, _, above, *_ = cases.replaced(d.arguments, load=load * (1 + 4 * MOBILITY_RTOL))
+    deflection, _ = rigid_ground(tire, above)
+    return "deflection" if float(deflection) >= 0.5 * d.value("diameter") else "soil"
 
 
 #: The slips of a report's cross-check table: towed, 20 % and 100 % [-].

@@ -12,6 +12,8 @@ in the paper's units with SI beside them.
 '4.543'
 """
 
+import html
+
 import numpy as np
 import pandas as pd
 
@@ -22,6 +24,7 @@ from ..model import STATE_MEANING
 from ..units import SI_DISPLAY, convert, paper_unit, pretty, to_paper
 from ..units import KGF_CM2
 from ..crosscheck import COMPARABLE, NUMERICS, SHORT, VTI_NO_PULL_TOWED
+from ..equations.elastic_tire import firm_contact_length, firm_normal_stress
 from .design import cross_check, firm_limit, least_resistance_pressure
 
 #: Short source labels for the inputs table; the long form goes in its notes.
@@ -228,12 +231,12 @@ def state_explanation(d):
 
 
 def assumptions(d):
-    """The estimated and assumed inputs, and what the model leaves out, as text lines."""
+    """Which inputs are not measured, the law, and what the model leaves out, as text lines."""
+    estimated = [FIELDS[name].symbol for name, v in d.inputs.items() if v.source in ESTIMATED]
     lines = []
-    for name, v in d.inputs.items():
-        if v.source in ESTIMATED:
-            lines.append(f"{FIELDS[name].description} ({FIELDS[name].symbol}) is an "
-                         f"**{v.source}**: {v.method}.")
+    if estimated:  # how each was made is in the Inputs notes: said once, there
+        lines.append(f"Not measured: {', '.join(estimated)} — each an **estimate** or "
+                     "**assumption**, marked in the Inputs table with how it was made.")
     lines.append(f"The law g(x) of eqs. 17 and 29 is **{d.law}** with k = {d.value('k'):g} "
                  "(reconstructed: the printed forms are illegible in the scan).")
     lines += [
@@ -345,10 +348,32 @@ def cross_check_sentence(d):
     return "Fujimoto gives " + "; and ".join(parts) + "."
 
 
-def summary(d, case, spread=None):
-    """The flat record the batch reads back from the report (paper units in the names)."""
+def pressure_ranges_short(intervals, scanned):
+    """Intervals of pressure [Pa] as a short string in kgf/cm² for the summary record.
+
+    >>> from terra.units import KGF_CM2 as P
+    >>> pressure_ranges_short([(0.091 * P, 0.638 * P)], (0.091 * P, 4.5 * P))
+    '0.091–0.638'
+    >>> pressure_ranges_short([], (0.052 * P, 4.5 * P)), pressure_ranges_short(None, (P, P))
+    ('none in 0.052–4.5', None)
+    """
+    if intervals is None:
+        return None
+    if not intervals:
+        lo, hi = (_kgf_cm2(v) for v in scanned)
+        return f"none in {lo:.3g}–{hi:.3g}"
+    return "; ".join(f"{_kgf_cm2(a):.3g}–{_kgf_cm2(b):.3g}" for a, b in intervals)
+
+
+def summary(d, case, spread=None, facts=None):
+    """The flat record the batch reads back from the report (paper units in the names).
+
+    ``facts`` (:func:`summary_facts`) saves recomputing what the summary box computed.
+    """
     kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
-    best_p, best_r = least_resistance_pressure(d)
+    facts = facts or summary_facts(d, spread)
+    best_p, best_r = facts["best"]
+    mobile = facts["mobility"]
     ranges = cross_check_ranges(d)
 
     def ratios(what):
@@ -389,4 +414,339 @@ def summary(d, case, spread=None):
         "max_net_drawbar_pull_N": d.spinning.net_drawbar_pull, "max_torque_N_m": d.spinning.torque,
         "estimated_inputs": ", ".join(n for n, v in d.inputs.items()
                                       if v.source in ESTIMATED),
+        "max_load_towed_kgf": kgf(mobile["max_load"][0]),
+        "max_load_full_slip_kgf": kgf(mobile["max_load"][1]),
+        "mobile_pressures_kgf_cm2": pressure_ranges_short(mobile["pressures"][0],
+                                                          mobile["range"]),
+        "mobile_pressures_full_slip_kgf_cm2": pressure_ranges_short(mobile["pressures"][1],
+                                                                    mobile["range"]),
+        "recommendation": recommendation(d, facts),
     }
+
+
+# ---------------------------------------------------------------------------------------
+# Page one: the summary box
+
+#: Colour of each state in the summary box (the figures' colours, terra.reports.plots).
+STATE_COLOURS = {"rigid": "#1f77b4", "elastic": "#2ca02c", "firm": "#9467bd",
+                 "immobilised": "#d62728"}
+#: From this probability of being immobilised (towed or at 100 % slip) the
+#: recommendation is about the stuck risk rather than the inflation pressure.
+HIGH_STUCK_RISK = 0.10
+#: A pressure change that cuts the towed R′ by less than this share is not recommended:
+#: the case is at or near its optimum.
+NEAR_OPTIMUM = 0.02
+
+
+def number(value, digits=4):
+    """A value to ``digits`` significant figures, without exponent, thousands grouped.
+
+    >>> number(15448.3), number(4.5432), number(0.0454321), number(float("nan"))
+    ('15,450', '4.543', '0.04543', '—')
+    """
+    if not np.isfinite(value):
+        return "—"
+    if value == 0:
+        return "0"
+    rounded = float(f"{value:.{digits - 1}e}")
+    exponent = int(np.floor(np.log10(abs(rounded))))
+    return f"{rounded:,.{max(digits - 1 - exponent, 0)}f}"
+
+
+def percent(p):
+    """A probability as a reader wants it: "0 %", "<1 %", "37 %", ">99 %", "100 %"."""
+    if p is None or not np.isfinite(p):
+        return "—"
+    if 0 < p < 0.01:
+        return "<1 %"
+    if 0.99 < p < 1:
+        return ">99 %"
+    return f"{100 * p:.0f} %"
+
+
+def _kgf(value):
+    return to_paper(value, "N")[0]
+
+
+def _kgf_cm2(value):
+    return to_paper(value, "Pa")[0]
+
+
+def _force(value):
+    """"1,050 kgf" and its SI form "10.29 kN"."""
+    return f"{number(_kgf(value))} kgf", f"{number(value / 1000)} kN"
+
+
+def _pressure(value):
+    return f"{_kgf_cm2(value):.3g} kgf/cm²", f"{value / 1000:.3g} kPa"
+
+
+def pressure_intervals(intervals, scanned, note=True):
+    """Where a load is carried, from :func:`terra.reports.design.carrying_pressures`.
+
+    >>> from terra.units import KGF_CM2 as P
+    >>> pressure_intervals([(0.1 * P, 0.64 * P)], (0.1 * P, 4.5 * P))
+    'pi ≤ 0.64 kgf/cm² (of 0.1–4.5 scanned)'
+    >>> pressure_intervals([], (0.1 * P, 4.5 * P))
+    'none in 0.1–4.5 kgf/cm²'
+    >>> pressure_intervals([(0.1 * P, 4.5 * P)], (0.1 * P, 4.5 * P))
+    'all of 0.1–4.5 kgf/cm²'
+
+    ``note=False`` leaves out "(of … scanned)".
+    """
+    lo, hi = (_kgf_cm2(v) for v in scanned)
+    span = f"{lo:.3g}–{hi:.3g}"
+    if intervals is None:
+        return "not scanned (δ, R0/W given directly)"
+    if not intervals:
+        return f"none in {span} kgf/cm²"
+    parts = []
+    for a, b in intervals:
+        at_low, at_high = np.isclose(a, scanned[0]), np.isclose(b, scanned[1])
+        if at_low and at_high:
+            return f"all of {span} kgf/cm²"
+        parts.append(f"pi ≤ {_kgf_cm2(b):.3g}" if at_low else
+                     f"pi ≥ {_kgf_cm2(a):.3g}" if at_high else
+                     f"{_kgf_cm2(a):.3g} ≤ pi ≤ {_kgf_cm2(b):.3g}")
+    return " or ".join(parts) + " kgf/cm²" + (f" (of {span} scanned)" if note else "")
+
+
+def _pressure_move(intervals, scanned, pi):
+    """"lower the inflation pressure to 0.638 kgf/cm² or less" towards the nearest interval."""
+    a, b = min(intervals, key=lambda ab: 0.0 if ab[0] <= pi <= ab[1]
+               else min(abs(pi - ab[0]), abs(pi - ab[1])))
+    if b < pi:
+        return f"lower the inflation pressure to {_kgf_cm2(b):.3g} kgf/cm² or less" + (
+            "" if np.isclose(a, scanned[0]) else f" (not below {_kgf_cm2(a):.3g})")
+    if a > pi:
+        return f"raise the inflation pressure to {_kgf_cm2(a):.3g} kgf/cm² or more" + (
+            "" if np.isclose(b, scanned[1]) else f" (not above {_kgf_cm2(b):.3g})")
+    return "keep the inflation pressure"
+
+
+def state_line(d, r):
+    """The state of one result (towed or at 100 % slip) and why, in one clause."""
+    pi, p0, q = (d.value(n) for n in ("inflation_pressure", "carcass_pressure", "q"))
+    load = d.value("load")
+    crit = r.critical_pressure
+    if r.state == "immobilised":
+        return (f"W = {number(_kgf(load))} kgf exceeds the {number(_kgf(r.load_capacity))} kgf "
+                "the soil carries with the entry point at axle level: no equilibrium")
+    if r.state == "firm":
+        return (f"W = {number(_kgf(load))} kgf ≤ 2 r b q sin θ2 = "
+                f"{number(_kgf(firm_limit(d)))} kgf: the soil carries it without a rut")
+    if r.state == "rigid":
+        why = (f"pi = {_kgf_cm2(pi):.3g} ≥ q − p0 = {_kgf_cm2(crit):.3g} kgf/cm²" if crit > 0
+               else f"q − p0 = {_kgf_cm2(crit):.3g} kgf/cm² ≤ 0")
+        return f"{why}: the tire acts as a rigid wheel of radius r = D/2"
+    return (f"pi = {_kgf_cm2(pi):.3g} < q − p0 = {_kgf_cm2(crit):.3g} kgf/cm²: tire and soil "
+            f"both deform, a rigid wheel of radius r′ = {100 * r.deformed_radius:.4g} cm")
+
+
+def summary_facts(d, spread=None):
+    """Everything page one needs beyond the results: mobility and the best pressure.
+
+    ``{"mobility": terra.reports.design.mobility(d), "best": (pressure [Pa], R′ [N]) or
+    (None, None), "stuck": (towed, full slip) probabilities or (None, None)}``.
+    """
+    from .design import mobility
+
+    stuck = (None, None) if spread is None else tuple(
+        float(spread.probabilities["immobilised"][i]) for i in (0, 1))
+    return {"mobility": mobility(d), "best": least_resistance_pressure(d), "stuck": stuck}
+
+
+def recommendation(d, facts):
+    """One sentence of advice computed from the case's numbers (see :func:`summary_facts`)."""
+    m, (best_p, best_r) = facts["mobility"], facts["best"]
+    load, pi = d.value("load"), d.value("inflation_pressure")
+    stuck = [p or 0.0 for p in facts["stuck"]]
+    for i, (r, label) in enumerate(((d.towed, "towed"), (d.spinning, "at 100 % slip"))):
+        if r.state != "immobilised":
+            continue
+        intervals = m["pressures"][i]
+        limit = number(_kgf(m["max_load"][i]))
+        if intervals:
+            return (f"Immobilised {label}: lower the load to at most {limit} kgf at this "
+                    f"pressure, or {_pressure_move(intervals, m['range'], pi)}, where the soil "
+                    f"carries {number(_kgf(load))} kgf {label}.")
+        if intervals is None:
+            return (f"Immobilised {label}: lower the load to at most {limit} kgf (δ and R0/W "
+                    "were given directly, so no other inflation pressure was tried).")
+        low, high = (_kgf_cm2(v) for v in m["range"])
+        return (f"Immobilised {label} at every inflation pressure in {low:.3g}–{high:.3g} "
+                f"kgf/cm²: lower the load to at most {limit} kgf, or use a wider or larger "
+                "tire.")
+    worst = int(np.argmax(stuck))
+    if stuck[worst] >= HIGH_STUCK_RISK:
+        label = ("towed", "at 100 % slip")[worst]
+        margin = m["max_load"][worst] / load - 1.0
+        advice = (f"High stuck risk ({percent(stuck[worst])} of the samples {label}): the "
+                  f"soil's nominal limit, {number(_kgf(m['max_load'][worst]))} kgf, is only "
+                  f"{100 * margin:.0f} % above the load; reduce the load")
+        if best_p is not None and best_p < pi:
+            advice += f" or lower the inflation pressure towards {_kgf_cm2(best_p):.3g} kgf/cm²"
+        return advice + "."
+    if best_p is None:
+        if any(n in d.inputs for n in ("deflection", "rigid_rolling_resistance_coefficient")):
+            return ("No pressure advice: δ and R0/W were given directly, and hold at this "
+                    "pressure only; give the constants of eqs. 12–16 to sweep it.")
+        return "No inflation pressure in the range carries the load towed: reduce the load."
+    own = d.towed.rolling_resistance
+    saving = (own - best_r) / own if np.isfinite(own) and own > 0 else 0.0
+    best = f"{_kgf_cm2(best_p):.3g} kgf/cm²"
+    if saving < NEAR_OPTIMUM:
+        return (f"At or near its optimum: pi = {_kgf_cm2(pi):.3g} kgf/cm² gives R′ within "
+                f"{max(100 * saving, 0):.1f} % of the least, {number(_kgf(best_r))} kgf at "
+                f"{best}; keep the pressure.")
+    edge = ""
+    low, high = m["range"]
+    if np.isclose(best_p, low, rtol=1e-3) or np.isclose(best_p, high, rtol=1e-3):
+        edge = " (the end of the range scanned: check the tire's rated pressures)"
+    verb = "Lower" if best_p < pi else "Raise"
+    if best_p < RATED_CHECK * pi and not edge:
+        edge = " (if the tire is rated for it at this load)"
+    risk = f"; stuck risk {percent(max(stuck))}" if max(stuck) > STUCK_WARNING else ""
+    return (f"{verb} the inflation pressure towards {best}{edge} to reduce R′ by "
+            f"{100 * saving:.0f} %, from {number(_kgf(own))} to {number(_kgf(best_r))} kgf{risk}.")
+
+
+#: Below this fraction of the tire's own pressure, advice to lower it says to check the
+#: tire's rating (terra knows no rated pressures).
+RATED_CHECK = 0.7
+
+_BOX = ("border:1px solid #9fb3c8;border-left:5px solid {colour};background:#f6f8fa;"
+        "padding:.55rem .85rem .6rem;margin:0 0 1.2rem;font-size:.9rem;line-height:1.35;"
+        "color:#1f2328;break-inside:avoid;page-break-inside:avoid")
+_CELL = "padding:.14rem .5rem .14rem 0;border:none;vertical-align:top;background:none;"
+_SMALL = "font-size:.82em;color:#57606a"
+
+
+def _row(label, value, extra="", cls=""):
+    return (f'<tr class="terra-summary-row{(" " + cls) if cls else ""}">'
+            f'<th scope="row" style="{_CELL}text-align:left;font-weight:600;white-space:nowrap">'
+            f'{label}</th><td style="{_CELL}text-align:left">{value}</td>'
+            f'<td style="{_CELL}text-align:left;{_SMALL}">{extra}</td></tr>')
+
+
+def _with_si(paper_text, si_text):
+    return f'{html.escape(paper_text)} <span class="terra-summary-si" style="{_SMALL}">' \
+           f'({html.escape(si_text)})</span>'
+
+
+def summary_box(d, case, spread=None, facts=None):
+    """Page one of a design report: the answer, as an HTML fragment.
+
+    A ``<section class="terra-summary">``: the state and why (towed, and at 100 % slip if
+    different); z′0, R′, P′ and T′ (s = 1) in the paper's units with SI beside them and
+    their 5–95 % ranges from ``spread`` (:func:`terra.reports.design.result_spread`); the
+    probability of being immobilised; the critical pressure and the pressure of least
+    R′; the largest load the soil carries; what would make an immobilised case mobile;
+    why a firm case makes no rut; and one recommendation computed from these numbers.
+    Inline styles only (legible without the report's CSS); no scripts, nothing external.
+    """
+    facts = facts or summary_facts(d, spread)
+    m = facts["mobility"]
+    towed, full = d.towed, d.spinning
+    load, pi = d.value("load"), d.value("inflation_pressure")
+    esc = html.escape
+
+    state = (f'<strong style="color:{STATE_COLOURS[towed.state]}">{towed.state.capitalize()}'
+             f'</strong> {"towed and at 100 % slip" if full.state == towed.state else "towed"}'
+             f" — {esc(state_line(d, towed))}.")
+    if full.state != towed.state:
+        state += (f' At 100 % slip <strong style="color:{STATE_COLOURS[full.state]}">'
+                  f"{full.state}</strong> — {esc(state_line(d, full))}.")
+
+    def band(name, i, unit):
+        if spread is None:
+            return ""
+        lo, hi = (to_paper(v, unit)[0]
+                  for v in spread.percentiles[name][i][[0, 2]])
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            return "5–95 %: — (immobilised in every sample)"
+        if number(lo) == number(hi):
+            return "5–95 %: no declared uncertainty moves it"
+        shown = {"m": "cm", "N": "kgf", "N*m": "kgf·m"}[unit]
+        return f"5–95 %: {number(lo)} – {number(hi)} {shown}"
+
+    def result(value, unit, immobile):
+        if not np.isfinite(value):
+            return '<span style="color:#d62728">— immobilised</span>' if immobile else "—"
+        if unit == "m":
+            return _with_si(f"{number(100 * value)} cm", f"{number(value)} m")
+        if unit == "N":
+            return _with_si(*_force(value))
+        return _with_si(f"{number(to_paper(value, 'N*m')[0])} kgf·m",
+                        f"{number(value / 1000)} kN·m")
+
+    rows = [
+        _row("Rut depth z′0 (towed)",
+             result(towed.sinkage, "m", towed.state == "immobilised"), band("sinkage", 0, "m")),
+        _row("Rolling resistance R′ (towed)",
+             result(towed.rolling_resistance, "N", towed.state == "immobilised"),
+             band("rolling_resistance", 0, "N")),
+        _row("Max. drawbar pull P′ (s = 1)",
+             result(full.drawbar_pull, "N", full.state == "immobilised"),
+             band("drawbar_pull", 1, "N")),
+        _row("Max. torque T′ (s = 1)",
+             result(full.torque, "N*m", full.state == "immobilised"), band("torque", 1, "N*m")),
+    ]
+    stuck_towed, stuck_full = facts["stuck"]
+    if spread is not None:
+        colour = "#d62728" if max(stuck_towed, stuck_full) > STUCK_WARNING else "inherit"
+        rows.append(_row("Risk of getting stuck",
+                         f'<span style="color:{colour}">{percent(stuck_towed)} towed, '
+                         f"{percent(stuck_full)} at 100 % slip</span>",
+                         f"share of {spread.n:,} samples immobilised"))
+    crit = towed.critical_pressure
+    side = ("above it: rigid" if pi >= crit else "below it: deforms") if crit > 0 \
+        else "≤ 0: rigid at any pi"
+    rows.append(_row("Critical pressure q − p0", _with_si(*_pressure(crit)),
+                     esc(f"this tire {_kgf_cm2(pi):.3g} kgf/cm², {side}")))
+    best_p, best_r = facts["best"]
+    if best_p is not None:
+        rows.append(_row("Least R′ at pressure", _with_si(*_pressure(best_p)),
+                         esc(f"R′ = {number(_kgf(best_r))} kgf there (towed)")))
+    else:
+        why = ("δ, R0/W given directly: not swept" if m["pressures"][0] is None
+               else "no pressure scanned carries the load towed")
+        rows.append(_row("Least R′ at pressure", "—", esc(why)))
+    limits = [f"{number(_kgf(w))} kgf {label}" + (" (δ reaches r)" if by == "deflection" else "")
+              for w, by, label in zip(m["max_load"], m["limited_by"], ("towed", "at s = 1"))]
+    here = f"this load {number(_kgf(load))} kgf at pi = {_kgf_cm2(pi):.3g} kgf/cm²" + (
+        "; δ held as given" if m["pressures"][0] is None else "")
+    rows.append(_row("Largest load carried", esc(" · ".join(limits)), esc(here)))
+    if "immobilised" in (towed.state, full.state):
+        for i, label in enumerate(("towed", "at s = 1")):
+            rows.append(_row(f"Pressures that carry it, {label}",
+                             esc(pressure_intervals(m["pressures"][i], m["range"])),
+                             esc(f"W = {number(_kgf(load))} kgf, same tire"),
+                             cls="terra-summary-mobility"))
+    firm_note = ""
+    if towed.state == "firm":
+        r = 0.5 * d.value("diameter")
+        length = firm_contact_length(towed.theta2, r)
+        sigma = firm_normal_stress(load, towed.theta2, r, d.value("width"))
+        firm_note = (
+            f'<p class="terra-summary-firm" style="margin:.35rem 0 0">'
+            f"<strong>No rut forms.</strong> {esc(number(_kgf(load)))} kgf is below the "
+            f"{esc(number(_kgf(firm_limit(d))))} kgf (2 r b q sin θ2) that the flat contact, "
+            f"L = 2 r sin θ2 = {100 * length:.3g} cm long, carries without yielding: it bears "
+            f"σ = W/(bL) = {_kgf_cm2(sigma):.3g} kgf/cm² ≤ q = {_kgf_cm2(d.value('q')):.3g} "
+            f"kgf/cm², so R′ = f′W (tire deformation only).</p>")
+    law = f"law g = {d.law}, k = {d.value('k'):g}"
+    header = (f'<h2 class="terra-summary-title" style="font-size:1.1rem;margin:0 0 .35rem;'
+              f'color:#1c3d5a;border:none">Summary '
+              f'<span style="font-weight:normal;font-size:.85rem;color:#57606a">— '
+              f"{esc(f'W = {number(_kgf(load))} kgf ({number(load / 1000)} kN), pi = ')}"
+              f"{esc(f'{_kgf_cm2(pi):.3g} kgf/cm² ({pi / 1000:.3g} kPa), {law}')}</span></h2>")
+    advice = (f'<p class="terra-summary-recommendation" style="margin:.45rem 0 0;padding:.35rem '
+              f'.55rem;background:#fff;border:1px solid #d0d7de">'
+              f"<strong>Recommendation.</strong> {esc(recommendation(d, facts))}</p>")
+    box = _BOX.format(colour=STATE_COLOURS[towed.state])
+    return (f'<section class="terra-summary" style="{box}">{header}'
+            f'<p class="terra-summary-state" style="margin:0 0 .35rem">{state}</p>'
+            f'<table class="terra-summary-table" style="border-collapse:collapse;width:100%;'
+            f'margin:0;font-size:1em;table-layout:auto">'
+            f"<tbody>{''.join(rows)}</tbody></table>{firm_note}{advice}</section>")
