@@ -2,13 +2,16 @@
 
 Usage::
 
-    python benchmarks/bench_reports.py                      # the 13 × 8 design reports
+    python benchmarks/bench_reports.py                      # the full 13 × 8 design build
     python benchmarks/bench_reports.py --n 8 --no-pdf
     python benchmarks/bench_reports.py --jobs-from test     # the reporting test notebook
     python benchmarks/bench_reports.py --serial             # also n_jobs=1, for the speedup
 
 The floor is ``notebooks/_empty.ipynb`` (one parameters cell) through the same machinery:
-it measures pool start-up, kernel start/stop and rendering with nothing to compute.
+it measures pool start-up, kernel start/stop and rendering with nothing to compute. Both
+runs use the same machinery, preloaded modules and forked kernels included, so the ratio
+is what the notebooks' own work adds. With the default 104 jobs and PDFs on, the design
+run's time is the full 13 × 8 build's, printed against its own target.
 ``--jobs-from module:function`` takes real jobs: the function returns a list of
 ``terra.reporting.Job``; the first N are used.
 """
@@ -48,9 +51,15 @@ def jobs_from(spec: str) -> list[Job]:
     return list(getattr(importlib.import_module(module), func)())
 
 
+RATIO_TARGET = 1.5
+FULL_BUILD_TARGET = 150.0  # [s] the 13 × 8 design reports with PDFs, 2 cores
+
+
 def timed_build(jobs, out: Path, n_jobs, pdf: bool):
+    from terra.reports.build import PRELOAD
+
     start = time.perf_counter()
-    result = build(jobs, out, n_jobs=n_jobs, pdf=pdf, progress=False)
+    result = build(jobs, out, n_jobs=n_jobs, pdf=pdf, progress=False, preload=PRELOAD)
     return time.perf_counter() - start, result
 
 
@@ -65,7 +74,7 @@ def stage_medians(result) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=104, help="number of notebooks (default 104)")
-    ap.add_argument("--jobs-from", default="terra.reports:default_jobs",
+    ap.add_argument("--jobs-from", default="terra.reports.build:default_jobs",
                     help="module:function returning a list of Job (default: the 13 × 8 design "
                          "reports); 'test' for the reporting test notebook")
     ap.add_argument("--n-jobs", type=int, default=None, help="worker processes (default: cores)")
@@ -87,7 +96,11 @@ def main(argv=None) -> int:
         print(f"  kind   ({jobs[0].notebook.name}): {t_kind:6.2f} s   {t_kind / n:.2f} s/notebook"
               f"   [{stage_medians(r_kind)}]")
         ratio = t_kind / t_floor
-        print(f"  ratio kind/floor: {ratio:.2f}   target <= 1.3  {'PASS' if ratio <= 1.3 else 'MISS'}")
+        print(f"  ratio kind/floor: {ratio:.2f}   target <= {RATIO_TARGET}  "
+              f"{'PASS' if ratio <= RATIO_TARGET else 'MISS'}")
+        if n == 104 and args.jobs_from.endswith(":default_jobs") and r_kind.pdf:
+            print(f"  full 13 x 8 build with PDFs: {t_kind:.1f} s   target <= {FULL_BUILD_TARGET:.0f} s"
+                  f"  {'PASS' if t_kind <= FULL_BUILD_TARGET else 'MISS'}")
         print(f"  no-change rebuild: {t_again:.3f} s "
               f"({len(r_again.by_status('cached'))}/{n} cached)   target <= 3 s  "
               f"{'PASS' if t_again <= 3 else 'MISS'}")

@@ -4,9 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Debian packages: TeX, fonts and pandoc for the PDF reports; Chromium and poppler for the tests.
-packages=(texlive-xetex texlive-latex-extra texlive-fonts-recommended texlive-plain-generic
-          lmodern fonts-dejavu-core pandoc chromium poppler-utils)
+# Debian packages: Chromium prints the PDF reports (DejaVu is the reports' font);
+# poppler's pdftotext lets the tests read them.
+packages=(chromium fonts-dejavu-core poppler-utils)
 missing=()
 for pkg in "${packages[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")

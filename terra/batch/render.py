@@ -1,32 +1,32 @@
-r"""Render executed notebooks to self-contained HTML and to PDF (xelatex), in-process.
+r"""Render executed notebooks to self-contained HTML, and print that HTML to PDF.
 
-Both use the custom nbconvert templates in ``templates/`` (``terra_html``, ``terra_latex``):
-code inputs and prompts hidden, cells tagged ``remove-cell`` (and papermill's parameter
-cells) removed, a title block from ``nb.metadata["terra"]``, page numbers in the PDF.
+One template (``templates/terra_html``) serves both: code inputs and prompts hidden,
+cells tagged ``remove-cell`` (and papermill's parameter cells) removed, a title block
+from ``nb.metadata["terra"]``, and one stylesheet with print rules. The PDF is the same
+page printed by headless Chromium (``terra.batch.chromium``), with a running header and
+page numbers, so the two formats cannot drift apart.
 
-The HTML needs no network: CSS is inlined, figures are data URIs, and math is typeset
-by a vendored KaTeX (``templates/terra_html/static/katex``) inlined with its fonts.
+The HTML needs no script and no network: math is converted to MathML at build time
+(latex2mathml), CSS is inlined, figures are data URIs with alt text.
 
 nbconvert is imported lazily so that importing this module stays cheap.
 
-A one-cell notebook with math comes out as one HTML page with KaTeX inlined:
+A one-cell notebook with math comes out as one HTML page with MathML and no script:
 
 >>> import nbformat
 >>> nb = nbformat.v4.new_notebook()
 >>> nb.cells.append(nbformat.v4.new_markdown_cell(r"Rut depth $z_0 = r (1 - \cos\theta_0)$"))
 >>> page = render_html(nb, "demo")
->>> "<title>demo</title>" in page, "Rut depth" in page, "katex" in page
-(True, True, True)
+>>> "<title>demo</title>" in page, "Rut depth" in page, "<math" in page, "<script" in page
+(True, True, True, False)
 """
 
 from __future__ import annotations
 
-import base64
 import copy
 import functools
+import html as _html
 import re
-import shutil
-import subprocess
 from pathlib import Path
 
 from ..resources import templates_dir
@@ -36,51 +36,26 @@ TEMPLATES_DIR = templates_dir()
 """Default folder of the nbconvert templates (``templates/``, installed as terra.templates)."""
 
 HTML_TEMPLATE = "terra_html"
-LATEX_TEMPLATE = "terra_latex"
 REMOVE_CELL_TAGS = ("remove-cell", "parameters", "injected-parameters")
-LATEX_PASSES = 1  # no cross-references or page totals: one xelatex pass suffices
-
-# Executables and LaTeX files the PDF path needs, with the Debian package providing each.
-_PDF_EXECUTABLES = {"xelatex": "texlive-xetex", "pandoc": "pandoc"}
-_PDF_TEX_FILES = {
-    "adjustbox.sty": "texlive-latex-extra",
-    "titling.sty": "texlive-latex-extra",
-    "fancyhdr.sty": "texlive-latex-base",
-    "booktabs.sty": "texlive-latex-recommended",
-    "eurosym.sty": "texlive-fonts-recommended",
-    "rsfs10.tfm": "texlive-fonts-recommended",
-    "ulem.sty": "texlive-plain-generic",
-    "soul.sty": "texlive-plain-generic",
-    "DejaVuSerif.ttf": "fonts-dejavu-core",
-}
 
 
-@functools.lru_cache(maxsize=1)
 def pdf_missing_packages() -> tuple[str, ...]:
     """Return the Debian packages to install for PDF output (empty when all present)."""
-    missing = [pkg for exe, pkg in _PDF_EXECUTABLES.items() if shutil.which(exe) is None]
-    kpsewhich = shutil.which("kpsewhich")
-    if kpsewhich is None:
-        missing += _PDF_TEX_FILES.values()
-    else:
-        found = subprocess.run([kpsewhich, *_PDF_TEX_FILES], capture_output=True, text=True)
-        names = {Path(line).name for line in found.stdout.splitlines()}
-        missing += [pkg for name, pkg in _PDF_TEX_FILES.items() if name not in names]
-    return tuple(dict.fromkeys(missing))
+    from .chromium import find_chromium
+
+    return () if find_chromium() else ("chromium",)
 
 
 def pdf_available() -> bool:
-    """True when xelatex, pandoc and the LaTeX packages the template uses are installed.
-
-    When False, ``pdf_missing_packages()`` lists the Debian packages to install.
-    """
+    """True when a Chromium to print the PDFs with is installed."""
     return not pdf_missing_packages()
 
 
 def pdf_unavailable_message() -> str:
     """One-line explanation of why PDF output is off and how to turn it on."""
     pkgs = " ".join(pdf_missing_packages())
-    return f"PDF output disabled (missing tools): apt-get install --no-install-recommends {pkgs}"
+    return (f"PDF output disabled (Chromium not found): apt-get install --no-install-recommends "
+            f"{pkgs}, or set TERRA_CHROMIUM to a Chrome/Chromium executable")
 
 
 # --- notebook preparation -------------------------------------------------------------
@@ -97,46 +72,43 @@ def _strip_summary(nb):
     return nb
 
 
-_MATH = re.compile(r"\$|\\\(|\\\[|\\begin\{")
+# Math spans of markdown: $$display$$ first, then $inline$ (not \$, not "$ 5").
+_MATH_SPAN = re.compile(r"\$\$(.+?)\$\$|(?<![\\$])\$(?=\S)([^$\n]+?)(?<=\S)\$(?!\d)", re.S)
+_CODE_SPAN = re.compile(r"(```.*?```|`[^`\n]*`)", re.S)
+_PLACEHOLDER = "TERRAMATH{}X"
 
 
-def _has_math(nb) -> bool:
-    """True when a markdown cell or a LaTeX-only output may hold math for KaTeX."""
-    for cell in nb.cells:
-        if cell.cell_type == "markdown" and _MATH.search(cell.source):
-            return True
-        for out in cell.get("outputs", []):
-            data = out.get("data", {})
-            if "text/latex" in data and not {"text/html", "image/png", "image/svg+xml"} & set(data):
-                return True
-            if "text/markdown" in data and _MATH.search(data["text/markdown"]):
-                return True
-    return False
+@functools.lru_cache(maxsize=4096)
+def mathml(tex: str, display: bool = False) -> str:
+    """MathML for the TeX *tex* (latex2mathml); raises ValueError naming the TeX."""
+    from latex2mathml.converter import convert
+
+    try:
+        return convert(tex.strip(), display="block" if display else "inline")
+    except Exception as exc:  # noqa: BLE001 - the converter raises several types
+        raise ValueError(f"cannot convert the math {tex!r} to MathML: {exc}") from None
+
+
+def math_to_placeholders(source: str) -> tuple[str, list[str]]:
+    """Replace the math of markdown *source* by placeholders; return it and the MathML."""
+    found: list[str] = []
+
+    def swap(match: re.Match) -> str:
+        display = match[1] is not None
+        found.append(mathml(match[1] if display else match[2], display))
+        return _PLACEHOLDER.format(len(found) - 1)
+
+    parts = _CODE_SPAN.split(source)  # odd items are code: left as they are
+    return "".join(p if i % 2 else _MATH_SPAN.sub(swap, p) for i, p in enumerate(parts)), found
+
+
+def restore_math(page: str, found: list[str]) -> str:
+    for i in reversed(range(len(found))):  # reversed: TERRAMATH1X is not inside TERRAMATH11X
+        page = page.replace(_PLACEHOLDER.format(i), found[i])
+    return page
 
 
 # --- HTML ---------------------------------------------------------------------------
-
-
-@functools.lru_cache(maxsize=4)
-def katex_head(template_dir: Path = TEMPLATES_DIR) -> str:
-    """Return ``<style>``/``<script>`` tags inlining KaTeX, its fonts and auto-render."""
-    root = template_dir / HTML_TEMPLATE / "static" / "katex"
-
-    def font_uri(match: re.Match) -> str:
-        data = base64.b64encode((root / "fonts" / match[1]).read_bytes()).decode()
-        return f'src:url(data:font/woff2;base64,{data}) format("woff2")'
-
-    css = (root / "katex.min.css").read_text(encoding="utf-8")
-    # Keep only the woff2 face of each font (every current browser reads it), inlined.
-    css = re.sub(r'src:url\(fonts/([\w-]+\.woff2)\) format\("woff2"\)[^;}]*', font_uri, css)
-    js = (root / "katex.min.js").read_text(encoding="utf-8")
-    auto = (root / "auto-render.min.js").read_text(encoding="utf-8")
-    start = (root.parent / "render-math.js").read_text(encoding="utf-8")
-    for name, text in (("katex.min.js", js), ("auto-render.min.js", auto)):
-        if "</script" in text.lower():
-            raise ValueError(f"{name} contains '</script' and cannot be inlined")
-    return (f"<style>{css}</style>\n<script>{js}</script>\n"
-            f"<script>{auto}</script>\n<script>{start}</script>")
 
 
 def _report_config():
@@ -154,10 +126,19 @@ def _report_config():
 
 @functools.lru_cache(maxsize=4)
 def _html_exporter(template_dir: Path):
+    from jinja2 import pass_context
     from nbconvert import HTMLExporter
 
-    return HTMLExporter(config=_report_config(), template_name=HTML_TEMPLATE,
-                        extra_template_basedirs=[str(template_dir)])
+    class ReportExporter(HTMLExporter):
+        """nbconvert's HTML exporter with markdown math as MathML instead of MathJax."""
+
+        @pass_context
+        def markdown2html(self, context, source):
+            source, found = math_to_placeholders(source)
+            return restore_math(super().markdown2html(context, source), found)
+
+    return ReportExporter(config=_report_config(), template_name=HTML_TEMPLATE,
+                          extra_template_basedirs=[str(template_dir)])
 
 
 def render_html(nb, name: str = "report", template_dir: Path = TEMPLATES_DIR) -> str:
@@ -174,47 +155,49 @@ def render_html(nb, name: str = "report", template_dir: Path = TEMPLATES_DIR) ->
         Folder holding the ``terra_html`` template.
     """
     nb = _strip_summary(nb)
-    resources = {
-        "metadata": {"name": name},
-        "terra_math_head": katex_head(template_dir) if _has_math(nb) else "",
-    }
-    body, _ = _html_exporter(template_dir).from_notebook_node(nb, resources=resources)
+    body, _ = _html_exporter(template_dir).from_notebook_node(
+        nb, resources={"metadata": {"name": name}})
     return body
 
 
 # --- PDF ----------------------------------------------------------------------------
 
-
-@functools.lru_cache(maxsize=4)
-def _pdf_exporter(template_dir: Path):
-    from nbconvert import PDFExporter
-
-    c = _report_config()
-    c.PDFExporter.latex_count = LATEX_PASSES
-    c.PDFExporter.verbose = False
-    return PDFExporter(config=c, template_name=LATEX_TEMPLATE,
-                       extra_template_basedirs=[str(template_dir)])
+_RUNNING = ('<div style="font: 7.5pt \'DejaVu Sans\', sans-serif; color: #5d6b7a; width: 100%; '
+            'margin: 0 15mm; display: flex; justify-content: space-between;">{}</div>')
 
 
 class PdfRenderError(RuntimeError):
-    """xelatex failed; the message holds LaTeX's first error line."""
+    """Chromium could not print the report; the message says why."""
 
 
-def render_pdf(nb, name: str = "report", template_dir: Path = TEMPLATES_DIR) -> bytes:
-    """Return the PDF bytes of the executed notebook *nb* (xelatex, one pass).
+def _running_texts(nb) -> tuple[str, str]:
+    t = nb.metadata.get("terra", {})
+    esc = _html.escape
+    title = esc(t.get("title") or nb.metadata.get("title", ""))
+    header = _RUNNING.format(f"<span>{title}</span><span>{esc(t.get('subtitle', ''))}</span>")
+    version = f"terra {esc(t['version'])}" if t.get("version") else ""
+    footer = _RUNNING.format(f"<span>{version}</span><span><span class=\"pageNumber\"></span> / "
+                             f"<span class=\"totalPages\"></span></span>"
+                             f"<span>{esc(t.get('date', ''))}</span>")
+    return header, footer
+
+
+def render_pdf(nb, name: str = "report", template_dir: Path = TEMPLATES_DIR,
+               html: str | None = None) -> bytes:
+    """Return the PDF bytes of the executed notebook *nb*: its HTML printed by Chromium.
+
+    Pass *html* when it has been rendered already (``render_html``), to render it once.
 
     Raises
     ------
     PdfRenderError
-        With the first ``!`` error line of the LaTeX log.
+        When Chromium is missing or fails on the page.
     """
-    from nbconvert.exporters.pdf import LatexFailed
+    from .chromium import ChromiumError, print_pdf
 
-    nb = _strip_summary(nb)
+    page = html if html is not None else render_html(nb, name, template_dir)
+    header, footer = _running_texts(nb)
     try:
-        body, _ = _pdf_exporter(template_dir).from_notebook_node(
-            nb, resources={"metadata": {"name": name}})
-    except LatexFailed as exc:
-        lines = [ln for ln in str(exc.output).splitlines() if ln.startswith("!")]
-        raise PdfRenderError(f"xelatex failed: {lines[0] if lines else 'see LaTeX log'}") from exc
-    return body
+        return print_pdf(page, header, footer)
+    except ChromiumError as exc:
+        raise PdfRenderError(str(exc)) from exc

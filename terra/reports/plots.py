@@ -10,6 +10,8 @@ Each function takes a :class:`terra.reports.design.Design` and returns a matplot
 >>> plt.close(fig)
 """
 
+import io
+
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Arc, Circle
@@ -23,16 +25,76 @@ STATE_COLOURS = {"rigid": "#1f77b4", "elastic": "#2ca02c", "firm": "#9467bd",
                  "immobilised": "#d62728"}
 
 
+#: Colours kept in a figure's PNG: enough for antialiased lines and translucent bands,
+#: few enough for a palette PNG of a third of the size of a full-colour one.
+PNG_COLOURS = 160
+
+
+def compact_png(fig, dpi=None):
+    """PNG bytes of *fig* (tight bounding box) as a palette image."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi or plt.rcParams["savefig.dpi"], bbox_inches="tight")
+    image = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
+    out = io.BytesIO()
+    image.quantize(PNG_COLOURS, method=Image.Quantize.FASTOCTREE).save(out, format="png",
+                                                                      optimize=True)
+    return out.getvalue()
+
+
+def show(fig, alt):
+    """Display *fig* as a compact PNG carrying the alt text *alt*, and close it."""
+    from IPython.display import Image, display
+
+    png = compact_png(fig)
+    plt.close(fig)
+    display(Image(data=png, format="png", metadata={"alt": alt}))
+
+
 def show_or_explain(plot, d, *args):
-    """Show a figure, or one line saying why it cannot be drawn for this case."""
+    """Show a figure with its alt text, or one line saying why it cannot be drawn."""
     from IPython.display import Markdown, display
 
     try:
-        plot(d, *args)
+        fig = plot(d, *args)
     except ValueError as err:
         display(Markdown(f"*Not drawn: {err}.*"))
         return
-    plt.show()
+    show(fig, alt_text(plot, d))
+
+
+_ALT = {
+    "tire_in_rut": "Drawing to scale of the towed tire in its rut (the paper's Fig. 14): the "
+                   "undeformed circle about the axle, the contact arc and the flattened part; "
+                   "rut depth z′0 = {sinkage}.",
+    "slip_curves": "Three panels against slip from 0 to 100 %: drawbar pull P′ and net pull "
+                   "P′ − f′W [kgf], driving torque T′ [kgf·m] and sinkage [cm], each with the "
+                   "5–95 % band of the uncertain inputs shaded; P′ at 100 % slip = {pull}.",
+    "pressure_curve": "Towed rolling resistance R′ [kgf] against inflation pressure, split into "
+                      "the rut term R′1 and the tire-deformation term f′W, with the critical "
+                      "pressure and this case's pressure marked.",
+    "load_curve": "Towed sinkage [cm] against wheel load [kgf] at this inflation pressure, with "
+                  "its 5–95 % band and this case's load marked.",
+    "cross_check_curves": "Net pull [kgf] against slip: Fujimoto's P′ and P′ − f′W beside the "
+                          "net pull of each cone-index model (Wismer–Luth, Brixius, VTI).",
+    "sensitivity_chart": "Bar chart of Sobol total-order indices: the share of the variance of "
+                         "each result due to each uncertain input, interactions included.",
+}
+
+
+def alt_text(plot, d):
+    """One-sentence description of the figure *plot* draws for the design *d*."""
+    from ..units import to_paper
+
+    def paper(value, unit, label):
+        v = to_paper(value, unit)[0]
+        return "not defined (immobilised)" if not np.isfinite(v) else f"{v:.3g} {label}"
+
+    template = _ALT.get(getattr(plot, "__name__", ""), "Figure: {title}.")
+    return template.format(sinkage=paper(d.towed.sinkage, "m", "cm"),
+                           pull=paper(d.spinning.drawbar_pull, "N", "kgf"),
+                           title=getattr(plot, "__name__", "figure").replace("_", " "))
 
 
 def _require_finite(values, where):
@@ -52,7 +114,7 @@ def tire_in_rut(d, result=None, ax=None):
     """The tire in its rut, to scale (Fig. 14 geometry): circle, arc AB of radius r′, O, O′."""
     res = d.towed if result is None else result
     r = 50.0 * d.value("diameter")                       # cm
-    fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(7.5, 5.5))
+    fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(7.5, 4.2))
     ax.add_patch(Circle((0, 0), r, fill=False, ls="--", lw=1, color="0.5",
                         label="undeformed tire"))
     ax.plot(0, 0, "ko")
@@ -120,7 +182,7 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
     sweep = D.slip_sweep(d, slip_range)
     _require_finite(sweep["drawbar_pull"], "at every slip in the range")
     s = sweep.index.values * 100
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 6.2), sharex=True)
     specs = [("drawbar_pull", 1 / KGF, "drawbar pull P′ [kgf]", KGF / 1000, "[kN]"),
              ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
              ("sinkage", 100.0, "sinkage z′0 [cm]", 10.0, "[mm]")]
@@ -175,7 +237,7 @@ def pressure_curve(d, seed=D.BAND_SEED):
     sweep = D.pressure_sweep(d)
     _require_finite(sweep["rolling_resistance"], "towed at every pressure in the range")
     p = sweep.index.values / KGF_CM2
-    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    fig, ax = plt.subplots(figsize=(7.5, 3.9))
     r1 = np.nan_to_num(sweep["rut_resistance"].values / KGF)
     fw = np.nan_to_num(sweep["tire_resistance"].values / KGF)
     ok = np.isfinite(sweep["rolling_resistance"].values)
@@ -222,7 +284,7 @@ def load_curve(d, seed=D.BAND_SEED):
     sweep = D.load_sweep(d)
     _require_finite(sweep["sinkage"], "towed at every load in the range")
     w = sweep.index.values / KGF
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
     grid = np.linspace(w[0], w[-1], 25) * KGF
     band = D.spread(d, D.SWEEP_BAND_SAMPLES, seed, slip=0.0, load=grid)
     _band(ax, grid / KGF, band.percentiles["sinkage"] * 100)
@@ -262,7 +324,7 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
     slip = np.linspace(lo, hi, 101)
     frame, _ = D.cross_check(d, slip)
     s = slip * 100
-    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    fig, ax = plt.subplots(figsize=(7.5, 3.9))
     ax.plot(s, frame["drawbar_pull"] / KGF, color="k", lw=1.8, label="Fujimoto P′ (eq. 21)")
     ax.plot(s, frame["net_drawbar_pull"] / KGF, color="0.45", lw=1.8,
             label="Fujimoto net P′ − f′W")
