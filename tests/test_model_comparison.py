@@ -195,35 +195,86 @@ def test_statistics_are_validations_with_fujimoto_in_place_of_measured(compariso
 def test_the_figure_says_prediction_against_prediction(comparison):
     import matplotlib.pyplot as plt
 
-    fig = mc.plot_model_comparison(comparison)
+    figs = mc.model_comparison_figures(comparison)
     try:
-        assert "PREDICTION AGAINST PREDICTION" in fig._suptitle.get_text()
-        assert "not measurement" in fig._suptitle.get_text()
-        panels = [ax for ax in fig.axes if ax.get_visible() and ax.axison]
-        assert len(panels) == sum(p.plotted for p in mc.PAIRS) == 7
-        for ax in panels:
-            assert "(predicted)" in ax.get_xlabel()
-            assert "Fujimoto against" in ax.get_title()
-            assert "measured" not in (ax.get_xlabel() + ax.get_ylabel()).lower()
-            # the 1:1 line and the points of every state, Fujimoto on the vertical axis
-            lines = {line.get_label(): line for line in ax.get_lines()}
-            assert "1:1" in lines
-        ylabels = [ax.get_ylabel() for ax in panels if ax.get_ylabel()]
-        assert len(ylabels) == 3
+        assert len(figs) == 2
+        panels = {}
+        for fig, slip in zip(figs, (0.0, 1.0)):
+            assert "PREDICTION AGAINST PREDICTION" in fig._suptitle.get_text()
+            assert "not measurement" in fig._suptitle.get_text()
+            panels[slip] = [ax for ax in fig.axes if ax.get_visible() and ax.axison]
+            for ax in panels[slip]:
+                assert "(predicted)" in ax.get_xlabel()
+                assert "Fujimoto against" in ax.get_title()
+                assert "measured" not in (ax.get_xlabel() + ax.get_ylabel()).lower()
+                # the 1:1 line and the points of every state, Fujimoto on the vertical axis
+                lines = {line.get_label(): line for line in ax.get_lines()}
+                assert "1:1" in lines
+            texts = " ".join(t.get_text() for ax in fig.axes for t in ax.texts)
+            assert "PREDICTION AGAINST PREDICTION" in texts
+        assert sum(len(p) for p in panels.values()) == sum(p.plotted for p in mc.PAIRS) == 7
+        assert len(panels[0.0]) == 3 and len(panels[1.0]) == 4
+        # a row of the same quantity labels its vertical axis once
+        ylabels = [ax.get_ylabel() for p in panels.values() for ax in p if ax.get_ylabel()]
+        assert len(ylabels) == 5
         assert all("Fujimoto" in y and "(predicted)" in y for y in ylabels)
-        texts = " ".join(t.get_text() for ax in fig.axes for t in ax.texts)
-        assert "PREDICTION AGAINST PREDICTION" in texts
-        assert "12 of 104 towed" in texts
-        first = panels[0]
+        towed = " ".join(t.get_text() for ax in figs[0].axes for t in ax.texts)
+        driven = " ".join(t.get_text() for ax in figs[1].axes for t in ax.texts)
+        assert "12 of 104 towed" in towed and "2 of 104 at s = 1" in driven
+        first = panels[0.0][0]
         rr = pair_rows(comparison, "rolling_resistance", "rolling_resistance", "wismer-luth")
         plotted = np.concatenate([line.get_ydata() for line in first.get_lines()
                                   if line.get_label().startswith("Fujimoto: ")])
         assert_allclose(np.sort(plotted), np.sort(rr["fujimoto_value"].to_numpy()))
     finally:
-        plt.close(fig)
+        for fig in figs:
+            plt.close(fig)
     text = mc.caption(comparison)
     assert "prediction against prediction, not measurement" in text
     assert "no point is a measurement" in text
+    for slip in (0.0, 1.0):
+        assert "no point is a measurement" in mc.caption(comparison, slip)
+
+
+def test_the_pages_are_two_by_two_grids_in_the_layout_of_figs_25_32(comparison):
+    """Two 2 × 2 grids ≤ 7 in wide, no text under 8 pt, pairs in the order of GRIDS."""
+    import matplotlib.pyplot as plt
+    from matplotlib.text import Text
+
+    stats = mc.comparison_statistics(comparison)
+    for slip, cells in mc.GRIDS.items():
+        fig = mc.plot_model_comparison(comparison, stats, slip=slip)
+        try:
+            fig.canvas.draw()
+            renderer = fig.canvas.get_renderer()
+            assert fig.get_size_inches()[0] <= 7.0
+            assert fig.get_tightbbox(renderer).width <= 7.0
+            small = [(t.get_text(), t.get_fontsize()) for t in fig.findobj(Text)
+                     if t.get_visible() and t.get_text().strip() and t.get_fontsize() < 8]
+            assert not small, small
+            grid = [ax for ax in fig.axes if ax.get_subplotspec().rowspan.start < 2]
+            assert len(grid) == 4 and len(cells) == 4
+            for ax, pair in zip(grid, cells):
+                spec = ax.get_subplotspec()
+                assert (spec.rowspan.stop - spec.rowspan.start,
+                        spec.colspan.stop - spec.colspan.start) == (1, 1)
+                if pair is None:                  # the key's cell
+                    assert not ax.axison
+                    continue
+                assert mc.SHORT[pair.model] in ax.get_title()
+                assert pair.label in ax.get_xlabel()
+                (box,) = [t for t in ax.texts if t.get_text().startswith("n = ")]
+                assert box.get_fontsize() >= 8
+                s = stats.loc[(*pair.key, "all")]
+                assert box.get_text() == mc._stats_text(s)
+            alt = mc.figure_alt(comparison, slip)
+            assert alt.endswith(".") and "\n" not in alt
+            assert "Prediction against prediction, not measurement" in alt
+            assert all(p.label in alt for p in cells if p is not None)
+        finally:
+            plt.close(fig)
+    assert [p.quantity for p in mc.GRIDS[0.0] if p] == ["rolling_resistance"] * 3
+    assert [p.quantity for p in mc.GRIDS[1.0]] == ["pull", "pull", "pull", "torque"]
 
 
 def test_a_table_of_cases_can_be_given(comparison):

@@ -292,6 +292,274 @@ def test_axis_widens_only_when_data_need():
     assert validation.axis_limit("max_torque", [3500.0]) > 3500.0
 
 
+# ---------------------------------------------------------------- layout of Figs. 25–32
+
+#: A report's text width [in] (17 cm); the HTML page's body [px] (58rem) and the
+#: characters' width [px] and cell padding [px] used to estimate a table's width.
+MAX_WIDTH_IN, PAGE_PX, CHAR_PX, CELL_PAD_PX = 7.0, 930, 7.7, 17
+MIN_FONT_PT = 8.0
+
+
+@pytest.fixture(scope="module")
+def paper_comparison():
+    """Every Table 1 × Table 2 combination with SYNTHETIC 'measured' values: 1.1 × predicted."""
+    comp = validation.predict_paper_combinations()
+    for q in validation.QUANTITIES:
+        comp[f"measured_{q}"] = 1.1 * comp[f"predicted_{q}"]
+    return comp
+
+
+def texts_of(fig):
+    """Every visible, non-empty text of a drawn figure."""
+    from matplotlib.text import Text
+    fig.canvas.draw()
+    return [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
+
+
+def check_text_width_figure(fig):
+    """≤ 7 in wide, also as saved with a tight bounding box; no text under 8 pt."""
+    assert fig.get_size_inches()[0] <= MAX_WIDTH_IN
+    small = [(t.get_text(), t.get_fontsize()) for t in texts_of(fig)
+             if t.get_fontsize() < MIN_FONT_PT]
+    assert not small, small
+    tight = fig.get_tightbbox(fig.canvas.get_renderer())
+    assert tight.width <= MAX_WIDTH_IN, tight.width
+
+
+def check_titles_apart(fig, axes):
+    """No panel title overlaps another panel or another panel's title."""
+    renderer = fig.canvas.get_renderer()
+    titles = [ax.title.get_window_extent(renderer) for ax in axes]
+    for i, title in enumerate(titles):
+        for j, ax in enumerate(axes):
+            if i != j:
+                assert not title.overlaps(titles[j]), (axes[i].get_title(), ax.get_title())
+                assert not title.overlaps(ax.get_window_extent(renderer)), axes[i].get_title()
+
+
+@pytest.mark.parametrize("state", ["rigid", "elastic"])
+def test_measured_grid_is_two_by_two_in_the_papers_order(paper_comparison, state):
+    import matplotlib.pyplot as plt
+
+    fig = validation.plot_measured_vs_predicted(paper_comparison, state)
+    try:
+        numbers = list(validation.FIGURES[state].values())
+        assert numbers == ([25, 26, 27, 28] if state == "rigid" else [29, 30, 31, 32])
+        axes = fig.axes
+        assert len(axes) == 4
+        assert [ax.get_title().split(":")[0] for ax in axes] == [f"Fig. {n}" for n in numbers]
+        # Fig. 25 (29) top left, 26 top right, 27 bottom left, 28 bottom right
+        assert [(ax.get_subplotspec().rowspan.start, ax.get_subplotspec().colspan.start)
+                for ax in axes] == [(0, 0), (0, 1), (1, 0), (1, 1)]
+        units = ["[cm]", "[kgf]", "[kgf]", "[kgf·m]"]
+        for ax, q, unit in zip(axes, validation.QUANTITIES, units):
+            assert ax.get_xlabel().startswith("predicted ") and ax.get_xlabel().endswith(unit)
+            assert ax.get_ylabel().startswith("measured ") and ax.get_ylabel().endswith(unit)
+            assert validation.LABELS[q] in ax.get_title()
+        title = fig._suptitle.get_text()
+        assert validation.figure_numbers(state) in title and "measured against predicted" in title
+        check_text_width_figure(fig)
+        check_titles_apart(fig, axes)
+    finally:
+        plt.close(fig)
+
+
+def test_stats_box_is_legible_inside_its_panel_and_numbers_unchanged(paper_comparison):
+    import matplotlib.pyplot as plt
+
+    fig = validation.plot_measured_vs_predicted(paper_comparison, "rigid")
+    try:
+        stats = validation.statistics_table(paper_comparison)
+        renderer = fig.canvas.get_renderer()
+        for ax, q in zip(fig.axes, validation.QUANTITIES):
+            (box,) = [t for t in ax.texts if t.get_text().startswith("n = ")]
+            assert box.get_fontsize() >= MIN_FONT_PT
+            assert box.get_fontsize() == validation.STATS_FONTSIZE
+            inner = box.get_window_extent(renderer)
+            outer = ax.get_window_extent(renderer)
+            assert outer.x0 <= inner.x0 and inner.x1 <= outer.x1
+            assert outer.y0 <= inner.y0 and inner.y1 <= outer.y1
+            s = stats.loc[("rigid", q)]
+            assert box.get_text() == validation._stats_text(s, validation._unit(q))
+            assert f"R² = {s['r2']:.3g}" in box.get_text()
+            assert f"n = {int(s['n'])}" in box.get_text()
+            assert ax.get_xlim()[1] == validation.axis_limit(
+                q, paper_comparison.loc[paper_comparison["state"] == "rigid",
+                                        [f"measured_{q}", f"predicted_{q}"]].to_numpy().ravel())
+    finally:
+        plt.close(fig)
+
+
+def test_measured_grid_with_bands_fits_the_text_width(coverage_case):
+    import matplotlib.pyplot as plt
+
+    m, cov = coverage_case
+    fig = validation.plot_measured_vs_predicted(validation.predict_for_tests(m), "elastic",
+                                                coverage=cov)
+    try:
+        check_text_width_figure(fig)
+        check_titles_apart(fig, fig.axes)
+    finally:
+        plt.close(fig)
+
+
+@pytest.mark.parametrize("state", ["rigid", "elastic"])
+def test_predictions_grid_is_two_by_two_in_the_papers_order(state):
+    import matplotlib.pyplot as plt
+
+    preds = validation.predict_paper_combinations()
+    fig = validation.plot_predictions_by_state(preds, state)
+    try:
+        axes = fig.axes
+        numbers = list(validation.FIGURES[state].values())
+        assert len(axes) == 4
+        assert [ax.get_title().splitlines()[0] for ax in axes] == [
+            f"(Fig. {n} layout)" for n in numbers]
+        for ax, unit in zip(axes, ["[cm]", "[kgf]", "[kgf]", "[kgf·m]"]):
+            assert ax.get_xlabel().startswith("predicted ") and ax.get_xlabel().endswith(unit)
+        assert "PREDICTIONS ONLY" in fig._suptitle.get_text()
+        check_text_width_figure(fig)
+        check_titles_apart(fig, axes)
+    finally:
+        plt.close(fig)
+
+
+def test_fig20_fits_the_text_width():
+    import matplotlib.pyplot as plt
+
+    fig = validation.plot_fig20()
+    try:
+        check_text_width_figure(fig)
+    finally:
+        plt.close(fig)
+
+
+def test_alt_texts_are_one_sentence_naming_the_figures(paper_comparison, coverage_case):
+    _, cov = coverage_case
+    preds = validation.predict_paper_combinations()
+    texts = {"fig20": validation.fig20_alt(),
+             "rigid": validation.measured_vs_predicted_alt(paper_comparison, "rigid"),
+             "elastic": validation.measured_vs_predicted_alt(paper_comparison, "elastic", cov),
+             "pred": validation.predictions_by_state_alt(preds, "rigid")}
+    for text in texts.values():
+        assert text.endswith(".") and "\n" not in text
+        assert len(re.findall(r"[a-z)\]]\. [A-Z]", text)) == 0      # one sentence
+        assert "against" in text
+    assert texts["fig20"].startswith("Fig. 20")
+    assert texts["rigid"].startswith("Figs. 25–28") and "measured" in texts["rigid"]
+    n_rigid = int((paper_comparison["state"] == "rigid").sum())
+    assert f"{n_rigid} tests in the rigid state" in texts["rigid"]
+    assert texts["elastic"].startswith("Figs. 29–32") and "5–95 % band" in texts["elastic"]
+    assert "5–95 % band" not in texts["rigid"]
+    assert "Predictions only" in texts["pred"] and "Figs. 25–28" in texts["pred"]
+
+
+# ---------------------------------------------------------------- tables fit the page
+
+def html_tables(html):
+    """Each table of an HTML text: its caption and rows of (colspan, text) cells."""
+    from html.parser import HTMLParser
+
+    class Parser(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.tables, self.cell, self.caption = [], None, None
+
+        def handle_starttag(self, tag, attrs):
+            if tag == "table":
+                self.tables.append({"caption": "", "rows": []})
+            elif tag == "tr":
+                self.tables[-1]["rows"].append([])
+            elif tag in ("th", "td"):
+                self.cell = [int(dict(attrs).get("colspan", 1)), ""]
+            elif tag == "caption":
+                self.caption = ""
+
+        def handle_endtag(self, tag):
+            if tag in ("th", "td") and self.cell is not None:
+                self.tables[-1]["rows"][-1].append(tuple(self.cell))
+                self.cell = None
+            elif tag == "caption":
+                self.tables[-1]["caption"], self.caption = self.caption, None
+
+        def handle_data(self, data):
+            if self.cell is not None:
+                self.cell[1] += data
+            elif self.caption is not None:
+                self.caption += data
+
+    parser = Parser()
+    parser.feed(html)
+    return parser.tables
+
+
+def natural_width(table):
+    """Estimated width [px] of a table with no cell wrapped: its widest cell per column."""
+    widths = {}
+    for row in table["rows"]:
+        col = 0
+        for span, text in row:
+            for c in range(col, col + span):
+                widths[c] = max(widths.get(c, 0.0), len(text.strip()) * CHAR_PX / span)
+            col += span
+    return sum(w + CELL_PAD_PX for w in widths.values())
+
+
+def assert_fits_page(df, caption="caption", index=False):
+    from terra.batch.notebook import table_bundle
+    (table,) = html_tables(table_bundle(df, caption, index=index)["text/html"])
+    assert natural_width(table) <= PAGE_PX, (caption, natural_width(table))
+    return table
+
+
+def test_tests_in_neither_figure_are_two_tables_that_fit_the_page(coverage_case):
+    m, _ = coverage_case
+    comp = validation.predict_for_tests(m)
+    wide = comp[~comp["state"].isin(["rigid", "elastic"])].drop(columns=["source"])
+    from terra.batch.notebook import table_bundle
+    (old,) = html_tables(table_bundle(wide, "old", index=False)["text/html"])
+    assert natural_width(old) > PAGE_PX               # the one table as it was: too wide
+    conditions, values = validation.neither_figure_tables(comp)
+    assert list(conditions["test"]) == ["stuck"]
+    assert list(conditions.columns) == ["test", "tire", "soil", "state, towed (s = 0)",
+                                        "state at s = 1"]
+    assert conditions.loc[0, "state, towed (s = 0)"] == "immobilised"
+    assert values.columns.nlevels == 2 and len(values.columns) == 9
+    row = comp[comp["test_id"] == "stuck"].iloc[0]
+    for q in validation.QUANTITIES:
+        top = f"{validation.AXIS_NAMES[q]} [{validation._unit(q)}]"
+        for kind in ("measured", "predicted"):
+            assert values.loc[0, (top, kind)] == pytest.approx(row[f"{kind}_{q}"], nan_ok=True)
+    assert_fits_page(conditions)
+    table = assert_fits_page(values)
+    assert [cell[1] for cell in table["rows"][1][1:3]] == ["measured", "predicted"]
+
+
+def test_report_tables_fit_the_page_with_the_same_numbers(coverage_case):
+    m, cov = coverage_case
+    comp = validation.predict_for_tests(m)
+    stats = validation.statistics_table(comp, total=True)
+    shown = validation.statistics_for_display(stats)
+    assert_allclose(shown["mean bias m − p"], stats["mean_bias"])
+    assert_allclose(shown["R²"], stats["r2"])
+    assert list(shown["n"]) == list(stats["n"])
+    assert_fits_page(shown)
+
+    summary = validation.coverage_summary_for_display(cov.summary)
+    assert list(summary.columns) == ["measurements", "sinkage", "rolling resistance",
+                                     "max. drawbar pull", "max. torque", "all"]
+    rows = summary.set_index("measurements")
+    for key, label in validation.COVERAGE_ROWS.items():
+        assert_allclose(rows.loc[label].to_numpy(float), cov.summary[key].to_numpy(float))
+    assert_fits_page(summary)
+
+    tests = validation.band_tests_for_display(cov.tests)
+    assert_allclose(tests["p05"], cov.tests["p05"])
+    assert_allclose(tests["P(immobilised)"], cov.tests["probability_immobilised"])
+    assert list(tests["status"]) == list(cov.tests["status"])
+    assert_fits_page(tests)
+
+
 # ---------------------------------------------------------------- notebook
 
 def test_validation_notebook_runs_with_synthetic_measured_data(tmp_path):
@@ -337,6 +605,24 @@ def test_validation_notebook_runs_with_synthetic_measured_data(tmp_path):
     text = markdown_outputs(executed)
     assert re.search(r"\d+ of \d+ measurements fall inside the predicted 5–95 % band", text)
     assert "seed 1977" in text
+    check_figures_and_tables(executed, n_figures=5)
+
+
+def check_figures_and_tables(executed, n_figures):
+    """Every figure with its alt text; every table within the page, its caption short."""
+    outputs = [o for c in executed["cells"] for o in c.get("outputs", [])]
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert len(images) == n_figures
+    for o in images:
+        alt = o.get("metadata", {}).get("image/png", {}).get("alt") or \
+            o.get("metadata", {}).get("alt")
+        assert alt and alt.endswith(".") and "\n" not in alt
+    tables = [t for o in outputs if "text/html" in o.get("data", {})
+              for t in html_tables("".join(o["data"]["text/html"]))]
+    assert tables
+    for table in tables:
+        assert len(table["caption"]) <= 120, table["caption"]   # a line or two
+        assert natural_width(table) <= PAGE_PX, (table["caption"], natural_width(table))
 
 
 def markdown_outputs(notebook):
@@ -362,6 +648,7 @@ def test_validation_notebook_without_measured_data_has_no_band(tmp_path):
                for c in executed["cells"] for o in c.get("outputs", [])
                if "application/vnd.terra.summary+json" in o.get("data", {})][0]
     assert not any(k.startswith("band_") for k in summary)
+    check_figures_and_tables(executed, n_figures=5)
 
 
 # ---------------------------------------------------------------- 5–95 % band coverage

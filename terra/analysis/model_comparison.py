@@ -353,22 +353,50 @@ def excluded_sentence(comparison):
     return text
 
 
-def caption(comparison):
-    """The caption under the figure (Markdown)."""
+#: The two pages of the figure, in the layout of Figs. 25–32: a 2 × 2 grid per slip, the
+#: plotted pairs in row-major order; the towed page's fourth cell holds the key (None).
+GRIDS = {0.0: (*(p for p in PAIRS if p.plotted and p.slip == 0.0), None),
+         1.0: tuple(p for p in PAIRS if p.plotted and p.slip == 1.0)}
+#: What each page shows, for its title, caption and alt text.
+PAGE_TITLES = {0.0: "towed rolling resistance (s = 0)",
+               1.0: "net pull and torque at 100 % slip (s = 1)"}
+
+
+def caption(comparison, slip=None):
+    """The caption under the figure (Markdown): one page (``slip`` 0 or 1), or both."""
     n = comparison.n_cases
+    pages = {0.0: ("towed rolling resistance R′ (s = 0) against Wismer–Luth TF (top "
+                   "left), Brixius MR (top right) and VTI MR (2018, bottom left); the "
+                   "bottom right cell is the key"),
+             1.0: ("Fujimoto's net pull P′ − f′W at 100 % slip against the net pull or net "
+                   "traction at s = 1 of Wismer–Luth (top left), Brixius (top right) and "
+                   "VTI (bottom left), and his driving torque T′ at s = 1 against the "
+                   "Wismer–Luth torque (bottom right)")}
+    if slip is None:
+        shown = (f"First figure: {pages[0.0]}. Second figure: {pages[1.0]}.")
+    else:
+        shown = pages[float(slip)][0].upper() + pages[float(slip)][1:] + "."
     return (f"**Figure: {PREDICTION_LABEL}, not measurement.** Fujimoto's prediction "
             "(vertical axis) against each cone-index model's prediction (horizontal "
             f"axis) for the {n} Table 1 tire × Table 2 soil combinations, each tire at its "
-            "Table 1 load and inflation pressure; grey line 1:1. Top row: towed rolling "
-            "resistance R′ (s = 0) against Wismer–Luth TF, Brixius MR and VTI MR (2018). "
-            "Middle row: Fujimoto's net pull P′ − f′W at 100 % slip against each model's "
-            "net pull or net traction at s = 1. Bottom: driving torque T′ at s = 1 against "
-            "the Wismer–Luth torque. Markers give Fujimoto's state of the wheel at that "
-            "slip. Boxes: the validation report's statistics with Fujimoto (F) in the place "
-            "of the measurement and the model (m) in the place of the prediction: n, mean "
-            "bias F − m (kgf, kgf·m), mean ratio F/m and R²; the RMSE is in the table "
-            "below. The models take CI of Table 2 as RCI and Fujimoto's rigid-ground δ. "
-            f"{NOT_MEASURED}")
+            f"Table 1 load and inflation pressure; grey line 1:1. {shown} Markers give "
+            "Fujimoto's state of the wheel at that slip. Boxes: the validation report's "
+            "statistics with Fujimoto (F) in the place of the measurement and the model "
+            "(m) in the place of the prediction: n, mean bias F − m (kgf, kgf·m), mean "
+            "ratio F/m and R²; the RMSE is in the table below. The models take CI of "
+            f"Table 2 as RCI and Fujimoto's rigid-ground δ. {NOT_MEASURED}")
+
+
+def figure_alt(comparison, slip):
+    """One sentence describing the page of :func:`plot_model_comparison`, for alt text."""
+    pairs = [p for p in GRIDS[float(slip)] if p is not None]
+    shown = "; ".join(f"{FUJIMOTO[p.fujimoto]} against {p.label}" for p in pairs)
+    return (f"{PREDICTION_LABEL.capitalize()}, not measurement, {PAGE_TITLES[float(slip)]}: "
+            f"{len(pairs)} scatter plots of Fujimoto's prediction (vertical) against a "
+            f"cone-index model's prediction (horizontal), in kgf or kgf·m, for the "
+            f"{comparison.n_cases} Table 1 tire × Table 2 soil combinations ({shown}), "
+            "with the 1:1 line, markers by Fujimoto's state and n, mean bias F − m, mean "
+            "ratio F/m and R² in each panel.")
 
 
 def _limits(quantity, values):
@@ -381,32 +409,6 @@ def _limits(quantity, values):
     return bottom, top
 
 
-_CORNERS = ((0.03, 0.97, "left", "top"), (0.97, 0.03, "right", "bottom"),
-            (0.97, 0.97, "right", "top"), (0.03, 0.03, "left", "bottom"))
-
-
-def _stats_box(ax, text, x, y):
-    """The statistics box in the corner of ``ax`` where it hides the fewest points."""
-    points = ax.transData.transform(np.column_stack([x, y]))
-    points = points[np.isfinite(points).all(axis=1)]
-    best = None
-    for cx, cy, ha, va in _CORNERS:
-        box = ax.text(cx, cy, text, transform=ax.transAxes, ha=ha, va=va, fontsize=7,
-                      family="monospace",
-                      bbox=dict(boxstyle="round", fc="white", ec="0.7", alpha=0.9))
-        e = box.get_window_extent().padded(6)   # the text, its frame and a margin
-        hidden = int(np.sum((points[:, 0] >= e.x0) & (points[:, 0] <= e.x1)
-                            & (points[:, 1] >= e.y0) & (points[:, 1] <= e.y1)))
-        if best is None or hidden < best[0]:
-            if best is not None:
-                best[1].remove()
-            best = (hidden, box)
-        else:
-            box.remove()
-        if hidden == 0:
-            break
-
-
 def _stats_text(s):
     if not s["n"]:
         return "n = 0"
@@ -415,15 +417,37 @@ def _stats_text(s):
             f"R² = {r2}")
 
 
-def plot_model_comparison(comparison, stats=None):
+def _key_text(comparison, slip, lines=True):
+    """The page's note: both axes predictions, F and m, the cases left out.
+
+    ``lines``: short lines for a grid cell; otherwise two lines for a row below the grid.
+    """
+    unit = pretty(paper_unit("N"))
+    n = comparison.n_cases
+    left_out = (f"{len(comparison.excluded[0.0])} of {n} towed (s = 0)" if slip == 0.0 else
+                f"{len(comparison.excluded[1.0])} of {n} at s = 1")
+    torque = ", kgf·m for torque" if slip else ""
+    if not lines:
+        return (f"{PREDICTION_LABEL.upper()}: no point is a measurement. Boxes: "
+                f"F = Fujimoto, m = model\n(F − m in {unit}{torque}). Left out "
+                f"(immobilised in Fujimoto's model): {left_out}.")
+    return (f"{PREDICTION_LABEL.upper()}:\nno point is a measurement.\n\nBoxes: F = Fujimoto,"
+            f"\nm = model (F − m in {unit}{torque}).\n\n"
+            f"Left out (immobilised in\nFujimoto's model): {left_out}.")
+
+
+def plot_model_comparison(comparison, stats=None, *, slip):
     """Fujimoto against each cone-index model, in the layout of Figs. 25–32.
 
-    One panel per plotted pair of :data:`PAIRS` on a 3 × 3 grid sized for an A4 page
-    (rows: towed rolling resistance, pull at s = 1, torque at s = 1; columns:
-    Wismer–Luth, Brixius, VTI): Fujimoto vertical, the model horizontal, the 1:1 line,
-    points marked by Fujimoto's state, the statistics of
-    :func:`comparison_statistics` in a box. Axes in kgf / kgf·m, 0–3000 as in the paper,
-    widened (also below zero) to fit every point of the row. The title, every panel
+    One page of two, a 2 × 2 grid :data:`terra.analysis.validation.TEXT_WIDTH` wide with
+    the fonts of the validation figures (no text under 8 pt), the pairs of
+    :data:`GRIDS` [``slip``]: ``slip=0`` towed rolling resistance against Wismer–Luth,
+    Brixius and VTI, the fourth cell the key; ``slip=1`` net pull at 100 % slip against
+    the same three and the torque against Wismer–Luth, the key below the grid. Each
+    panel: Fujimoto vertical, the model horizontal, the 1:1 line, points marked by
+    Fujimoto's state, the statistics of :func:`comparison_statistics` in a box in the
+    corner where it hides the fewest points. Axes in kgf / kgf·m, 0–3000 as in the paper,
+    widened (also below zero) to fit every point of that quantity. The title, every panel
     and every axis label say that both axes are predictions.
 
     Returns
@@ -433,70 +457,83 @@ def plot_model_comparison(comparison, stats=None):
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
+    slip = float(slip)
     stats = comparison_statistics(comparison) if stats is None else stats
     p = comparison.pairs
-    with plt.rc_context({"font.size": 8, "axes.titlesize": 8, "axes.labelsize": 7.5,
-                         "xtick.labelsize": 7.5, "ytick.labelsize": 7.5}):
-        fig, grid = plt.subplots(3, 3, figsize=(6.4, 8.6))
-        rows = {q: i for i, q in enumerate(QUANTITIES)}
-        used, boxes = set(), []
-        for pair in (pr for pr in PAIRS if pr.plotted):
-            row, col = rows[pair.quantity], MODELS.index(pair.model)
+    cells = GRIDS[slip]
+    with plt.rc_context(validation.FONT_SIZES):
+        fig = plt.figure(figsize=(validation.TEXT_WIDTH, 7.6 if slip else 6.9),
+                         layout="constrained")
+        keyed = None in cells                  # a grid cell for the key, or a row below
+        spec = fig.add_gridspec(2 if keyed else 3, 2,
+                                height_ratios=(1, 1) if keyed else (1, 1, 0.3))
+        grid = np.array([[fig.add_subplot(spec[r, c]) for c in range(2)] for r in range(2)])
+        boxes, key_ax = [], None
+        for i, pair in enumerate(cells):
+            row, col = divmod(i, 2)
             ax = grid[row, col]
-            used.add((row, col))
+            if pair is None:
+                key_ax = ax
+                continue
             part = p[(p["quantity"] == pair.quantity) & (p["fujimoto"] == pair.fujimoto)
                      & (p["model"] == pair.model)]
-            row_values = p[(p["quantity"] == pair.quantity) & p["fujimoto"].isin(
+            same = p[(p["quantity"] == pair.quantity) & p["fujimoto"].isin(
                 [q.fujimoto for q in PAIRS if q.plotted and q.quantity == pair.quantity])]
             lo, hi = _limits(pair.quantity, np.concatenate(
-                [row_values["fujimoto_value"], row_values["model_value"]]))
+                [same["fujimoto_value"], same["model_value"]]))
             ax.plot([lo, hi], [lo, hi], "-", color="0.55", lw=1, label="1:1")
             if lo < 0:
                 ax.axhline(0, color="0.8", lw=0.6)
                 ax.axvline(0, color="0.8", lw=0.6)
             for state, style in MARKERS.items():
                 sub = part[part["state"] == state]
-                ax.plot(sub["model_value"], sub["fujimoto_value"], ls="none", ms=3.2,
+                ax.plot(sub["model_value"], sub["fujimoto_value"], ls="none", ms=3.5,
                         label=f"Fujimoto: {state}", **style)
             unit = pretty(part["unit"].iloc[0])
             ax.set(xlim=(lo, hi), ylim=(lo, hi), aspect="equal",
                    xlabel=f"{pair.label}\n(predicted) [{unit}]")
             for axis in (ax.xaxis, ax.yaxis):   # the same ticks on both axes
                 axis.set_major_locator(MaxNLocator(4, steps=[1, 2, 5, 10]))
-            if col == 0:                       # a row shares its axes: label it once
-                ax.set_ylabel(f"{FUJIMOTO[pair.fujimoto]}\n(predicted) [{unit}]")
+            left = cells[i - 1] if col else None
+            if left is not None and left.quantity == pair.quantity:
+                ax.tick_params(labelleft=False)  # the same axes as its left neighbour
             else:
-                ax.tick_params(labelleft=False)
+                ax.set_ylabel(f"{FUJIMOTO[pair.fujimoto]}\n(predicted) [{unit}]")
             ax.set_title(f"{QUANTITIES[pair.quantity][4]}:\n"
                          f"Fujimoto against {SHORT[pair.model]}")
             key = (*pair.key, "all")
             s = stats.loc[key] if key in stats.index else validation.statistics([], [])
-            boxes.append((ax, _stats_text(s), part["model_value"],
-                          part["fujimoto_value"]))
+            boxes.append((ax, _stats_text(s), part["model_value"], part["fujimoto_value"]))
             ax.grid(True, alpha=0.3)
-        spare = [grid[r, c] for r in range(3) for c in range(3) if (r, c) not in used]
-        for ax in spare:
-            ax.axis("off")
-        if spare:
-            handles, labels = grid[0, 0].get_legend_handles_labels()
-            legend = spare[0].legend(handles, labels, loc="upper left", frameon=False,
-                                     title="Markers (state at that slip)", fontsize=8)
-            towed, driven = (len(comparison.excluded[s]) for s in (0.0, 1.0))
-            note = spare[-1].text(0.0, 1.0, f"{PREDICTION_LABEL.upper()}:\nno point is "
-                           f"a measurement.\n\nBoxes: F = Fujimoto,\nm = model "
-                           f"(F − m in {pretty(p['unit'].iloc[0])},\n"
-                           f"kgf·m for torque).\n\nLeft out (immobilised\nin "
-                           f"Fujimoto's model):\n{towed} of {comparison.n_cases} "
-                           f"towed (s = 0),\n{driven} of {comparison.n_cases} at s = 1.",
-                           transform=spare[-1].transAxes, va="top", fontsize=8)
-            for artist in (legend, note):      # may reach past their cells: not laid out
+        handles, labels = grid[0, 0].get_legend_handles_labels()
+        title = f"Markers (Fujimoto's state at s = {slip:g})"
+        if key_ax is not None:                 # the towed page: the key in its 4th cell
+            key_ax.axis("off")
+            key_ax.legend(handles, labels, loc="upper left", frameon=False, title=title,
+                          alignment="left")
+            key_ax.text(0.0, 0.52, _key_text(comparison, slip), transform=key_ax.transAxes,
+                        va="top", fontsize=validation.STATS_FONTSIZE)
+        else:                                  # the s = 1 page: the key in a row below
+            key_ax = fig.add_subplot(spec[2, :])
+            key_ax.axis("off")
+            legend = key_ax.legend(handles, labels, loc="upper center", ncol=len(labels),
+                                   frameon=False, title=title, borderaxespad=0)
+            note = key_ax.text(0.5, 0.0, _key_text(comparison, slip, lines=False),
+                               transform=key_ax.transAxes, ha="center", va="bottom",
+                               fontsize=validation.STATS_FONTSIZE)
+            for artist in (legend, note):      # the row is sized for them: not laid out
                 artist.set_in_layout(False)
-        fig.suptitle(f"{PREDICTION_LABEL.upper()}, not measurement: Fujimoto (1977) "
-                     "against the cone-index models,\nevery Table 1 tire on every Table 2 "
-                     "soil at the tire's Table 1 load and pressure", fontsize=9,
+        fig.suptitle(f"{PREDICTION_LABEL.upper()}, not measurement: Fujimoto (1977) against "
+                     f"the cone-index\nmodels, {PAGE_TITLES[slip]}, every Table 1 tire on "
+                     "every Table 2 soil\nat the tire's Table 1 load and pressure",
                      color="C3")
-        fig.tight_layout(rect=(0, 0, 1, 0.965), h_pad=1.2, w_pad=0.4)
         fig.canvas.draw()                      # place the axes (equal aspect) first
         for box in boxes:
-            _stats_box(*box)
+            validation.stats_box(*box)
     return fig
+
+
+def model_comparison_figures(comparison, stats=None):
+    """Both pages of :func:`plot_model_comparison`: ``[towed (s = 0), s = 1]``."""
+    stats = comparison_statistics(comparison) if stats is None else stats
+    return [plot_model_comparison(comparison, stats, slip=slip) for slip in GRIDS]
