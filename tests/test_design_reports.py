@@ -1,4 +1,4 @@
-"""The design reports through the real machinery: papermill, nbconvert, xelatex, Chromium.
+"""The design reports through the real machinery: papermill, nbconvert, Chromium.
 
 Three cases from a cases file: an elastic tire, an immobilised one, and a row with a bad
 input that must fail alone. Slow (about a minute on two cores); everything else in the
@@ -97,7 +97,7 @@ def test_html_shows_terras_numbers_and_figures(built):
     assert not re.search(r"""(src|href)=["']https?://""", html)
 
 
-@pytest.mark.skipif(not pdf_available(), reason="xelatex/pandoc missing")
+@pytest.mark.skipif(not pdf_available(), reason="Chromium missing (apt-get install chromium)")
 def test_pdf_shows_terras_numbers_and_figures(built):
     result, *_ = built
     job = _job(result, "elastic")
@@ -172,7 +172,7 @@ def test_pages_render_in_chromium(built, tmp_path, page):
         assert "Cross-check against the cone-index models" in shown
         assert f" {_wismer_luth_by_hand():.4g} " in shown
     if page == "report":
-        assert 'class="katex' in dom
+        assert "<math" in dom and "<script" not in dom     # MathML, no script
 
 
 def test_uncertainty_in_the_report_and_the_summary(built):
@@ -195,6 +195,14 @@ def test_uncertainty_in_the_report_and_the_summary(built):
     stuck = _job(result, "immobilised")
     assert stuck.summary["probability_immobilised"] == 1.0
     first = _text(stuck.html)
-    assert first.index("Risk of getting stuck: 100% towed") < first.index("Inputs")
+    shown = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", first))
+    # page one's summary box, before the inputs: the stuck risk and what would make it mobile
+    assert first.index('class="terra-summary"') < first.index("Inputs")
+    assert shown.index("Risk of getting stuck 100 % towed") < shown.index("Inputs")
+    assert shown.index("Largest load carried") < shown.index("Inputs")
+    assert "Pressures that carry it, towed" in shown
+    assert "Risk of getting stuck" not in first[:first.index('class="terra-summary"')]
+    assert first.count("Risk of getting stuck") == 1          # cell 2 no longer repeats it
     if result.pdf:
         assert "Risk of getting stuck" in _pdf_text(stuck.pdf)
+        assert "Largest load carried" in _pdf_text(stuck.pdf)

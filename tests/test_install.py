@@ -1,7 +1,7 @@
 """A regular (non-editable) install builds a design report from any folder.
 
-Builds the wheel, checks it carries the notebooks, the nbconvert templates (KaTeX and
-its fonts included), the data tables and every module, installs it with the
+Builds the wheel, checks it carries the notebooks, the nbconvert HTML template (with its
+stylesheet), the data tables and every module, installs it with the
 ``[reports]`` extras into a fresh virtual environment (pinned by ``environment.txt``) and
 runs the installed ``terra reports`` on a one-row cases file from an unrelated folder.
 Nothing here can fall back on the checkout: the report kernel sees only the new venv.
@@ -38,13 +38,7 @@ REQUIRED = [
     "terra/notebooks/validation.ipynb",
     "terra/templates/terra_html/conf.json",
     "terra/templates/terra_html/index.html.j2",
-    "terra/templates/terra_html/static/render-math.js",
-    "terra/templates/terra_html/static/katex/katex.min.css",
-    "terra/templates/terra_html/static/katex/katex.min.js",
-    "terra/templates/terra_html/static/katex/auto-render.min.js",
-    "terra/templates/terra_html/static/katex/fonts/KaTeX_Main-Regular.woff2",
-    "terra/templates/terra_latex/conf.json",
-    "terra/templates/terra_latex/index.tex.j2",
+    "terra/templates/terra_html/static/report.css",
     "terra/data/fujimoto1977_table1_tires.csv",
     "terra/data/fujimoto1977_table2_soils.csv",
 ]

@@ -1,8 +1,9 @@
-"""Tests of terra.reporting through the real machinery (papermill, nbconvert, xelatex).
+"""Tests of terra.reporting through the real machinery (papermill, nbconvert, Chromium).
 
 One module-scoped build of a small test notebook (two good jobs, one forced failure,
 MPLBACKEND=Agg in the parent environment) feeds most tests; rebuild tests work on copies.
-PDF and browser tests are skipped only when xelatex/pandoc or chromium are absent.
+PDF and browser tests are skipped only when Chromium is absent (the PDF is the HTML
+printed by headless Chromium).
 """
 
 from __future__ import annotations
@@ -135,7 +136,8 @@ def test_pdf_text_figure_table(reporting_built):
     text = pdf_text(job.pdf)
     assert "peak value 7.2500 for beta" in text
     assert "Tire Beta" in text and "on soil B" in text and f"terra {VERSION}" in text
-    assert "Sampled points & values" in text and "p_1%" in text  # the booktabs table
+    flat = " ".join(text.split())  # the caption wraps at the width of the narrow table
+    assert "Sampled points & values" in flat and "p_1%" in text  # the table
     for marker in ("CODE_MARKER_SHOULD_NOT_APPEAR", "REMOVED_MARKER_SHOULD_NOT_APPEAR",
                    "n_points = 50"):
         assert marker not in text
@@ -225,7 +227,10 @@ def test_html_self_contained(reporting_built):
     assert external_refs(reporting_built.out_dir / "index.html") == []
     html = by_key(reporting_built)["alpha"].html.read_text()
     assert "require.js" not in html and "cdnjs" not in html and "jsdelivr" not in html
-    assert "renderMathInElement" in html  # KaTeX inlined because the notebook has math
+    # math is MathML made at build time: no script, and the $ delimiters are consumed
+    assert "<math" in html and 'display="block"' in html and "<script" not in html
+    text = html_text(html)
+    assert "$$" not in text and "$x^2$" not in text and "\\frac" not in text
 
 
 # --- rebuilds -------------------------------------------------------------------------
@@ -297,11 +302,13 @@ def test_missing_output_invalidates_cache(reporting_built, tmp_path):
 
 def test_pdf_unavailable_builds_html_only(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(render, "pdf_available", lambda: False)
-    monkeypatch.setattr(render, "pdf_missing_packages", lambda: ("texlive-xetex", "pandoc"))
+    monkeypatch.setattr(render, "pdf_missing_packages", lambda: ("chromium",))
     result = build([Job("floor", EMPTY, {}, "Floor")], tmp_path, pdf=True, progress=False)
     assert result.pdf is False and result.jobs[0].status == "built"
     assert result.jobs[0].pdf is None and result.jobs[0].html.exists()
-    assert "apt-get install --no-install-recommends texlive-xetex pandoc" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert ("PDF output disabled (Chromium not found): apt-get install --no-install-recommends "
+            "chromium, or set TERRA_CHROMIUM") in err
 
 
 # --- browser --------------------------------------------------------------------------
@@ -332,7 +339,10 @@ def test_page_renders_in_browser(reporting_built, tmp_path, page):
     text = html_text(dom)
     assert "$$" not in text and "$x^2$" not in text  # typeset, delimiters consumed
     if page != "index.html":
-        assert 'class="katex-display"' in dom and 'class="katex"' in dom
+        # MathML, typeset by the browser itself: display and inline math, no script
+        assert re.search(r'<math[^>]* display="block"', dom)
+        assert re.search(r'<math[^>]* display="inline"', dom)
+        assert "<script" not in dom
 
 
 # --- units ----------------------------------------------------------------------------

@@ -19,10 +19,13 @@ import fcntl
 import itertools
 import json
 import os
+import select
 import shutil
+import signal
 import subprocess
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 _CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "chrome")
@@ -81,6 +84,8 @@ class Browser:
         self._ids = itertools.count(1)
         self._buffer = b""
         self._lock = threading.Lock()
+        self._dead = False  # set on a closed pipe or a timeout: never reused after that
+        self._closed = False
 
     # -- protocol -----------------------------------------------------------------------
 
@@ -94,13 +99,19 @@ class Browser:
             while data:
                 data = data[os.write(self._to_browser, data):]
         except OSError as exc:
+            self._dead = True
             raise ChromiumError(f"Chromium is not running ({exc})") from None
         return msg_id
 
-    def _read(self) -> dict:
+    def _read(self, deadline: float) -> dict:
         while b"\0" not in self._buffer:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([self._from_browser], [], [], left)[0]:
+                self._dead = True
+                raise ChromiumError(f"Chromium did not answer within {LOAD_TIMEOUT:g} s")
             chunk = os.read(self._from_browser, 1 << 20)
             if not chunk:
+                self._dead = True
                 raise ChromiumError(f"Chromium exited (status {self._proc.poll()})")
             self._buffer += chunk
         raw, _, self._buffer = self._buffer.partition(b"\0")
@@ -109,8 +120,9 @@ class Browser:
     def _wait(self, msg_id: int | None = None, event: str | None = None,
               session: str | None = None) -> dict:
         """Read messages until the reply to *msg_id* or the *event* of *session* arrives."""
+        deadline = time.monotonic() + LOAD_TIMEOUT
         while True:
-            msg = self._read()
+            msg = self._read(deadline)
             if msg_id is not None and msg.get("id") == msg_id:
                 if "error" in msg:
                     raise ChromiumError(f"Chromium: {msg['error'].get('message', msg['error'])}")
@@ -147,23 +159,29 @@ class Browser:
         return base64.b64decode(data)
 
     def close(self) -> None:
+        """Stop Chromium (politely when it still answers) and remove its profile."""
+        if self._closed:
+            return
+        self._closed = True
         if self._proc.poll() is None:
             try:
+                if self._dead:
+                    raise ChromiumError("not answering")
                 self._send("Browser.close")
                 self._proc.wait(timeout=5)
             except (ChromiumError, subprocess.TimeoutExpired):
-                self._proc.kill()
+                try:
+                    os.killpg(self._proc.pid, signal.SIGKILL)  # its renderers too
+                except OSError:
+                    self._proc.kill()
                 self._proc.wait()
         for fd in (self._to_browser, self._from_browser):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
+            os.close(fd)
         shutil.rmtree(self._profile, ignore_errors=True)
 
     @property
     def alive(self) -> bool:
-        return self._proc.poll() is None
+        return not self._dead and self._proc.poll() is None
 
 
 _BROWSER: Browser | None = None
@@ -173,6 +191,8 @@ def browser() -> Browser:
     """This process's Chromium, started on first use (and again if it died)."""
     global _BROWSER
     if _BROWSER is None or not _BROWSER.alive:
+        if _BROWSER is not None:
+            _BROWSER.close()
         _BROWSER = Browser()
         atexit.register(_BROWSER.close)
     return _BROWSER
@@ -183,4 +203,13 @@ def print_pdf(html: str, header: str = "", footer: str = "") -> bytes:
     with tempfile.TemporaryDirectory(prefix="terra-print-") as tmp:
         page = Path(tmp) / "page.html"
         page.write_text(html, encoding="utf-8")
-        return browser().pdf(page, header, footer)
+        try:
+            return browser().pdf(page, header, footer)
+        except ChromiumError:
+            if browser_alive():
+                raise  # Chromium is fine: the page itself failed
+            return browser().pdf(page, header, footer)  # it died under us: once more, anew
+
+
+def browser_alive() -> bool:
+    return _BROWSER is not None and _BROWSER.alive

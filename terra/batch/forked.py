@@ -29,8 +29,10 @@ import time
 from pathlib import Path
 
 #: Modules every report kernel needs, imported once per worker before any fork.
+#: Not matplotlib_inline's backend: it hooks itself into IPython when first imported, which
+#: must happen in the kernel, once its shell exists.
 KERNEL_MODULES = ("ipykernel.kernelapp", "ipykernel.ipkernel", "IPython", "numpy", "pandas",
-                  "matplotlib", "matplotlib.pyplot", "matplotlib_inline.backend_inline")
+                  "matplotlib", "matplotlib.pyplot")
 
 
 def preload(modules=()) -> float:
@@ -139,5 +141,8 @@ def _become_kernel(connection_file: str, env: dict[str, str], cwd: str | None) -
     from ipykernel.kernelapp import IPKernelApp
 
     app = IPKernelApp.instance()
-    app.initialize(["-f", connection_file, "--HistoryManager.enabled=False"])
+    # parent_handle: the kernel exits when the worker that forked it dies (and prints no
+    # console banner, which it does for kernels it believes were started by hand).
+    app.initialize(["-f", connection_file, "--HistoryManager.enabled=False",
+                    f"--IPKernelApp.parent_handle={os.getppid()}"])
     app.start()
