@@ -109,6 +109,9 @@ def build_parser():
     r.add_argument("--no-pdf", action="store_true", help="HTML only")
     r.add_argument("--measured", help="measured-data CSV for the validation report")
     r.add_argument("--overrides", help="overrides file (e.g. from terra calibrate)")
+    r.add_argument("--no-wait", action="store_true",
+                   help="if another build is using the output folder, stop at once with exit "
+                        "status 1 instead of waiting for it to finish")
     r.set_defaults(run=_reports)
 
     c = sub.add_parser("calibrate", help="fit uncertain constants to measured data")

@@ -7,6 +7,13 @@ Layout of ``out_dir``::
     <key>/<key>.pdf    PDF report (when PDF is on and the job succeeded)
     <key>/fingerprint.json   written last, only for a complete successful report
     summary.csv, summary.xlsx, index.html
+    .terra-build.lock, .terra-build.lock.json   the folder's lock and its holder
+
+A build holds an exclusive lock on ``out_dir`` from start to end (``folder_lock``); a
+second build into the same folder waits for it, saying so on stderr, or gives up after
+``lock_timeout`` seconds. The summary tables and the index list every complete report in
+the folder: this build's jobs first, in their order, then the reports of earlier builds
+of other jobs (status "kept"), by key.
 
 A job is *cached* (not run) when its manifest's fingerprint matches and all its outputs
 exist. The fingerprint covers the notebook's bytes, the parameters, title and subtitle,
@@ -30,20 +37,24 @@ A job names a notebook and its parameters; a build's one-line summary counts the
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import hashlib
 import json
 import multiprocessing
 import os
 import re
+import socket
 import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from datetime import date
+from datetime import date, datetime
 from pathlib import Path
 
 from . import render
+from ._atomic import atomic_write, remove_stale_temps
 from .worker import MANIFEST, Outcome, Task, output_paths, read_manifest
 
 FORMAT = 1  # bump to invalidate every cached report when the layout changes
@@ -80,7 +91,7 @@ class JobResult:
     key: str
     title: str
     subtitle: str
-    status: str  # "built", "cached" or "failed"
+    status: str  # "built", "cached" or "failed"; "kept": another build's report (see build)
     reason: str = ""  # one line, for failed jobs
     ipynb: Path | None = None
     html: Path | None = None
@@ -91,12 +102,23 @@ class JobResult:
 
 @dataclass
 class BuildResult:
-    """Outcome of ``build``: one ``JobResult`` per job, in the order given."""
+    """Outcome of ``build``: one ``JobResult`` per job, in the order given.
+
+    ``others`` are the complete reports already in the folder that are not jobs of this
+    build (status "kept"); they are listed in the index and summary tables but do not
+    count towards ``ok``.
+    """
 
     out_dir: Path
     jobs: list[JobResult]
     pdf: bool  # whether PDFs were built (False when requested but unavailable)
     seconds: float = 0.0
+    others: list[JobResult] = field(default_factory=list)
+
+    @property
+    def all_reports(self) -> list[JobResult]:
+        """This build's jobs, then the other reports in the folder: the index's rows."""
+        return [*self.jobs, *self.others]
 
     def by_status(self, status: str) -> list[JobResult]:
         return [j for j in self.jobs if j.status == status]
@@ -114,7 +136,9 @@ class BuildResult:
         counts = ", ".join(f"{len(self.by_status(s))} {s}" for s in ("built", "cached", "failed"))
         index = self.out_dir / "index.html"
         where = f" (see {index})" if index.exists() else ""
-        return f"{len(self.jobs)} reports: {counts}{where}"
+        n = len(self.others)
+        kept = f"; {n} other report{'s' * (n != 1)} kept in the folder" if n else ""
+        return f"{len(self.jobs)} reports: {counts}{kept}{where}"
 
 
 @dataclass(frozen=True)
@@ -133,7 +157,8 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
           progress: bool = True, extra_fingerprint: str = "", *,
           index: IndexSpec | None = IndexSpec(), version: str | None = None,
           kernel_name: str | None = "python3", cell_timeout: float | None = None,
-          template_dir: Path = render.TEMPLATES_DIR) -> BuildResult:
+          template_dir: Path = render.TEMPLATES_DIR,
+          lock_timeout: float | None = None, preload: Sequence[str] = ()) -> BuildResult:
     """Execute and render every job that is not up to date, in parallel.
 
     Parameters
@@ -159,17 +184,42 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     cell_timeout : float, optional
         Per-cell execution limit [s]; default none.
     template_dir : Path
-        Folder with the ``terra_html`` and ``terra_latex`` templates.
+        Folder with the ``terra_html`` template.
+    preload : sequence of str
+        Modules the notebooks import, imported once per worker before its kernels are
+        forked (``terra.batch.forked``), so no report pays for them.
+    lock_timeout : float, optional
+        How long to wait [s] while another build holds ``out_dir``; default forever,
+        0 gives up at once.
 
     Returns
     -------
     BuildResult
         Never raises for a failing notebook: check ``result.ok``.
+
+    Raises
+    ------
+    FolderBusy
+        When another build still holds ``out_dir`` after *lock_timeout*.
     """
-    start = time.perf_counter()
     out_dir = Path(out_dir)
     _check_jobs(jobs)
     out_dir.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out_dir, lock_timeout):  # execute, render, tables and index
+        return _build_locked(jobs, out_dir, n_jobs=n_jobs, pdf=pdf, progress=progress,
+                             extra_fingerprint=extra_fingerprint, index=index, version=version,
+                             kernel_name=kernel_name, cell_timeout=cell_timeout,
+                             template_dir=template_dir, preload=preload)
+
+
+def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, index, version,
+                  kernel_name, cell_timeout, template_dir, preload=()) -> BuildResult:
+    """``build``, once it holds the folder's lock (``seconds`` counts from here)."""
+    from .kernel import remove_stale_kernel_dirs
+
+    start = time.perf_counter()
+    remove_stale_kernel_dirs()  # left by killed builds, in $TMPDIR
+    remove_stale_temps(out_dir)  # summary and index temporaries of killed builds
     if pdf and not render.pdf_available():
         print(render.pdf_unavailable_message(), file=sys.stderr)
         pdf = False
@@ -193,17 +243,20 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
 
     if tasks:
         jobs_by_key = {j.key: j for j in jobs}
-        for outcome in _run_all(tasks, n_jobs, progress, len(jobs), len(results)):
+        for outcome in _run_all(tasks, n_jobs, progress, len(jobs), len(results),
+                                tuple(preload)):
             results[outcome.key] = _from_outcome(jobs_by_key[outcome.key], out_dir, outcome)
 
-    result = BuildResult(out_dir, [results[j.key] for j in jobs], pdf)
+    result = BuildResult(out_dir, [results[j.key] for j in jobs], pdf,
+                         others=_other_reports(out_dir, {j.key for j in jobs}))
     from .summary import write_summary_tables
 
-    write_summary_tables(result.jobs, out_dir)
+    write_summary_tables(result.all_reports, out_dir)
     if index is not None:
         from .index import write_index
 
-        write_index(result, out_dir, index.columns, index.title, index.extra_links)
+        listed = dataclasses.replace(result, jobs=result.all_reports, others=[])
+        write_index(listed, out_dir, index.columns, index.title, index.extra_links)
     result.seconds = time.perf_counter() - start
     if progress:
         print(result.summary_line(), file=sys.stderr)
@@ -220,12 +273,11 @@ def _sha256(data: bytes) -> str:
 def _static_fingerprint(template_dir: Path) -> str:
     """Hash of the templates and of this package's code (both shape every report)."""
     h = hashlib.sha256()
-    roots = [Path(template_dir) / render.HTML_TEMPLATE, Path(template_dir) / render.LATEX_TEMPLATE,
-             Path(__file__).parent]
-    for root in roots[:2]:
+    roots = [Path(template_dir) / render.HTML_TEMPLATE, Path(__file__).parent]
+    for root in roots[:1]:
         if not (root / "conf.json").is_file():
             raise FileNotFoundError(f"report template {root} not found; pass template_dir= "
-                                    "the folder holding terra_html/ and terra_latex/")
+                                    "the folder holding terra_html/")
     for root in roots:
         for path in sorted(p for p in root.rglob("*") if p.is_file() and p.suffix != ".pyc"):
             h.update(str(path.relative_to(root.parent)).encode())
@@ -258,16 +310,61 @@ def fingerprint(job: Job, extra: str, static: str, pdf: bool, version: str) -> s
     return _sha256(json.dumps(doc, sort_keys=True).encode())
 
 
+def _manifest_paths(job_dir: Path, manifest: dict) -> dict[str, Path] | None:
+    """The report's files by kind, from its manifest; None unless all of them exist."""
+    outputs = manifest.get("outputs")
+    if not isinstance(outputs, dict):
+        return None
+    paths = {kind: job_dir / name for kind, name in outputs.items() if isinstance(name, str)
+             and name}
+    if not paths or not all(p.is_file() for p in paths.values()):
+        return None
+    return paths
+
+
+def _summary(manifest: dict) -> dict:
+    summary = manifest.get("summary")
+    return summary if isinstance(summary, dict) else {}
+
+
 def _cached(job: Job, job_dir: Path, fp: str) -> JobResult | None:
     """The job's JobResult if its report is complete and current, else None."""
     manifest = read_manifest(job_dir)
     if not manifest or manifest.get("fingerprint") != fp:
         return None
-    paths = {kind: job_dir / name for kind, name in manifest.get("outputs", {}).items() if name}
-    if not paths or not all(p.exists() for p in paths.values()):
+    paths = _manifest_paths(job_dir, manifest)
+    if paths is None:
         return None
+    if "title" not in manifest:  # written before titles were recorded: add them
+        manifest.update(title=job.title, subtitle=job.subtitle)
+        atomic_write(job_dir / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
     return JobResult(job.key, job.title, job.subtitle, "cached", "", paths.get("ipynb"),
-                     paths.get("html"), paths.get("pdf"), manifest.get("summary", {}))
+                     paths.get("html"), paths.get("pdf"), _summary(manifest))
+
+
+def _other_reports(out_dir: Path, keys) -> list[JobResult]:
+    """The complete reports in *out_dir* whose key is not in *keys*, sorted by key.
+
+    A report is complete when its folder has a manifest naming it whose outputs all
+    exist (see worker.write_manifest). Title and subtitle come from the manifest; one
+    written before they were recorded shows the key.
+    """
+    others = []
+    for job_dir in sorted(out_dir.iterdir(), key=lambda p: p.name):
+        key = job_dir.name
+        if key in keys or not _KEY.match(key) or not job_dir.is_dir():
+            continue
+        manifest = read_manifest(job_dir)
+        if not manifest or manifest.get("key") != key:
+            continue
+        paths = _manifest_paths(job_dir, manifest)
+        if paths is None:
+            continue
+        others.append(JobResult(key, str(manifest.get("title") or key),
+                                str(manifest.get("subtitle") or ""), "kept", "",
+                                paths.get("ipynb"), paths.get("html"), paths.get("pdf"),
+                                _summary(manifest)))
+    return others
 
 
 def _from_outcome(job: Job, out_dir: Path, outcome: Outcome) -> JobResult:
@@ -278,10 +375,99 @@ def _from_outcome(job: Job, out_dir: Path, outcome: Outcome) -> JobResult:
                      outcome.summary, outcome.timings)
 
 
+# --- the folder lock ------------------------------------------------------------------
+
+LOCK_FILE = ".terra-build.lock"
+HOLDER_FILE = ".terra-build.lock.json"  # sidecar: who holds the lock, for the waiting message
+
+
+class FolderBusy(TimeoutError):
+    """Another build holds the reports folder (``build(..., lock_timeout=...)`` ran out)."""
+
+
+@contextlib.contextmanager
+def folder_lock(out_dir: Path, timeout: float | None = None, poll: float = 0.2):
+    """Hold an exclusive ``flock`` on *out_dir* for the ``with`` block.
+
+    While another process holds it, print on stderr which folder and which holder (pid,
+    host, start time, from the sidecar ``HOLDER_FILE``) and wait: forever when *timeout*
+    is None, else raise ``FolderBusy`` after *timeout* seconds (at once for 0). The
+    operating system releases the lock when its holder dies, so a killed build never
+    leaves a stale lock; the lock file itself stays (removing it would let two builds
+    lock two different files). On a filesystem without locks, warn and go on unlocked.
+    """
+    import fcntl
+
+    out_dir = Path(out_dir)
+    # Read-only suffices for flock, and lets users of a shared folder lock a file
+    # another user created.
+    fd = os.open(out_dir / LOCK_FILE, os.O_RDONLY | os.O_CREAT, 0o666)
+    try:
+        if not _try_flock(fd, out_dir):
+            folder, holder = out_dir.resolve(), _holder(out_dir)
+            if timeout is not None and timeout <= 0:
+                raise FolderBusy(f"reports folder {folder} is in use by another build "
+                                 f"({holder}); not waiting")
+            limit = "" if timeout is None else f" (at most {timeout:g} s)"
+            print(f"Reports folder {folder} is in use by another build ({holder}); waiting "
+                  f"for it to finish{limit}...", file=sys.stderr, flush=True)
+            waited = time.monotonic()
+            if timeout is None:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            else:
+                while not _try_flock(fd, out_dir):
+                    left = waited + timeout - time.monotonic()
+                    if left <= 0:
+                        raise FolderBusy(f"reports folder {folder} is still in use by "
+                                         f"another build ({_holder(out_dir)}) after waiting "
+                                         f"{timeout:g} s")
+                    time.sleep(min(poll, left))
+            print(f"Reports folder {folder} is free after {time.monotonic() - waited:.0f} s; "
+                  "building.", file=sys.stderr, flush=True)
+        holder_file = out_dir / HOLDER_FILE
+        atomic_write(holder_file, json.dumps({
+            "pid": os.getpid(), "host": socket.gethostname(),
+            "started": datetime.now().isoformat(timespec="seconds"),
+            "command": " ".join(sys.argv)}))
+        try:
+            yield
+        finally:
+            holder_file.unlink(missing_ok=True)  # while still locked: never someone else's
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _try_flock(fd: int, out_dir: Path) -> bool:
+    """Take the lock without waiting: True if taken (or locks unsupported), False if held."""
+    import fcntl
+
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    except OSError as exc:  # e.g. ENOLCK: a network filesystem without lock support
+        print(f"warning: cannot lock reports folder {out_dir} ({exc}); building without "
+              "protection against a concurrent build", file=sys.stderr)
+    return True
+
+
+def _holder(out_dir: Path) -> str:
+    """'pid 123 on host, started 2024-05-01 10:02:03' from the sidecar, if readable."""
+    for _ in range(3):  # the holder writes it just after taking the lock
+        try:
+            info = json.loads((out_dir / HOLDER_FILE).read_text(encoding="utf-8"))
+            return (f"pid {info['pid']} on {info['host']}, started "
+                    f"{str(info['started']).replace('T', ' ')}")
+        except (OSError, ValueError, KeyError, TypeError):
+            time.sleep(0.1)
+    return "holder unknown"
+
+
 # --- running --------------------------------------------------------------------------
 
 
-def _run_all(tasks: list[Task], n_jobs: int | None, progress: bool, total: int, done: int):
+def _run_all(tasks: list[Task], n_jobs: int | None, progress: bool, total: int, done: int,
+             preload: tuple[str, ...] = ()):
     """Yield an Outcome per task, running them in a pool of worker processes."""
     from tqdm import tqdm
 
@@ -292,7 +478,8 @@ def _run_all(tasks: list[Task], n_jobs: int | None, progress: bool, total: int, 
     ctx = multiprocessing.get_context("spawn")
     bar = tqdm(total=total, initial=done, unit="report", file=sys.stderr,
                disable=not progress, dynamic_ncols=True)
-    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
+    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker,
+                               initargs=(preload,))
     try:
         futures = {pool.submit(run_task, t): t for t in tasks}
         failed = 0

@@ -20,9 +20,11 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from jupyter_client.asynchronous.client import AsyncKernelClient
 from jupyter_client.manager import AsyncKernelManager
 
 INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
+BATCH_ENV = "TERRA_BATCH"
 
 # The directory holding the ``terra`` package, put first on the kernel's PYTHONPATH so a
 # notebook imports the same terra as the batch that runs it (also from a source checkout).
@@ -36,7 +38,45 @@ def kernel_env(base: dict[str, str] | None = None) -> dict[str, str]:
     paths = [_PACKAGE_ROOT] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
     env.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")  # silence debugpy's warning
+    env[BATCH_ENV] = "1"  # notebooks skip what only a person at the keyboard can use
     return env
+
+
+class ReadyKernelClient(AsyncKernelClient):
+    """A kernel client that is ready as soon as the kernel answers on shell and IOPub.
+
+    jupyter_client's ``wait_for_ready`` then waits a further 0.2 s for IOPub to fall
+    silent; nbclient ignores any message not answering its own requests, so that wait
+    only idles a worker (0.2 s a report, 20 s of a 13 × 8 build).
+    """
+
+    async def _async_wait_for_ready(self, timeout: float | None = None) -> None:
+        import asyncio
+        import time
+        from queue import Empty
+
+        deadline = time.monotonic() + (float("inf") if timeout is None else timeout)
+        while True:
+            self.kernel_info()
+            try:
+                msg = await self.shell_channel.get_msg(timeout=1)
+            except Empty:
+                msg = None
+            if msg and msg["msg_type"] == "kernel_info_reply":
+                try:  # IOPub is subscribed once a message of this request reaches it
+                    await self.iopub_channel.get_msg(timeout=0.2)
+                except Empty:
+                    pass
+                else:
+                    self._handle_kernel_info_reply(msg)
+                    return
+            if not await self._async_is_alive():
+                raise RuntimeError("Kernel died before replying to kernel_info")
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"Kernel didn't respond in {timeout:g} seconds")
+            await asyncio.sleep(0)
+
+    wait_for_ready = _async_wait_for_ready
 
 
 class IsolatedKernelManager(AsyncKernelManager):
@@ -47,8 +87,9 @@ class IsolatedKernelManager(AsyncKernelManager):
     """
 
     def __init__(self, **kwargs):
-        self._private_dir = tempfile.mkdtemp(prefix="terra-kernel-")
+        self._private_dir = tempfile.mkdtemp(prefix=f"terra-kernel-{os.getpid()}-")
         kwargs.setdefault("transport", "ipc")
+        kwargs.setdefault("client_class", "terra.batch.kernel.ReadyKernelClient")
         kwargs.setdefault("connection_file", os.path.join(self._private_dir, "kernel.json"))
         # For IPC, ``ip`` is the socket path prefix: sockets become <dir>/kernel-<n>.
         kwargs.setdefault("ip", os.path.join(self._private_dir, "kernel"))
@@ -63,6 +104,28 @@ class IsolatedKernelManager(AsyncKernelManager):
         kw["env"] = kernel_env(kw.get("env"))
         return await super()._async_pre_start_kernel(**kw)
 
+    #: Fork the kernel from this (preloaded) process when the kernelspec is the stock
+    #: ipykernel of this interpreter; set by the batch worker (``terra.batch.forked``).
+    fork_kernels = False
+
+    async def _async_launch_kernel(self, kernel_cmd, **kw):
+        from . import forked
+
+        if not (self.fork_kernels and forked.can_fork(kernel_cmd)):
+            return await super()._async_launch_kernel(kernel_cmd, **kw)
+        provisioner = self.provisioner
+        connection_file = kernel_cmd[kernel_cmd.index("-f") + 1]
+        provisioner.process = forked.fork_kernel(connection_file, kw.get("env") or kernel_env(),
+                                                 kw.get("cwd"))
+        provisioner.pid = provisioner.pgid = provisioner.process.pid
+        provisioner.cwd = kw.get("cwd")
+        self._reconcile_connection_info(provisioner.connection_info)
+
+    async def _async_wait(self, pollinterval: float = 0.005) -> None:
+        # A killed kernel is gone within milliseconds: polling every 0.1 s (the default)
+        # idles the worker for most of that.
+        await super()._async_wait(pollinterval)
+
     async def _async_cleanup_resources(self, restart: bool = False) -> None:
         await super()._async_cleanup_resources(restart=restart)
         if not restart:
@@ -71,3 +134,41 @@ class IsolatedKernelManager(AsyncKernelManager):
     # AsyncKernelManager binds cleanup_resources to the base function, not via self.
     cleanup_resources = _async_cleanup_resources
 
+
+def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
+    """Remove the ``terra-kernel-<pid>-*`` folders whose creating process is gone.
+
+    A batch killed while a kernel ran leaves its private folder (connection file, IPC
+    sockets) in *tmp_dir* (default ``tempfile.gettempdir()``, i.e. $TMPDIR). Only this
+    user's folders are considered; a folder is removed when the process named in it is
+    provably gone (``terra.batch._atomic.owner_gone``), or, named without a pid (before
+    pids were recorded), when untouched for ``UNVERIFIABLE_AGE``. Returns those removed.
+    """
+    import re
+    import stat
+    import time
+
+    from ._atomic import UNVERIFIABLE_AGE, owner_gone
+
+    root = Path(tempfile.gettempdir() if tmp_dir is None else tmp_dir)
+    try:
+        candidates = list(root.glob("terra-kernel-*"))
+    except OSError:
+        return []
+    removed = []
+    for path in candidates:
+        try:
+            st = path.lstat()
+        except OSError:
+            continue
+        if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid():
+            continue
+        match = re.match(r"terra-kernel-(\d+)-", path.name)
+        if match:
+            stale = owner_gone(int(match[1]), st.st_mtime)
+        else:
+            stale = time.time() - st.st_mtime > UNVERIFIABLE_AGE
+        if stale:
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed

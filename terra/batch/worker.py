@@ -57,8 +57,18 @@ class Outcome:
     timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds
 
 
-def init_worker() -> None:
-    """Pool initializer: pay papermill's and nbconvert's import cost once per worker."""
+def init_worker(preload: tuple[str, ...] = ()) -> None:
+    """Pool initializer: pay the import costs once per worker, not once per report.
+
+    The kernel's modules and *preload* (the notebooks' own) are imported first, before
+    anything starts threads or event loops, and kernels are then forked from this process
+    (``terra.batch.forked``); then papermill's and nbconvert's.
+    """
+    from . import forked
+    from .kernel import IsolatedKernelManager
+
+    forked.preload(preload)
+    IsolatedKernelManager.fork_kernels = True
     import nbconvert  # noqa: F401
     import papermill  # noqa: F401
 
@@ -128,8 +138,10 @@ def _run_task(task: Task) -> Outcome:
     from . import render
     from .summary import read_summary
 
+    if _build_gone():  # a task still queued when the build was killed
+        return Outcome(task.key, ok=False, reason=ABANDONED)
     task.job_dir.mkdir(parents=True, exist_ok=True)
-    remove_stale_temps(task.job_dir)
+    remove_stale_temps(task.job_dir)  # only those of dead processes (see _atomic)
     final = output_paths(task.job_dir, task.key)
     executed_tmp = temp_sibling(final["ipynb"])
     try:
@@ -139,19 +151,25 @@ def _run_task(task: Task) -> Outcome:
         timings["cells"] = float(sum(cells))
 
         start = time.perf_counter()
-        atomic_write(final["html"], render.render_html(executed, task.key, task.template_dir))
+        page = render.render_html(executed, task.key, task.template_dir)
+        if _build_gone():
+            return Outcome(task.key, ok=False, reason=ABANDONED)
+        atomic_write(final["html"], page)
         timings["html"] = time.perf_counter() - start
 
         if task.pdf and not reason:
             start = time.perf_counter()
             try:
-                atomic_write(final["pdf"], render.render_pdf(executed, task.key, task.template_dir))
+                atomic_write(final["pdf"], render.render_pdf(executed, task.key, task.template_dir,
+                                                               html=page))
             except Exception as exc:  # noqa: BLE001 - keep the HTML, report the PDF failure
                 reason = f"PDF: {one_line(str(exc))}"
             timings["pdf"] = time.perf_counter() - start
         if reason or not task.pdf:
             final["pdf"].unlink(missing_ok=True)  # never leave a PDF of an older run
 
+        if _build_gone():
+            return Outcome(task.key, ok=False, reason=ABANDONED)
         os.replace(executed_tmp, final["ipynb"])
     finally:
         executed_tmp.unlink(missing_ok=True)
@@ -159,13 +177,30 @@ def _run_task(task: Task) -> Outcome:
     outputs = {kind: path.name for kind, path in final.items() if path.exists()}
     outcome = Outcome(task.key, ok=not reason, reason=reason, outputs=outputs,
                       summary=read_summary(executed), timings=timings)
-    if outcome.ok:
+    if outcome.ok and not _build_gone():
         write_manifest(task, outcome)  # last: its presence certifies the outputs above
     return outcome
 
 
+ABANDONED = "abandoned: the build process is gone (its folder lock with it)"
+
+
+def _build_gone() -> bool:
+    """True in a pool worker whose build process has died.
+
+    Its lock on the reports folder died with it and another build may now be writing
+    there, so the worker must not move anything more into place; the report, left
+    without a manifest, is rebuilt by the next run. (A worker finishes its task even
+    when the parent is killed; only then does it notice the closed queue and exit.)
+    """
+    import multiprocessing
+
+    parent = multiprocessing.parent_process()
+    return parent is not None and not parent.is_alive()
+
+
 def write_manifest(task: Task, outcome: Outcome) -> None:
-    """Record a complete report: fingerprint, output names, summary, timings."""
+    """Record a complete report: fingerprint, output names, summary, timings, title."""
     manifest = {
         "fingerprint": task.fingerprint,
         "key": task.key,
@@ -173,13 +208,20 @@ def write_manifest(task: Task, outcome: Outcome) -> None:
         "summary": outcome.summary,
         "timings": outcome.timings,
         "built": task.metadata.get("date", ""),
+        # so that a later build of other jobs into the same folder can list this report
+        "title": task.metadata.get("title", task.key),
+        "subtitle": task.metadata.get("subtitle", ""),
     }
     atomic_write(task.job_dir / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
 
 
 def read_manifest(job_dir: Path) -> dict | None:
-    """Return a report's manifest, or None when absent or unreadable."""
+    """Return a report's manifest, or None when absent, unreadable or not a JSON object.
+
+    Manifests written before titles were recorded have no ``title``/``subtitle``.
+    """
     try:
-        return json.loads((job_dir / MANIFEST).read_text(encoding="utf-8"))
+        manifest = json.loads((job_dir / MANIFEST).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+    return manifest if isinstance(manifest, dict) else None

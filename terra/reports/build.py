@@ -19,22 +19,62 @@ from ..io.values import blank
 from ..resources import notebook
 
 DESIGN_NOTEBOOK = notebook("design_report.ipynb")
+#: What the notebooks import, loaded once per batch worker (see terra.batch.forked).
+PRELOAD = ("scipy.optimize", "scipy.stats", "terra.reports.design", "terra.reports.plots",
+           "terra.reports.sheet", "terra.reports.text", "terra.analysis.validation",
+           "terra.analysis.model_comparison", "latex2mathml.converter",
+           "terra.reports.build:warm_up")
+
+
+def warm_up():
+    """Run one design report's computations and figures once, to be discarded.
+
+    Called in each batch worker before its kernels are forked (see PRELOAD): the compiled
+    kernels, SALib, fonts and glyph caches that a report loads on first use are then
+    loaded already, about 0.9 s of CPU per report. Results are unaffected (these are
+    caches of pure functions); matplotlib's settings are restored and its figures closed.
+    """
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    from . import design, plots, sheet, text
+
+    with matplotlib.rc_context({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9}):
+        case = design.build_case(tire=paper.tire_ids()[0], soil=paper.soil_ids()[0])
+        d = design.design(case)
+        spread = design.result_spread(d, design.BAND_SAMPLES, design.BAND_SEED)
+        text.summary_box(d, case, spread)
+        sheet.calculation_sheet(d)
+        for plot, args in ((plots.tire_in_rut, ()), (plots.sensitivity_chart, ()),
+                           (plots.slip_curves, ()), (plots.pressure_curve, ()),
+                           (plots.load_curve, ()), (plots.cross_check_curves, ())):
+            plots.compact_png(plot(d, *args))
+            plt.close("all")
 VALIDATION_NOTEBOOK = notebook("validation.ipynb")
 VALIDATION_KEY = "validation"
 
-#: Index columns: (summary field, header, format).
+#: Index table columns: (summary field, compact header, format, full description[, regime]).
+#: A regime ("s = 1") marks a result at 100 % slip: in an immobilised row it is labelled so.
 INDEX_COLUMNS = [
-    ("state", "State (towed)", None),
-    ("probability_immobilised", "P(stuck), towed", ".0%"),
-    ("inflation_pressure_kgf_cm2", "pi [kgf/cm²]", ".3g"),
-    ("critical_pressure_kgf_cm2", "Critical q − p0 [kgf/cm²]", ".3g"),
-    ("sinkage_cm", "Rut depth z′0 [cm]", ".3g"),
-    ("rolling_resistance_kgf", "Rolling resist. R′ [kgf]", ".4g"),
-    ("max_drawbar_pull_kgf", "Max pull P′ [kgf]", ".4g"),
-    ("max_net_drawbar_pull_kgf", "Net pull P′ − f′W, s = 1 [kgf]", ".4g"),
-    ("max_torque_kgf_m", "Max torque T′ [kgf·m]", ".4g"),
-    ("cross_check_resistance_ratio", "Cone-index models ÷ F., R′ towed (RCI = CI)", None),
-    ("cross_check_pull_ratio", "Cone-index models ÷ F., net pull s = 1 (RCI = CI)", None),
+    ("state", "State", None, "State, towed: rigid, elastic, firm or immobilised"),
+    ("state_full_slip", "State s = 1", None, "State at 100 % slip (s = 1)", "s = 1"),
+    ("probability_immobilised", "P(stuck)", ".0%",
+     "Probability of being immobilised, towed, over the inputs' uncertainty"),
+    ("inflation_pressure_kgf_cm2", "pi [kgf/cm²]", ".3g", "Inflation pressure pi"),
+    ("critical_pressure_kgf_cm2", "q − p0 [kgf/cm²]", ".3g",
+     "Critical inflation pressure q − p0: above it the tire acts as a rigid wheel"),
+    ("sinkage_cm", "z′0 [cm]", ".3g", "Rut depth z′0, towed"),
+    ("rolling_resistance_kgf", "R′ [kgf]", ".4g", "Rolling resistance R′, towed"),
+    ("max_drawbar_pull_kgf", "P′ s = 1 [kgf]", ".4g",
+     "Maximum drawbar pull P′, at 100 % slip (s = 1)", "s = 1"),
+    ("max_net_drawbar_pull_kgf", "P′ − f′W s = 1 [kgf]", ".4g",
+     "Net drawbar pull P′ − f′W at 100 % slip (s = 1)", "s = 1"),
+    ("max_torque_kgf_m", "T′ s = 1 [kgf·m]", ".4g",
+     "Maximum driving torque T′ at 100 % slip (s = 1)", "s = 1"),
+    ("cross_check_resistance_ratio", "CI ÷ F. R′", None,
+     "Cone-index models ÷ Fujimoto, rolling resistance towed (assuming RCI = CI)"),
+    ("cross_check_pull_ratio", "CI ÷ F. net pull", None,
+     "Cone-index models ÷ Fujimoto, net pull at s = 1 (assuming RCI = CI)"),
 ]
 
 
@@ -65,6 +105,7 @@ def case_jobs(path, overrides=None):
     job, which fails with the same message, so the index shows it among the reports.
     """
     from ..batch import Job
+    from ..batch.index import case_subtitle
 
     raw = read_table(path, "cases")
     table = resolve(raw, overrides)
@@ -93,7 +134,8 @@ def case_jobs(path, overrides=None):
         if "law" in ids:
             params["law"] = ids["law"]
         title = paper.tire_label(tire) if tire else label
-        subtitle = paper.soil_label(soil) if soil else f"{Path(path).name}, {label}"
+        where = paper.soil_label(soil) if soil else f"soil as given in {Path(path).name}"
+        subtitle = case_subtitle(where, label)  # the index reads the case label back
         jobs.append(Job(key, DESIGN_NOTEBOOK, params, title=title, subtitle=subtitle))
     return jobs, messages(table)
 
@@ -134,6 +176,7 @@ def fingerprint_extra(*paths):
 def main(args):
     """Entry point of ``terra reports``; returns the exit status."""
     from ..batch import IndexSpec, build
+    from ..batch.batch import FolderBusy
 
     overrides = load_overrides(args.overrides) if args.overrides else None
     if args.cases:
@@ -147,10 +190,18 @@ def main(args):
         jobs.append(validation_job(args.measured, args.overrides))
         extra_links.append(("Validation report", f"{VALIDATION_KEY}/{VALIDATION_KEY}.html"))
     out = Path(args.output)
-    result = build(jobs, out, n_jobs=args.jobs, pdf=not args.no_pdf,
-                   extra_fingerprint=fingerprint_extra(args.cases, args.measured, args.overrides),
-                   index=IndexSpec(title=f"terra {__version__} — design reports (Fujimoto 1977)",
-                                   columns=INDEX_COLUMNS, extra_links=extra_links))
+    no_wait = getattr(args, "no_wait", False)
+    try:
+        result = build(jobs, out, n_jobs=args.jobs, pdf=not args.no_pdf,
+                       extra_fingerprint=fingerprint_extra(args.cases, args.measured,
+                                                           args.overrides),
+                       index=IndexSpec(title=f"terra {__version__} — design reports "
+                                             "(Fujimoto 1977)",
+                                       columns=INDEX_COLUMNS, extra_links=extra_links),
+                       lock_timeout=0 if no_wait else None, preload=PRELOAD)
+    except FolderBusy as err:  # only with --no-wait: otherwise build waits for the folder
+        print(f"terra reports: {err} (--no-wait)", file=sys.stderr)
+        return 1
     for job in result.failed:
         print(f"failed: {job.key}: {job.reason}", file=sys.stderr)
     return 0 if result.ok else 1

@@ -31,11 +31,18 @@ PNG_COLOURS = 160
 
 
 def compact_png(fig, dpi=None):
-    """PNG bytes of *fig* (tight bounding box) as a palette image."""
+    """PNG bytes of *fig* as a palette image.
+
+    The figures lay themselves out (tight_layout); only one drawn to scale, whose axes
+    keep their aspect inside a wider figure, is cropped to its bounding box, which costs
+    a second drawing of the figure.
+    """
     from PIL import Image
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi or plt.rcParams["savefig.dpi"], bbox_inches="tight")
+    scaled = any(ax.get_aspect() != "auto" for ax in fig.axes)
+    fig.savefig(buf, format="png", dpi=dpi or plt.rcParams["savefig.dpi"],
+                bbox_inches="tight" if scaled else None)
     image = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
     out = io.BytesIO()
     image.quantize(PNG_COLOURS, method=Image.Quantize.FASTOCTREE).save(out, format="png",
@@ -227,8 +234,9 @@ def _mark_states(ax, x, states):
         if i == len(states) or states[i] != states[start]:
             ax.axvspan(x[start], x[min(i, len(x) - 1)], color=STATE_COLOURS[states[start]],
                        alpha=0.08, lw=0)
-            ax.text(x[start], ax.get_ylim()[1], states[start], fontsize=7, va="top",
-                    color=STATE_COLOURS[states[start]])
+            # x in data, y in axes units: the label stays inside however the axes rescale
+            ax.text(x[start], 0.98, f" {states[start]}", fontsize=7, va="top",
+                    color=STATE_COLOURS[states[start]], transform=ax.get_xaxis_transform())
             start = i
 
 
@@ -291,7 +299,7 @@ def load_curve(d, seed=D.BAND_SEED):
     ax.fill_between([], [], [], color=BAND_COLOUR, alpha=0.35,
                     label=f"5–95 % ({band.n:,} samples of the assumptions; not immobilised)")
     ax.plot(w, sweep["sinkage"].values * 100, color="k", label="z′0")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(0, 0.92), fontsize=8)  # under the state labels
     _mark_states(ax, w, sweep["state"].values)
     ax.axvline(d.value("load") / KGF, color="0.3", ls=":", lw=1)
     ax.text(d.value("load") / KGF, 0, " this load", fontsize=8, va="bottom")
