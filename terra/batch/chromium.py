@@ -86,6 +86,7 @@ class Browser:
         self._lock = threading.Lock()
         self._dead = False  # set on a closed pipe or a timeout: never reused after that
         self._closed = False
+        self._session: str | None = None
 
     # -- protocol -----------------------------------------------------------------------
 
@@ -142,21 +143,25 @@ class Browser:
         classes; the page's own ``@page``/print CSS decides breaks.
         """
         with self._lock:
-            target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
-            try:
-                session = self.call("Target.attachToTarget",
-                                    {"targetId": target, "flatten": True})["sessionId"]
-                self.call("Page.enable", session=session)
-                self._send("Page.navigate", {"url": Path(html_path).resolve().as_uri()}, session)
-                self._wait(event="Page.loadEventFired", session=session)
-                options = dict(PAGE, printBackground=True, preferCSSPageSize=False,
-                               displayHeaderFooter=bool(header or footer),
-                               headerTemplate=header or "<span></span>",
-                               footerTemplate=footer or "<span></span>")
-                data = self.call("Page.printToPDF", options, session)["data"]
-            finally:
-                self._send("Target.closeTarget", {"targetId": target})
+            session = self._tab()
+            self._send("Page.navigate", {"url": Path(html_path).resolve().as_uri()}, session)
+            self._wait(event="Page.loadEventFired", session=session)
+            options = dict(PAGE, printBackground=True, preferCSSPageSize=False,
+                           displayHeaderFooter=bool(header or footer),
+                           headerTemplate=header or "<span></span>",
+                           footerTemplate=footer or "<span></span>")
+            data = self.call("Page.printToPDF", options, session)["data"]
         return base64.b64decode(data)
+
+    def _tab(self) -> str:
+        """The session of the one tab every page is printed in (a new tab would cost a new
+        renderer process, about half of a print's CPU)."""
+        if self._session is None:
+            target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
+            self._session = self.call("Target.attachToTarget",
+                                      {"targetId": target, "flatten": True})["sessionId"]
+            self.call("Page.enable", session=self._session)
+        return self._session
 
     def close(self) -> None:
         """Stop Chromium (politely when it still answers) and remove its profile."""

@@ -36,10 +36,18 @@ KERNEL_MODULES = ("ipykernel.kernelapp", "ipykernel.ipkernel", "IPython", "numpy
 
 
 def preload(modules=()) -> float:
-    """Import the kernel's modules and *modules* in this process; return the seconds taken."""
+    """Import the kernel's modules and *modules* in this process; return the seconds taken.
+
+    An entry ``"module:function"`` also calls ``function()`` once: a warm-up that loads
+    what is otherwise loaded on first use (compiled code, fonts), for every kernel forked
+    afterwards. It must leave no state a notebook could see (restore what it changes).
+    """
     start = time.perf_counter()
-    for name in (*KERNEL_MODULES, *modules):
-        importlib.import_module(name)
+    for entry in (*KERNEL_MODULES, *modules):
+        name, _, function = entry.partition(":")
+        module = importlib.import_module(name)
+        if function:
+            getattr(module, function)()
     return time.perf_counter() - start
 
 
