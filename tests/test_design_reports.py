@@ -206,3 +206,71 @@ def test_uncertainty_in_the_report_and_the_summary(built):
     if result.pdf:
         assert "Risk of getting stuck" in _pdf_text(stuck.pdf)
         assert "Largest load carried" in _pdf_text(stuck.pdf)
+
+
+# --- pages people read ------------------------------------------------------------------
+
+HEADINGS = ("Inputs", "State", "Calculation sheet", "Results", "How far to trust these numbers",
+            "Pictures", "Cross-check against the cone-index models", "Assumptions")
+MAX_HTML_BYTES = 400_000
+MAX_PDF_PAGES = 5
+
+
+def _pdf_pages(path):
+    """The text of each page (pdftotext), as lists of non-empty lines."""
+    out = subprocess.run(["pdftotext", "-layout", str(path), "-"], capture_output=True,
+                         text=True, check=True).stdout
+    return [[ln.strip() for ln in page.splitlines() if ln.strip()] for page in out.split("\f")
+            if page.strip()]
+
+
+def test_html_is_light_script_free_and_described(built):
+    result, *_ = built
+    for job in result.jobs:
+        if job.status == "failed":
+            continue
+        page = job.html.read_text(encoding="utf-8")
+        assert job.html.stat().st_size <= MAX_HTML_BYTES, (job.key, job.html.stat().st_size)
+        assert "<script" not in page
+        alts = re.findall(r"<img [^>]*?alt=\"([^\"]*)\"", page)
+        assert len(alts) == page.count("<img ") >= 5, job.key
+        assert all(len(a) > 40 and "no description" not in a for a in alts), alts
+
+
+@pytest.mark.skipif(not pdf_available(), reason="Chromium missing (apt-get install chromium)")
+def test_pdf_page_one_answers_and_no_heading_is_left_alone(built):
+    result, *_ = built
+    for label in ("elastic", "immobilised"):
+        job = _job(result, label)
+        pages = _pdf_pages(job.pdf)
+        assert len(pages) <= MAX_PDF_PAGES, (label, len(pages))
+        # page one carries every number of the summary box
+        html = job.html.read_text(encoding="utf-8")
+        box = html[html.index('class="terra-summary"'):html.index("</section>")]
+        numbers = set(re.findall(r"\d[\d,]*\.?\d*", re.sub(r"<[^>]+>", " ", box)))
+        first = " ".join(pages[0])
+        missing = [n for n in numbers if n not in first]
+        assert len(numbers) > 10 and not missing, missing
+        # the last lines of a page, above the footer, are never a section heading
+        for i, page in enumerate(pages[:-1]):
+            body = [ln for ln in page if not ln.startswith("terra ")]
+            assert body[-1] not in HEADINGS, (label, i + 1, body[-1])
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium missing (apt-get install chromium)")
+def test_report_fits_a_1366px_window(built, tmp_path):
+    result, *_ = built
+    page = _job(result, "elastic").html
+    probe = tmp_path / "report-probe.html"
+    script = ('<script>window.addEventListener("load", function () { var r = '
+              'document.documentElement; r.setAttribute("data-scroll-width", r.scrollWidth); '
+              'r.setAttribute("data-inner-width", window.innerWidth); });</script>')
+    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", script + "</body>"),
+                     encoding="utf-8")        # the probe goes into a copy, not the report
+    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1366,900",
+           "--virtual-time-budget=3000", "--dump-dom", probe.as_uri()]
+    dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120).stdout
+    attrs = dict(re.findall(r'data-([\w-]+)="([^"]*)"', dom.split(">", 2)[1]))
+    assert int(attrs["scroll-width"]) <= int(attrs["inner-width"]) <= 1366, attrs

@@ -32,7 +32,7 @@ _CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "chrome")
 LOAD_TIMEOUT = 60.0  # [s] one page's load and print
 
 #: Page geometry of every report PDF: A4, margins in inches (the footer sits in the bottom one).
-PAGE = {"paperWidth": 8.27, "paperHeight": 11.69, "marginTop": 0.55, "marginBottom": 0.6,
+PAGE = {"paperWidth": 8.27, "paperHeight": 11.69, "marginTop": 0.45, "marginBottom": 0.45,
         "marginLeft": 0.6, "marginRight": 0.6}
 
 

@@ -33,30 +33,45 @@ PNG_COLOURS = 160
 def compact_png(fig, dpi=None):
     """PNG bytes of *fig* as a palette image.
 
-    The figures lay themselves out (tight_layout); only one drawn to scale, whose axes
-    keep their aspect inside a wider figure, is cropped to its bounding box, which costs
-    a second drawing of the figure.
+    The figures have fixed margins (``_margins``) and are drawn once, straight into the
+    palette image; only one drawn to scale, whose axes keep their aspect inside a wider
+    figure, is cropped to its bounding box, which costs a second drawing.
     """
     from PIL import Image
 
-    buf = io.BytesIO()
-    scaled = any(ax.get_aspect() != "auto" for ax in fig.axes)
-    fig.savefig(buf, format="png", dpi=dpi or plt.rcParams["savefig.dpi"],
-                bbox_inches="tight" if scaled else None)
-    image = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
+    dpi = dpi or plt.rcParams["savefig.dpi"]
+    if any(ax.get_aspect() != "auto" for ax in fig.axes):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+        image = Image.open(io.BytesIO(buf.getvalue()))
+    else:
+        fig.set_dpi(dpi)
+        fig.canvas.draw()
+        image = Image.frombuffer("RGBA", fig.canvas.get_width_height(physical=True),
+                                 fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
     out = io.BytesIO()
-    image.quantize(PNG_COLOURS, method=Image.Quantize.FASTOCTREE).save(out, format="png",
-                                                                      optimize=True)
+    image.convert("RGB").quantize(PNG_COLOURS, method=Image.Quantize.FASTOCTREE).save(
+        out, format="png")
     return out.getvalue()
 
 
-def show(fig, alt):
-    """Display *fig* as a compact PNG carrying the alt text *alt*, and close it."""
+def show(fig, alt, print_width=None):
+    """Display *fig* as a compact PNG carrying the alt text *alt*, and close it.
+
+    *print_width* (a CSS length such as ``"70%"``) narrows it on the printed page only;
+    figures otherwise print at the full text width.
+    """
     from IPython.display import Image, display
 
     png = compact_png(fig)
     plt.close(fig)
-    display(Image(data=png, format="png", metadata={"alt": alt}))
+    metadata = {"alt": alt} | ({"print_width": print_width} if print_width else {})
+    display(Image(data=png, format="png", metadata=metadata))
+
+
+#: The to-scale drawing is as tall as it is wide over its rut; printed narrower than the
+#: text so that a page holds it with the figures around it.
+PRINT_WIDTHS = {"tire_in_rut": "62%"}
 
 
 def show_or_explain(plot, d, *args):
@@ -68,7 +83,7 @@ def show_or_explain(plot, d, *args):
     except ValueError as err:
         display(Markdown(f"*Not drawn: {err}.*"))
         return
-    show(fig, alt_text(plot, d))
+    show(fig, alt_text(plot, d), PRINT_WIDTHS.get(getattr(plot, "__name__", "")))
 
 
 _ALT = {
@@ -117,11 +132,20 @@ def _si_axis(ax, factor, label):
     return sec
 
 
+def _margins(fig, left=0.85, right=0.8, top=0.35, bottom=0.5, hspace=0.0):
+    """Fixed margins [in] in place of tight_layout, which lays every axis out once more
+    before the drawing does (a third of a figure's cost). They hold six-character tick
+    labels with the axis label beside them (tests/test_figures.py checks no text is cut)."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=left / w, right=1 - right / w, top=1 - top / h,
+                        bottom=bottom / h, hspace=hspace)
+
+
 def tire_in_rut(d, result=None, ax=None):
     """The tire in its rut, to scale (Fig. 14 geometry): circle, arc AB of radius r′, O, O′."""
     res = d.towed if result is None else result
     r = 50.0 * d.value("diameter")                       # cm
-    fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(7.5, 4.2))
+    fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(7.5, 3.3))
     ax.add_patch(Circle((0, 0), r, fill=False, ls="--", lw=1, color="0.5",
                         label="undeformed tire"))
     ax.plot(0, 0, "ko")
@@ -189,7 +213,7 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
     sweep = D.slip_sweep(d, slip_range)
     _require_finite(sweep["drawbar_pull"], "at every slip in the range")
     s = sweep.index.values * 100
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 6.2), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 4.1), sharex=True)
     specs = [("drawbar_pull", 1 / KGF, "drawbar pull P′ [kgf]", KGF / 1000, "[kN]"),
              ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
              ("sinkage", 100.0, "sinkage z′0 [cm]", 10.0, "[mm]")]
@@ -210,7 +234,7 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
     axes[0].axhline(0, color="0.5", lw=0.8)
     axes[-1].set_xlabel("slip s [%]")
     axes[0].set_title("Against slip (s = 100 %: maximum pull and torque)")
-    fig.tight_layout()
+    _margins(fig, hspace=0.1)
     return fig
 
 
@@ -245,7 +269,7 @@ def pressure_curve(d, seed=D.BAND_SEED):
     sweep = D.pressure_sweep(d)
     _require_finite(sweep["rolling_resistance"], "towed at every pressure in the range")
     p = sweep.index.values / KGF_CM2
-    fig, ax = plt.subplots(figsize=(7.5, 3.9))
+    fig, ax = plt.subplots(figsize=(7.5, 2.85))
     r1 = np.nan_to_num(sweep["rut_resistance"].values / KGF)
     fw = np.nan_to_num(sweep["tire_resistance"].values / KGF)
     ok = np.isfinite(sweep["rolling_resistance"].values)
@@ -283,7 +307,7 @@ def pressure_curve(d, seed=D.BAND_SEED):
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
     ax.set_title("Rolling resistance against inflation pressure (towed)")
-    fig.tight_layout()
+    _margins(fig)
     return fig
 
 
@@ -292,7 +316,7 @@ def load_curve(d, seed=D.BAND_SEED):
     sweep = D.load_sweep(d)
     _require_finite(sweep["sinkage"], "towed at every load in the range")
     w = sweep.index.values / KGF
-    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    fig, ax = plt.subplots(figsize=(7.5, 2.6))
     grid = np.linspace(w[0], w[-1], 25) * KGF
     band = D.spread(d, D.SWEEP_BAND_SAMPLES, seed, slip=0.0, load=grid)
     _band(ax, grid / KGF, band.percentiles["sinkage"] * 100)
@@ -313,7 +337,7 @@ def load_curve(d, seed=D.BAND_SEED):
     _si_axis(ax, 10.0, "[mm]")
     ax.grid(alpha=0.3)
     ax.set_title("Sinkage against load (towed)")
-    fig.tight_layout()
+    _margins(fig)
     return fig
 
 
@@ -332,7 +356,7 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
     slip = np.linspace(lo, hi, 101)
     frame, _ = D.cross_check(d, slip)
     s = slip * 100
-    fig, ax = plt.subplots(figsize=(7.5, 3.9))
+    fig, ax = plt.subplots(figsize=(7.5, 2.95))
     ax.plot(s, frame["drawbar_pull"] / KGF, color="k", lw=1.8, label="Fujimoto P′ (eq. 21)")
     ax.plot(s, frame["net_drawbar_pull"] / KGF, color="0.45", lw=1.8,
             label="Fujimoto net P′ − f′W")
@@ -375,7 +399,7 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
                  "prediction; RCI = CI)", fontsize=9)
     ax.legend(loc="lower right", fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
+    _margins(fig)
     return fig
 
 
@@ -403,7 +427,7 @@ def sensitivity_chart(d, seed=D.BAND_SEED):
               "drawbar_pull": "max. drawbar pull P′", "torque": "max. torque T′",
               "immobilised": "being immobilised"}
     order = table[columns].fillna(0).max(axis=1).sort_values().index
-    fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(order) + 1.6))
+    fig, ax = plt.subplots(figsize=(7.5, 0.3 * len(order) + 1.15))
     y = np.arange(len(order))
     height = 0.8 / len(columns)
     for j, (col, colour) in enumerate(zip(columns, ("#4c72b0", "#dd8452", "#d62728"))):
@@ -420,6 +444,6 @@ def sensitivity_chart(d, seed=D.BAND_SEED):
                  f"runs{note})", fontsize=9)
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(axis="x", alpha=0.3)
-    fig.tight_layout()
+    _margins(fig, left=1.45, right=0.2, top=0.5)
     return fig
 

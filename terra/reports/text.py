@@ -172,12 +172,16 @@ def uncertainty_notes(d, spread):
                          f"{pretty(paper_unit(FIELDS[name].si))} (the case's own range)")
         else:
             spec = declared[name]
-            lines.append(f"{label}: {_describe(spec)} (**{spec.source}**: {spec.reasoning})")
+            # the reasoning is the same in every report: on screen, not in the printed PDF
+            lines.append(f"{label}: {_describe(spec)} (**{spec.source}**"
+                         f"<span class=\"terra-screen-only\">: {spec.reasoning}</span>)")
     intro = (f"5–95 % ranges from {spread.n:,} Latin-hypercube samples (seed {spread.seed}) of "
              "the inputs below; percentiles over the samples that are not immobilised. They "
              "cover these assumptions, not the model's own form error. Everything else is "
              "taken as exact: values given in the case, overrides (a calibration's too), and "
-             "the paper's Tables 1 and 2 (D, b, W, q, c′, φ′).")
+             "the paper's Tables 1 and 2 (D, b, W, q, c′, φ′)."
+             "<span class=\"terra-print-only\"> The reasoning behind each range is in this "
+             "report's HTML page and in terra's docs/uncertainty.md.</span>")
     return intro, lines
 
 
