@@ -479,7 +479,7 @@ def _run_all(tasks: list[Task], n_jobs: int | None, progress: bool, total: int, 
     bar = tqdm(total=total, initial=done, unit="report", file=sys.stderr,
                disable=not progress, dynamic_ncols=True)
     pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker,
-                               initargs=(preload,))
+                               initargs=(preload, any(t.pdf for t in tasks)))
     try:
         futures = {pool.submit(run_task, t): t for t in tasks}
         failed = 0

@@ -57,18 +57,23 @@ class Outcome:
     timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds
 
 
-def init_worker(preload: tuple[str, ...] = ()) -> None:
+def init_worker(preload: tuple[str, ...] = (), browser: bool = False) -> None:
     """Pool initializer: pay the import costs once per worker, not once per report.
 
     The kernel's modules and *preload* (the notebooks' own) are imported first, before
     anything starts threads or event loops, and kernels are then forked from this process
-    (``terra.batch.forked``); then papermill's and nbconvert's.
+    (``terra.batch.forked``); then papermill's and nbconvert's. With *browser*, the
+    worker's Chromium for the PDFs is started too.
     """
     from . import forked
     from .kernel import IsolatedKernelManager
 
     forked.preload(preload)
     IsolatedKernelManager.fork_kernels = True
+    if browser:  # Chromium boots while the first report runs, not when its PDF is due
+        from .chromium import browser as start_browser
+
+        start_browser()
     import nbconvert  # noqa: F401
     import papermill  # noqa: F401
 
@@ -94,8 +99,12 @@ def run_task(task: Task) -> Outcome:
                        reason=f"internal error: {type(exc).__name__}: {one_line(str(exc))}")
 
 
-def _execute(task: Task, executed_path: Path) -> tuple[str, dict[str, float]]:
-    """Run the notebook with papermill into *executed_path*; return (failure reason, timings)."""
+def _execute(task: Task, executed_path: Path):
+    """Run the notebook with papermill into *executed_path*.
+
+    Returns (failure reason, timings, the executed notebook or None when it must be read
+    back from *executed_path*: papermill returns it only when every cell ran).
+    """
     import nbformat
     import papermill
     from papermill.exceptions import PapermillExecutionError
@@ -105,10 +114,10 @@ def _execute(task: Task, executed_path: Path) -> tuple[str, dict[str, float]]:
     nb = nbformat.read(task.notebook, as_version=4)
     nb.metadata["title"] = task.metadata.get("title", task.key)
     nb.metadata["terra"] = dict(task.metadata)
-    reason = ""
+    reason, executed = "", None
     start = time.perf_counter()
     try:
-        papermill.execute_notebook(
+        executed = papermill.execute_notebook(
             nb, str(executed_path),
             parameters=task.parameters,
             kernel_name=task.kernel_name,
@@ -129,7 +138,7 @@ def _execute(task: Task, executed_path: Path) -> tuple[str, dict[str, float]]:
         nb.cells.insert(0, nbformat.v4.new_markdown_cell(
             f"**This report failed before it could run:** `{reason}`"))
         nbformat.write(nb, str(executed_path))
-    return reason, timings
+    return reason, timings, executed
 
 
 def _run_task(task: Task) -> Outcome:
@@ -145,8 +154,9 @@ def _run_task(task: Task) -> Outcome:
     final = output_paths(task.job_dir, task.key)
     executed_tmp = temp_sibling(final["ipynb"])
     try:
-        reason, timings = _execute(task, executed_tmp)
-        executed = nbformat.read(str(executed_tmp), as_version=4)
+        reason, timings, executed = _execute(task, executed_tmp)
+        if executed is None:
+            executed = nbformat.read(str(executed_tmp), as_version=4)
         cells = [c.metadata.get("papermill", {}).get("duration") or 0.0 for c in executed.cells]
         timings["cells"] = float(sum(cells))
 

@@ -37,16 +37,18 @@ def warm_up():
     import matplotlib
     import matplotlib.pyplot as plt
 
+    from .. import model
     from . import design, plots, sheet, text
 
     with matplotlib.rc_context({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9}):
         case = design.build_case(tire=paper.tire_ids()[0], soil=paper.soil_ids()[0])
         d = design.design(case)
-        spread = design.result_spread(d, design.BAND_SAMPLES, design.BAND_SEED)
+        model.predict(*d.arguments, engine="numba")       # the compiled kernel, from its cache
+        spread = design.result_spread(d, 200)
         text.summary_box(d, case, spread)
         sheet.calculation_sheet(d)
         for plot, args in ((plots.tire_in_rut, ()), (plots.sensitivity_chart, ()),
-                           (plots.slip_curves, ()), (plots.pressure_curve, ()),
+                           (plots.slip_curves, ((0.0, 1.0), 200)), (plots.pressure_curve, ()),
                            (plots.load_curve, ()), (plots.cross_check_curves, ())):
             plots.compact_png(plot(d, *args))
             plt.close("all")
