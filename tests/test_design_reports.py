@@ -233,7 +233,8 @@ def test_html_is_light_script_free_and_described(built):
         assert job.html.stat().st_size <= MAX_HTML_BYTES, (job.key, job.html.stat().st_size)
         assert "<script" not in page
         alts = re.findall(r"<img [^>]*?alt=\"([^\"]*)\"", page)
-        assert len(alts) == page.count("<img ") >= 5, job.key
+        # every figure described; an immobilised case says why some are not drawn
+        assert len(alts) == page.count("<img ") >= (5 if "elastic" in job.key else 2), job.key
         assert all(len(a) > 40 and "no description" not in a for a in alts), alts
 
 

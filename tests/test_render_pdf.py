@@ -255,7 +255,8 @@ def test_show_displays_a_palette_png_with_alt_text(monkeypatch):
     d = design.design(design.build_case(tire="10.00-20-10PR-FG", soil="sandy-loam-w6.9"))
     plots.show_or_explain(plots.tire_in_rut, d)
     (image,) = shown
-    assert image.metadata == {"alt": plots.alt_text(plots.tire_in_rut, d)}
+    assert image.metadata == {"alt": plots.alt_text(plots.tire_in_rut, d),
+                              "print_width": plots.PRINT_WIDTHS["tire_in_rut"]}
     assert "rut depth z′0 = 13.4 cm" in image.metadata["alt"]
     png = Image.open(io.BytesIO(image.data))
     assert png.format == "PNG" and png.mode == "P"

@@ -40,6 +40,7 @@ def compact_png(fig, dpi=None):
     from PIL import Image
 
     dpi = dpi or plt.rcParams["savefig.dpi"]
+    dpi = fig.dpi if dpi == "figure" else dpi          # matplotlib's default savefig.dpi
     if any(ax.get_aspect() != "auto" for ax in fig.axes):
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
@@ -213,7 +214,7 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
     sweep = D.slip_sweep(d, slip_range)
     _require_finite(sweep["drawbar_pull"], "at every slip in the range")
     s = sweep.index.values * 100
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 4.1), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 3.9), sharex=True)
     specs = [("drawbar_pull", 1 / KGF, "drawbar pull P′ [kgf]", KGF / 1000, "[kN]"),
              ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
              ("sinkage", 100.0, "sinkage z′0 [cm]", 10.0, "[mm]")]
@@ -427,7 +428,7 @@ def sensitivity_chart(d, seed=D.BAND_SEED):
               "drawbar_pull": "max. drawbar pull P′", "torque": "max. torque T′",
               "immobilised": "being immobilised"}
     order = table[columns].fillna(0).max(axis=1).sort_values().index
-    fig, ax = plt.subplots(figsize=(7.5, 0.3 * len(order) + 1.15))
+    fig, ax = plt.subplots(figsize=(7.5, 0.26 * len(order) + 1.05))
     y = np.arange(len(order))
     height = 0.8 / len(columns)
     for j, (col, colour) in enumerate(zip(columns, ("#4c72b0", "#dd8452", "#d62728"))):
