@@ -28,7 +28,7 @@ def notebook(name):
 
 
 def templates_dir():
-    """The folder holding the nbconvert templates ``terra_html`` and ``terra_latex``."""
+    """The folder holding the nbconvert template ``terra_html``."""
     return _folder("terra.templates")
 
 

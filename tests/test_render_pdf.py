@@ -481,7 +481,8 @@ def forked(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("TMPDIR", str(tmp))
         mp.setattr(tempfile, "tempdir", None)
-        for name, preload in (("preload", ("json", "terra.reports.design")), ("plain", ())):
+        warm = ("json", "terra.reports.design", "terra.reports.build:warm_up")
+        for name, preload in (("preload", warm), ("plain", ())):
             result = build(jobs, base / name, n_jobs=1, pdf=False, preload=preload,
                            progress=False, index=None)
             assert [j.status for j in result.jobs] == ["built", "built"], \

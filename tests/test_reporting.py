@@ -23,7 +23,7 @@ import pytest
 
 from terra.batch import Job, build, pdf_available, render, write_index
 from terra.batch.kernel import INLINE_BACKEND, IsolatedKernelManager, kernel_env
-from terra.batch.notebook import LONG_TABLE_ROWS, SUMMARY_MIME, summary_bundle, table_bundle
+from terra.batch.notebook import SUMMARY_MIME, summary_bundle, table_bundle
 from terra.batch.summary import read_summary
 
 DATA = Path(__file__).parent / "data"
@@ -381,20 +381,14 @@ def test_summary_bundle_validates():
         summary_bundle({"lst": [1, 2]})
 
 
-def test_table_bundle_latex_and_html():
+def test_table_bundle_html_and_text():
     pd = pytest.importorskip("pandas")
     df = pd.DataFrame({"W [kN]": [1.23456, math.pi], "note": ["50%", "a_b"]})
     bundle = table_bundle(df, caption="Loads & notes", index=False)
-    latex = bundle["text/latex"]
-    # short tables are a tabular (right widths in one LaTeX pass), long ones a longtable
-    assert "\\begin{tabular}" in latex and "\\toprule" in latex and "\\bottomrule" in latex
-    assert "\\captionof{table}{Loads \\& notes}" in latex
-    long = table_bundle(pd.DataFrame({"x": range(LONG_TABLE_ROWS + 1)}), caption="Long")
-    assert "\\begin{longtable}" in long["text/latex"]
-    assert "50\\%" in latex and "a\\_b" in latex and "Loads \\& notes" in latex
-    assert "1.235" in latex and "3.142" in latex
+    assert set(bundle) == {"text/html", "text/plain"}     # the PDF prints the HTML
     assert "<caption>Loads &amp; notes</caption>" in bundle["text/html"]
-    assert "1.235" in bundle["text/html"]
+    assert "1.235" in bundle["text/html"] and "3.142" in bundle["text/html"]
+    assert "a_b" in bundle["text/plain"]
 
 
 def test_job_validation(tmp_path):

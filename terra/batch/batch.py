@@ -169,7 +169,7 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     n_jobs : int, optional
         Worker processes; default ``os.cpu_count()``.
     pdf : bool
-        Build PDFs too. Turned off, with one message, when xelatex/pandoc are missing.
+        Build PDFs too. Turned off, with one message, when Chromium is missing.
     progress : bool
         Progress bar and final one-line summary on stderr.
     extra_fingerprint : str
@@ -274,10 +274,9 @@ def _static_fingerprint(template_dir: Path) -> str:
     """Hash of the templates and of this package's code (both shape every report)."""
     h = hashlib.sha256()
     roots = [Path(template_dir) / render.HTML_TEMPLATE, Path(__file__).parent]
-    for root in roots[:1]:
-        if not (root / "conf.json").is_file():
-            raise FileNotFoundError(f"report template {root} not found; pass template_dir= "
-                                    "the folder holding terra_html/")
+    if not (roots[0] / "conf.json").is_file():
+        raise FileNotFoundError(f"report template {roots[0]} not found; pass template_dir= "
+                                "the folder holding terra_html/")
     for root in roots:
         for path in sorted(p for p in root.rglob("*") if p.is_file() and p.suffix != ".pyc"):
             h.update(str(path.relative_to(root.parent)).encode())

@@ -145,6 +145,10 @@ def _become_kernel(connection_file: str, env: dict[str, str], cwd: str | None) -
 
         matplotlib.rcParams["backend"] = env.get("MPLBACKEND",
                                                  "module://matplotlib_inline.backend_inline")
+        pyplot = sys.modules.get("matplotlib.pyplot")
+        if pyplot is not None:  # a warm-up drew with Agg: pyplot picks the backend anew
+            pyplot.close("all")
+            pyplot._backend_mod = None
     sys.argv = [sys.executable, "-f", connection_file]
     from ipykernel.kernelapp import IPKernelApp
 

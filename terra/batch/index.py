@@ -570,7 +570,9 @@ def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
         cls = "zero" if n == 0 else ("bad" if s == "failed" else "")
         return f'<span class="{s} {cls}"><span class="n">{n}</span> {s}</span>'
 
-    counts = '<span class="sep">·</span>'.join(count(s) for s in ("built", "cached", "failed"))
+    shown = ("built", "cached", "failed") + (("kept",) if any(j.status == "kept" for j in jobs)
+                                             else ())  # kept: other builds' reports
+    counts = '<span class="sep">·</span>'.join(count(s) for s in shown)
     links = "".join(f'<a href="{_e(href)}">{_e(label)}</a>' for label, href in extra_links)
     links_html = f'<p class="links">{links}</p>' if links else ""
     stamp = datetime.now().strftime("%Y-%m-%d %H:%M")

@@ -152,7 +152,7 @@ def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
 
     root = Path(tempfile.gettempdir() if tmp_dir is None else tmp_dir)
     try:
-        candidates = list(root.glob("terra-kernel-*"))
+        candidates = [*root.glob("terra-kernel-*"), *root.glob("terra-chromium-*")]
     except OSError:
         return []
     removed = []
@@ -163,7 +163,7 @@ def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
             continue
         if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid():
             continue
-        match = re.match(r"terra-kernel-(\d+)-", path.name)
+        match = re.match(r"terra-(?:kernel|chromium)-(\d+)-", path.name)
         if match:
             stale = owner_gone(int(match[1]), st.st_mtime)
         else:

@@ -75,12 +75,9 @@ def display_summary(fields: Mapping[str, Any]) -> None:
 
 
 #: Tables with more rows than this break across pages (longtable) in the PDF.
-LONG_TABLE_ROWS = 30
-
-
 def table_bundle(df, caption: str | None = None, *, index: bool = True,
                  float_format: str = ".4g") -> dict[str, str]:
-    """Return the text/html + text/latex + text/plain mimebundle for a DataFrame.
+    """Return the text/html + text/plain mimebundle for a DataFrame.
 
     See ``display_table`` for the parameters.
     """
@@ -96,34 +93,15 @@ def table_bundle(df, caption: str | None = None, *, index: bool = True,
         head, sep, rest = table_html.partition(">")
         table_html = f"{head}{sep}\n  <caption>{html.escape(caption)}</caption>{rest}"
 
-    styler = df.style.format(escape="latex")
-    if formatters:
-        styler = styler.format(fmt, subset=list(formatters))
-    styler = styler.format_index(escape="latex", axis=0).format_index(escape="latex", axis=1)
-    if not index:
-        styler = styler.hide(axis="index")
-    if len(df) > LONG_TABLE_ROWS:
-        latex = styler.to_latex(
-            environment="longtable",  # breaks across pages and does not float away
-            hrules=True,  # booktabs \toprule, \midrule, \bottomrule
-            caption=_latex_escape(caption) if caption else None,
-        )
-    else:
-        # A longtable's header takes its widths from the previous LaTeX pass, so with one
-        # pass a short table is set as a tabular, shrunk to the line width if it is wider.
-        cap = f"\\captionof{{table}}{{{_latex_escape(caption)}}}\n" if caption else ""
-        latex = ("\\begin{center}\n" + cap + "\\begin{adjustbox}{max width=\\linewidth}\n"
-                 + styler.to_latex(hrules=True) + "\\end{adjustbox}\n\\end{center}\n")
     return {
         "text/plain": df.to_string(index=index),
         "text/html": table_html,
-        "text/latex": latex,
     }
 
 
 def display_table(df, caption: str | None = None, *, index: bool = True,
                   float_format: str = ".4g") -> None:
-    """Display a pandas DataFrame as a real table in both HTML and PDF reports.
+    """Display a pandas DataFrame as a real table (the PDF prints the HTML).
 
     Parameters
     ----------
@@ -134,21 +112,8 @@ def display_table(df, caption: str | None = None, *, index: bool = True,
     index : bool, default True
         Whether to show the DataFrame index as the first column.
     float_format : str, default ".4g"
-        Format spec for float columns, applied identically in HTML and LaTeX.
-
-    Notes
-    -----
-    The HTML report shows the ``text/html`` part (pandas' HTML table); the PDF shows the
-    ``text/latex`` part, a booktabs ``longtable``.
+        Format spec for float columns.
     """
     from IPython.display import display
 
     display(table_bundle(df, caption, index=index, float_format=float_format), raw=True)
-
-
-def _latex_escape(text: str) -> str:
-    """Escape LaTeX special characters in plain *text*."""
-    repl = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
-            "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
-            "^": r"\textasciicircum{}"}
-    return "".join(repl.get(ch, ch) for ch in text)

@@ -103,8 +103,8 @@ def math_to_placeholders(source: str) -> tuple[str, list[str]]:
 
 
 def restore_math(page: str, found: list[str]) -> str:
-    for i in reversed(range(len(found))):  # reversed: TERRAMATH1X is not inside TERRAMATH11X
-        page = page.replace(_PLACEHOLDER.format(i), found[i])
+    for i, markup in enumerate(found):  # the closing X keeps TERRAMATH1X out of TERRAMATH11X
+        page = page.replace(_PLACEHOLDER.format(i), markup)
     return page
 
 
@@ -112,7 +112,7 @@ def restore_math(page: str, found: list[str]) -> str:
 
 
 def _report_config():
-    """nbconvert settings shared by both exporters: inputs, prompts and tagged cells hidden."""
+    """nbconvert settings of the report exporter: inputs, prompts and tagged cells hidden."""
     from traitlets.config import Config
 
     c = Config()

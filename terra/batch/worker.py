@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -68,14 +69,42 @@ def init_worker(preload: tuple[str, ...] = (), browser: bool = False) -> None:
     from . import forked
     from .kernel import IsolatedKernelManager
 
-    forked.preload(preload)
-    IsolatedKernelManager.fork_kernels = True
+    _die_with_the_build()
+    try:
+        forked.preload(preload)
+        IsolatedKernelManager.fork_kernels = True
+    except Exception as exc:  # noqa: BLE001 - only speed is lost: kernels start afresh
+        print(f"terra: preloading the report modules failed ({type(exc).__name__}: "
+              f"{one_line(str(exc))}); kernels start without it", file=sys.stderr)
     if browser:  # Chromium boots while the first report runs, not when its PDF is due
         from .chromium import browser as start_browser
 
         start_browser()
     import nbconvert  # noqa: F401
     import papermill  # noqa: F401
+
+
+def _die_with_the_build() -> None:
+    """Linux: have the kernel send this worker SIGTERM when the build process dies.
+
+    An idle pool worker of a killed build would otherwise wait on its task queue for
+    ever (it holds both ends of that pipe), with its preloaded state and its Chromium.
+    SIGTERM exits through ``sys.exit``, so the Chromium is closed by its atexit hook.
+    """
+    import ctypes
+    import multiprocessing
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(1, signal.SIGTERM) != 0:  # PR_SET_PDEATHSIG
+            return
+    except (OSError, AttributeError):  # not Linux
+        return
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+    parent = multiprocessing.parent_process()
+    if parent is not None and os.getppid() != parent.pid:  # it died before prctl
+        sys.exit(128 + signal.SIGTERM)
 
 
 def output_paths(job_dir: Path, key: str) -> dict[str, Path]:
@@ -161,10 +190,16 @@ def _run_task(task: Task) -> Outcome:
         timings["cells"] = float(sum(cells))
 
         start = time.perf_counter()
-        page = render.render_html(executed, task.key, task.template_dir)
+        try:
+            page = render.render_html(executed, task.key, task.template_dir)
+        except Exception as exc:  # noqa: BLE001 - e.g. math that cannot become MathML
+            page, reason = None, reason or f"HTML: {one_line(str(exc))}"
         if _build_gone():
             return Outcome(task.key, ok=False, reason=ABANDONED)
-        atomic_write(final["html"], page)
+        if page is None:
+            final["html"].unlink(missing_ok=True)  # the executed notebook is kept, below
+        else:
+            atomic_write(final["html"], page)
         timings["html"] = time.perf_counter() - start
 
         if task.pdf and not reason:

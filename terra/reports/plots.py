@@ -20,9 +20,8 @@ from .. import crosscheck
 from ..equations.cone_index_models import MODELS
 from ..units import KGF, KGF_CM2
 from . import design as D
+from .text import STATE_COLOURS
 
-STATE_COLOURS = {"rigid": "#1f77b4", "elastic": "#2ca02c", "firm": "#9467bd",
-                 "immobilised": "#d62728"}
 
 
 #: Colours kept in a figure's PNG: enough for antialiased lines and translucent bands,

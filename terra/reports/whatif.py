@@ -45,7 +45,7 @@ from ..units import KGF, convert, paper_unit, pretty, to_paper
 
 #: Set (to anything but "", "0", "false" or "no") in the batch's report kernels:
 #: :func:`show` then builds nothing.
-BATCH_VARIABLE = "TERRA_BATCH"
+BATCH_VARIABLE = "TERRA_BATCH"  # = terra.batch.kernel.BATCH_ENV (not imported: jupyter_client)
 
 #: The inputs the panel moves, in the order of its sliders.
 INPUTS = ("inflation_pressure", "load", "slip", "shear_modulus", "carcass_pressure")
