@@ -72,10 +72,13 @@ class Browser:
         # (no preexec_fn: that is unsafe in a process with threads).
         wiring = f'exec "$0" "$@" 3<&{to_browser_r} 4>&{from_browser_w} {to_browser_r}<&- {from_browser_w}>&-'
         self._proc = subprocess.Popen(
-            [shutil.which("bash") or "/bin/bash", "-c", wiring, executable, "--headless", "--no-sandbox", "--disable-gpu",
+            # --no-sandbox: it only ever loads terra's own self-contained pages, and the
+            # sandbox needs user namespaces that containers often do not grant.
+            [shutil.which("bash") or "/bin/bash", "-c", wiring, executable, "--headless",
+             "--disable-gpu", "--no-sandbox",
              "--remote-debugging-pipe", "--no-first-run", "--no-default-browser-check",
              "--disable-extensions", "--disable-background-networking", "--mute-audio",
-             "--allow-file-access-from-files", f"--user-data-dir={self._profile}",
+             f"--user-data-dir={self._profile}",
              "about:blank"],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
             pass_fds=(to_browser_r, from_browser_w), start_new_session=True)

@@ -106,7 +106,7 @@ class MatrixSpec:
     #: regime label -> the summary field holding the state under it
     regimes: Mapping[str, str] = field(default_factory=lambda: {"s = 1": "state_full_slip"})
     figures: tuple[Figure, ...] = (
-        Figure("sinkage_cm", "Rut depth", "z′0", "cm", ".1f"),
+        Figure("sinkage_cm", "Rut depth", "z′0", "cm", ".3g"),
         Figure("rolling_resistance_kgf", "Rolling resistance", "R′", "kgf", ".0f"),
         Figure("max_drawbar_pull_kgf", "Max pull", "P′", "kgf", ".0f", "s = 1"),
         Figure("max_torque_kgf_m", "Max torque", "T′", "kgf·m", ".0f", "s = 1"),

@@ -144,16 +144,6 @@ def _band(percentiles, unit):
 STUCK_WARNING = 0.01
 
 
-def stuck_risk(spread):
-    """A sentence on the probability of being immobilised, if above 1 %; else ""."""
-    towed, driven = (spread.probabilities["immobilised"][i] for i in (0, 1))
-    if max(towed, driven) <= STUCK_WARNING:
-        return ""
-    return (f"**Risk of getting stuck: {towed:.0%} towed, {driven:.0%} at 100 % slip** — the "
-            f"share of {spread.n:,} samples of the uncertain inputs (below) in which the soil "
-            "cannot carry the load (immobilised).")
-
-
 def uncertainty_notes(d, spread):
     """What the 5–95 % ranges mean, which inputs were varied, and the seed."""
     from ..uncertainty import case_ranges, declared_ranges
@@ -704,8 +694,8 @@ def summary_box(d, case, spread=None, facts=None):
                          f"{percent(stuck_full)} at 100 % slip</span>",
                          f"share of {spread.n:,} samples immobilised"))
     crit = towed.critical_pressure
-    side = ("above it: rigid" if pi >= crit else "below it: deforms") if crit > 0 \
-        else "≤ 0: rigid at any pi"
+    side = ("above it: acts as a rigid wheel" if pi >= crit else "below it: deforms") \
+        if crit > 0 else "≤ 0: a rigid wheel at any pi"
     rows.append(_row("Critical pressure q − p0", _with_si(*_pressure(crit)),
                      esc(f"this tire {_kgf_cm2(pi):.3g} kgf/cm², {side}")))
     best_p, best_r = facts["best"]
