@@ -384,6 +384,15 @@ def test_a_build_removes_kernel_dirs_of_dead_processes(tmp_path, live_pid):
 # --- the workers of a killed build -------------------------------------------------------
 
 
+def _running(process):
+    import psutil
+
+    try:
+        return process.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
 def test_workers_of_a_killed_build_move_nothing_into_place(tmp_path):
     psutil = pytest.importorskip("psutil")
     nb, out = gated_notebook(tmp_path), tmp_path / "reports"
@@ -404,6 +413,8 @@ def test_workers_of_a_killed_build_move_nothing_into_place(tmp_path):
         # Its kernel ends and its temporary notebook goes: the worker is through the point
         # where it would have moved its outputs into place, and has moved nothing.
         gone, alive = psutil.wait_procs(kernels, timeout=60)
+        # an orphan that ended may wait unreaped as a zombie under a PID 1 that does not reap
+        alive = [p for p in alive if _running(p)]
         assert not alive, "the orphaned worker's kernel did not end"
         wait_until(lambda: not list((out / "w").glob(".*.tmp*")), 60,
                    "the worker to drop its temporary notebook")

@@ -247,7 +247,8 @@ def test_pdf_page_one_answers_and_no_heading_is_left_alone(built):
         assert len(pages) <= MAX_PDF_PAGES, (label, len(pages))
         # page one carries every number of the summary box
         html = job.html.read_text(encoding="utf-8")
-        box = html[html.index('class="terra-summary"'):html.index("</section>")]
+        start = html.index(">", html.index('class="terra-summary"')) + 1   # past its style
+        box = html[start:html.index("</section>", start)]
         numbers = set(re.findall(r"\d[\d,]*\.?\d*", re.sub(r"<[^>]+>", " ", box)))
         first = " ".join(pages[0])
         missing = [n for n in numbers if n not in first]

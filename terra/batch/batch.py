@@ -75,6 +75,9 @@ class Job:
         Injected by papermill; must be JSON-serialisable (they are fingerprinted).
     title, subtitle : str
         Shown in the report's title block and in the index.
+    cost : float
+        Relative running time, for scheduling only: the costliest jobs start first, so
+        that a long one does not run alone at the end of a build.
     """
 
     key: str
@@ -82,6 +85,7 @@ class Job:
     parameters: dict
     title: str
     subtitle: str = ""
+    cost: float = 1.0
 
 
 @dataclass
@@ -243,6 +247,7 @@ def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, in
 
     if tasks:
         jobs_by_key = {j.key: j for j in jobs}
+        tasks.sort(key=lambda t: -jobs_by_key[t.key].cost)  # stable: given order otherwise
         for outcome in _run_all(tasks, n_jobs, progress, len(jobs), len(results),
                                 tuple(preload)):
             results[outcome.key] = _from_outcome(jobs_by_key[outcome.key], out_dir, outcome)

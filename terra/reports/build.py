@@ -54,6 +54,7 @@ def warm_up():
             plt.close("all")
 VALIDATION_NOTEBOOK = notebook("validation.ipynb")
 VALIDATION_KEY = "validation"
+VALIDATION_COST = 8.0  # about 8 design reports' time: started first, beside them
 
 #: Index table columns: (summary field, compact header, format, full description[, regime]).
 #: A regime ("s = 1") marks a result at 100 % slip: in an immobilised row it is labelled so.
@@ -158,7 +159,8 @@ def validation_job(measured=None, overrides_path=None):
                 "overrides_path": str(Path(overrides_path).resolve()) if overrides_path else None},
                title="Validation against measurements",
                subtitle=f"measured data: {Path(measured).name}" if measured
-               else "no measured data supplied")
+               else "no measured data supplied",
+               cost=VALIDATION_COST)
 
 
 def fingerprint_extra(*paths):
