@@ -343,15 +343,13 @@ def test_kernel_dir_names_carry_the_pid(tmp_path, monkeypatch):
     monkeypatch.setattr("tempfile.tempdir", str(tmp_path))
     km = IsolatedKernelManager(kernel_name="python3")
     assert Path(km.private_dir).parent == tmp_path
-    assert Path(km.private_dir).name.startswith(f"terra-kernel-{os.getpid()}.{host_tag()}-")
+    assert Path(km.private_dir).name.startswith(f"terra-kernel-{os.getpid()}-")
 
 
 def test_remove_stale_kernel_dirs(tmp_path, live_pid):
-    dead, here = dead_pid(), host_tag()
+    dead = dead_pid()
     for name in (f"terra-kernel-{dead}-x", f"terra-kernel-{live_pid}-y",
-                 f"terra-kernel-{os.getpid()}-z", "terra-kernel-legacy", "terra-kernel-old",
-                 f"terra-kernel-{dead}.{here}-h", f"terra-chromium-{dead}.{here}-c",
-                 f"terra-kernel-{dead}.deadbeef-elsewhere"):   # another host's: kept, young
+                 f"terra-kernel-{os.getpid()}-z", "terra-kernel-legacy", "terra-kernel-old"):
         (tmp_path / name).mkdir()
         (tmp_path / name / "kernel.json").write_text("{}")
     (tmp_path / f"terra-kernel-{dead}-file").write_text("not a folder")
@@ -359,12 +357,11 @@ def test_remove_stale_kernel_dirs(tmp_path, live_pid):
     os.utime(tmp_path / "terra-kernel-old", (old, old))
 
     removed = remove_stale_kernel_dirs(tmp_path)
-    assert sorted(p.name for p in removed) == sorted([
-        f"terra-kernel-{dead}-x", "terra-kernel-old", f"terra-kernel-{dead}.{here}-h",
-        f"terra-chromium-{dead}.{here}-c"])
+    assert sorted(p.name for p in removed) == sorted([f"terra-kernel-{dead}-x",
+                                                      "terra-kernel-old"])
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([
         f"terra-kernel-{live_pid}-y", f"terra-kernel-{os.getpid()}-z", "terra-kernel-legacy",
-        f"terra-kernel-{dead}-file", f"terra-kernel-{dead}.deadbeef-elsewhere"])
+        f"terra-kernel-{dead}-file"])
 
 
 def test_a_build_removes_kernel_dirs_of_dead_processes(tmp_path, live_pid):

@@ -539,7 +539,7 @@ def test_kernels_leave_no_folder_in_tmpdir(forked):
     for text in forked["preload"] + forked["plain"]:
         connection = Path(re.search(r"^connection (.+)$", text, flags=re.M)[1])
         assert connection.parent.parent == tmp   # the kernels did live in this $TMPDIR
-        assert re.fullmatch(r"terra-kernel-\d+\.[0-9a-f]{8}-.+", connection.parent.name)
+        assert re.fullmatch(r"terra-kernel-\d+-.+", connection.parent.name)
     assert kernel_dirs(tmp) == []
 
 

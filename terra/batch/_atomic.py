@@ -56,12 +56,6 @@ def host_tag() -> str:
     return hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
 
 
-def private_prefix(kind: str) -> str:
-    """``terra-<kind>-<pid>.<host>-``, a $TMPDIR folder's prefix naming its owner, so that
-    a later build can prove it stale (``terra.batch.kernel.remove_stale_kernel_dirs``)."""
-    return f"terra-{kind}-{os.getpid()}.{host_tag()}-"
-
-
 def temp_sibling(path: Path) -> Path:
     """Return a fresh hidden temporary path next to *path*.
 

@@ -62,9 +62,7 @@ class Browser:
         if not executable:
             raise ChromiumError("Chromium not found: apt-get install chromium "
                                 "(or set TERRA_CHROMIUM to a Chrome/Chromium executable)")
-        from ._atomic import private_prefix
-
-        self._profile = tempfile.mkdtemp(prefix=private_prefix("chromium"))
+        self._profile = tempfile.mkdtemp(prefix=f"terra-chromium-{os.getpid()}-")
         to_browser_r, self._to_browser = os.pipe()
         self._from_browser, from_browser_w = os.pipe()
         # The child's ends above fd 9, so that moving them onto 3 and 4 cannot collide.

@@ -87,9 +87,7 @@ class IsolatedKernelManager(AsyncKernelManager):
     """
 
     def __init__(self, **kwargs):
-        from ._atomic import private_prefix
-
-        self._private_dir = tempfile.mkdtemp(prefix=private_prefix("kernel"))
+        self._private_dir = tempfile.mkdtemp(prefix=f"terra-kernel-{os.getpid()}-")
         kwargs.setdefault("transport", "ipc")
         kwargs.setdefault("client_class", "terra.batch.kernel.ReadyKernelClient")
         kwargs.setdefault("connection_file", os.path.join(self._private_dir, "kernel.json"))
@@ -150,7 +148,7 @@ def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
     import stat
     import time
 
-    from ._atomic import UNVERIFIABLE_AGE, host_tag, owner_gone
+    from ._atomic import UNVERIFIABLE_AGE, owner_gone
 
     root = Path(tempfile.gettempdir() if tmp_dir is None else tmp_dir)
     try:
@@ -165,10 +163,8 @@ def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
             continue
         if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid():
             continue
-        match = re.match(r"terra-(?:kernel|chromium)-(\d+)(?:\.([0-9a-f]{8}))?-", path.name)
-        if match and match[2] not in (None, host_tag()):  # another host's: its pid says nothing
-            stale = time.time() - st.st_mtime > UNVERIFIABLE_AGE
-        elif match:
+        match = re.match(r"terra-(?:kernel|chromium)-(\d+)-", path.name)
+        if match:
             stale = owner_gone(int(match[1]), st.st_mtime)
         else:
             stale = time.time() - st.st_mtime > UNVERIFIABLE_AGE
