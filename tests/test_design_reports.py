@@ -263,16 +263,10 @@ def test_pdf_page_one_answers_and_no_heading_is_left_alone(built):
 def test_report_fits_a_1366px_window(built, tmp_path):
     result, *_ = built
     page = _job(result, "elastic").html
-    probe = tmp_path / "report-probe.html"
+    from browser import probe_attributes
+
     script = ('<script>window.addEventListener("load", function () { var r = '
               'document.documentElement; r.setAttribute("data-scroll-width", r.scrollWidth); '
               'r.setAttribute("data-inner-width", window.innerWidth); });</script>')
-    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", script + "</body>"),
-                     encoding="utf-8")        # the probe goes into a copy, not the report
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1366,900",
-           "--virtual-time-budget=3000", "--dump-dom", probe.as_uri()]
-    dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120).stdout
-    attrs = dict(re.findall(r'data-([\w-]+)="([^"]*)"', dom.split(">", 2)[1]))
+    attrs = probe_attributes(CHROMIUM, page, script, tmp_path)
     assert int(attrs["scroll-width"]) <= int(attrs["inner-width"]) <= 1366, attrs

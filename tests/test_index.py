@@ -8,7 +8,6 @@ results of the model. The real end-to-end index is checked in test_design_report
 
 import re
 import shutil
-import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -264,16 +263,10 @@ def test_index_fits_a_1366px_window(tmp_path):
     page = write_index(result, out, INDEX_COLUMNS,
                        title="terra — design reports (Fujimoto 1977), synthetic layout test",
                        extra_links=[("Validation report", "validation/validation.html")])
-    probe = out / "index-probe.html"
-    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", PROBE + "</body>"),
-                     encoding="utf-8")
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1366,900",
-           "--virtual-time-budget=3000", "--dump-dom", probe.as_uri()]
-    dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120).stdout
-    attrs = dict(re.findall(r'data-([\w-]+)="([^"]*)"', dom.split(">", 2)[1]))
-    assert "scroll-width" in attrs, dom[:500]
+    from browser import probe_attributes
+
+    attrs = probe_attributes(CHROMIUM, page, PROBE, tmp_path)
+    assert "scroll-width" in attrs, attrs
     scroll, inner = int(attrs["scroll-width"]), int(attrs["inner-width"])
     assert scroll <= inner <= 1366, (scroll, inner)
     assert attrs["boxes-scrolling"] == "0"          # nor inside the table's own box
