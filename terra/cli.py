@@ -32,36 +32,93 @@ def _predict(args):
     if args.seed is not None and (args.uncertainty is None or not 0 <= args.seed < 2**32):
         raise ValueError(f"--seed = {args.seed} is not allowed; allowed: an integer 0 to "
                          f"{2**32 - 1}, with --uncertainty N")
+    if args.scheduler or args.partition_rows is not None:
+        return _predict_in_parts(args, models, suffix)
     table = cases.read_cases(args.cases)
-    result = cases.predict_table(table)
-    propagation = None
-    if args.uncertainty:
-        from .uncertainty import propagate
-
-        long = table.n * args.uncertainty >= 5_000_000
-        try:
-            from tqdm import tqdm            # a progress bar where the reports extra is installed
-        except ImportError:
-            long = False
-        if long:
-            with tqdm(total=int(table.ok.sum()), unit="case", desc="uncertainty",
-                      leave=False) as bar:
-                propagation = propagate(table, args.uncertainty, args.seed, progress=bar.update)
-        else:
-            propagation = propagate(table, args.uncertainty, args.seed)
+    progress = None
+    bar = _bar(args, total=int(table.ok.sum()), unit="case", desc="uncertainty") \
+        if args.uncertainty and table.n * args.uncertainty >= 5_000_000 else None
+    if bar is not None:
+        progress = bar.update
+    try:
+        frame, propagation = cases.predict_output(
+            table, args.units, models, args.uncertainty,
+            args.seed if args.uncertainty else None, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    if propagation is not None:
         print(f"uncertainty: {args.uncertainty} samples per case, seed {propagation.seed}",
               file=sys.stderr)
-    frame = cases.output_frame(table, result, args.units, models, propagation)
     tables.write_table(frame, args.output)
     problems = cases.messages(table)
     for message in problems:
         print(message, file=sys.stderr)
-    n = table.n
     warned = int((frame["warnings [-]"] != "").sum())
-    print(f"{n} case{'s' * (n != 1)}: {n - len(problems)} computed, {len(problems)} with "
-          f"errors{f', {warned} with warnings' if warned else ''}; written to {args.output}",
+    return _predicted(table.n, len(problems), warned, args.output)
+
+
+def _predicted(n, errors, warned, output):
+    print(f"{n} case{'s' * (n != 1)}: {n - errors} computed, {errors} with "
+          f"errors{f', {warned} with warnings' if warned else ''}; written to {output}",
           file=sys.stderr)
-    return 1 if problems else 0
+    return 1 if errors else 0
+
+
+def _bar(args, **options):
+    """A progress bar on stderr where the reports extra installs tqdm, else None."""
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(leave=False, file=sys.stderr, dynamic_ncols=True, **options)
+
+
+def _predict_in_parts(args, models, suffix):
+    """``terra predict`` part by part: here with --partition-rows, or on Dask."""
+    from .io import partitioned
+
+    rows = partitioned.PART_ROWS if args.partition_rows is None else args.partition_rows
+    if rows < 1:
+        raise ValueError(f"--partition-rows = {rows} is not allowed; allowed: a number of "
+                         f"rows ≥ 1 (default {partitioned.PART_ROWS})")
+    partitioned.check(args.cases, rows)             # a bad header: refused before any work
+    seed = None
+    if args.uncertainty:
+        from .uncertainty import fresh_seed
+
+        seed = fresh_seed() if args.seed is None else args.seed
+        print(f"uncertainty: {args.uncertainty} samples per case, seed {seed}",
+              file=sys.stderr)
+    options = partitioned.Options(str(args.cases), args.units, models, args.uncertainty, seed,
+                                  csv=suffix == ".csv")
+    bar = []                      # made at the first part, after any note of the cluster's
+
+    def progress(n):
+        if not bar:
+            bar.append(_bar(args, unit="case", unit_scale=True, desc="predict"))
+        if bar[0] is not None:
+            bar[0].update(n)
+
+    def say(message):
+        if bar and bar[0] is not None:
+            bar[0].write(message, file=sys.stderr)
+        else:
+            print(message, file=sys.stderr)
+
+    try:
+        if args.scheduler:
+            from . import cluster
+
+            summary = cluster.predict(args.scheduler, args.cases, args.output, options, rows,
+                                      progress, say)
+        else:
+            summary = partitioned.predict_file(args.cases, args.output, options, rows=rows,
+                                               progress=progress, say=say)
+    finally:
+        if bar and bar[0] is not None:
+            bar[0].close()
+    return _predicted(summary.cases, summary.errors, summary.warned, args.output)
 
 
 def _reports(args):
@@ -99,6 +156,12 @@ def build_parser():
     p.add_argument("--seed", type=int, default=None,
                    help="seed of the uncertainty sample (default: a fresh one, written to "
                         "the output)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on Dask: a scheduler's address (tcp://host:8786), a scheduler "
+                        "file, or 'local' for a cluster on this machine; the file is read "
+                        "and computed in partitions, in bounded memory")
+    p.add_argument("--partition-rows", type=int, default=None, metavar="N",
+                   help="rows per partition with --scheduler (default 50000)")
     p.set_defaults(run=_predict)
 
     r = sub.add_parser("reports", help="build the design reports (HTML and PDF) and the index")
@@ -112,6 +175,10 @@ def build_parser():
     r.add_argument("--no-wait", action="store_true",
                    help="if another build is using the output folder, stop at once with exit "
                         "status 1 instead of waiting for it to finish")
+    r.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run each report as a task on Dask: a scheduler's address "
+                        "(tcp://host:8786), a scheduler file, or 'local' for a cluster on "
+                        "this machine; the workers need terra's environment (see the README)")
     r.set_defaults(run=_reports)
 
     c = sub.add_parser("calibrate", help="fit uncertain constants to measured data")

@@ -24,6 +24,7 @@ True
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import os
@@ -106,12 +107,22 @@ def owner_gone(pid: int, made: float) -> bool:
 
 def atomic_write(path: Path, data: bytes | str) -> None:
     """Write *data* to *path* atomically (temp sibling, fsync-free, then ``os.replace``)."""
-    tmp = temp_sibling(path)
-    try:
+    with atomic_file(path) as tmp:
         if isinstance(data, str):
             tmp.write_text(data, encoding="utf-8")
         else:
             tmp.write_bytes(data)
+
+
+@contextlib.contextmanager
+def atomic_file(path: Path):
+    """A temporary sibling of *path* to write in the block, renamed onto *path* after it.
+
+    If the block raises, the temporary file is removed and *path* is left as it was.
+    """
+    tmp = temp_sibling(Path(path))
+    try:
+        yield tmp
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -565,7 +565,63 @@ def cross_check_table(table, result, models, slip=None):
     return replace(check, notes=notes), ci
 
 
-def output_frame(table, result, system="si", models=(), propagation=None):
+def predict_output(table, system="si", models=(), samples=None, seed=None, layout=None,
+                   progress=None):
+    """``terra predict`` for a resolved table: its output frame and the propagation.
+
+    ``samples`` (with ``seed``) adds the uncertainty columns (:func:`terra.uncertainty.propagate`,
+    which calls ``progress``); the other arguments are those of :func:`output_frame`.
+    """
+    result = predict_table(table)
+    propagation = None
+    if samples:
+        from ..uncertainty import propagate
+
+        propagation = propagate(table, samples, seed, progress=progress)
+    return output_frame(table, result, system, models, propagation, layout), propagation
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Which input columns an output has, so that partitions of a file can agree on them.
+
+    ``inputs``: the inputs with a value in some row, in :data:`INPUTS` order. ``alphas``:
+    per input whose unit carries α (a1), the α of its rows, sorted; each gets a column.
+    """
+
+    inputs: tuple = ()
+    alphas: tuple = ()         #: ((name, (α, ...)), ...)
+
+    def union(self, other):
+        """The layout of two tables' rows together: what one output of both shows."""
+        names = set(self.inputs) | set(other.inputs)
+        alphas = {}
+        for name, values in (*self.alphas, *other.alphas):
+            alphas[name] = alphas.get(name, set()) | set(values)
+        return Layout(tuple(n for n in INPUTS if n in names),
+                      tuple((n, tuple(sorted(alphas[n]))) for n in INPUTS if n in alphas))
+
+
+def _shown_inputs(table, models):
+    """The inputs as the output shows them: with models, the CI they used in good rows."""
+    values = dict(table.values)
+    if models:
+        values["cone_index"] = np.where(table.ok, cross_check_cone_index(table)[0],
+                                        values["cone_index"])
+    return values
+
+
+def output_layout(table, models=()):
+    """The :class:`Layout` of :func:`output_frame` for ``table`` on its own."""
+    values, alpha = _shown_inputs(table, models), table.alpha()
+    inputs = tuple(n for n in INPUTS if not np.isnan(values[n]).all()
+                   or (models and n == "section_height"))
+    alphas = tuple((n, tuple(float(a) for a in np.unique(alpha[~np.isnan(values[n])])))
+                   for n in inputs if "alpha" in FIELDS[n].si)
+    return Layout(inputs, alphas)
+
+
+def output_frame(table, result, system="si", models=(), propagation=None, layout=None):
     """The inputs used and the results, one row per case, ``name [unit]`` headers.
 
     ``system`` is ``"si"`` or ``"paper"`` (kgf, cm, kgf/cm², kgf·m, degrees). Rows with an
@@ -575,20 +631,19 @@ def output_frame(table, result, system="si", models=(), propagation=None):
     ``warnings``. ``propagation`` (a :class:`terra.uncertainty.Propagation` of the rows)
     adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``,
     the sample count, the share of samples left out as outside the model, and the seed.
+    ``layout`` (default: :func:`output_layout` of ``table``) chooses the input columns.
     """
     check = cross_check_table(table, result, models) if models else None
+    layout = output_layout(table, models) if layout is None else layout
     data = {}
     for name in ("case", "tire", "soil"):
         if name in table.columns:
             data[table.columns[name].header] = table.text[name]
     alpha = table.alpha()
-    for name in INPUTS:
-        values = table.values[name]
-        if check and name == "cone_index":         # the CI the models used; refused rows as given
-            values = np.where(table.ok, check[1], values)
-        if np.isnan(values).all() and not (check and name == "section_height"):
-            continue
-        data.update(_input_columns(name, values, alpha, system))
+    values = _shown_inputs(table, models)
+    alphas = dict(layout.alphas)
+    for name in layout.inputs:
+        data.update(_input_columns(name, values[name], alpha, system, alphas.get(name, ())))
     data["law [-]"] = table.law
     data["estimated_inputs [-]"] = estimated_inputs(table)
     for name, unit in Result.units().items():
@@ -645,14 +700,14 @@ def _row_message(err):
     return str(InputError(err.allowed, column=err.column, value=err.value, problem=err.problem))
 
 
-def _input_columns(name, values, alpha, system):
-    """An input column in the chosen system; a1's unit depends on α, so split by α."""
+def _input_columns(name, values, alpha, system, alphas=()):
+    """An input column in the chosen system; a1's unit depends on α: a column per α."""
     if "alpha" not in FIELDS[name].si:
         unit = unit_for(name, system=system)
         return {f"{name} [{unit or '-'}]": convert(values, unit_for(name), unit)}
     out = {}
     given = ~np.isnan(values)
-    for a in np.unique(alpha[given]):
+    for a in alphas:
         unit = unit_for(name, a, system)
         column = np.where(given & (alpha == a), values, np.nan)
         out[f"{name} [{unit}]"] = column / factor(unit.replace("alpha", f"{a:g}"),

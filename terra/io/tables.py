@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..batch._atomic import atomic_file
 from .errors import InputError, TableError
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
@@ -140,33 +141,25 @@ def parse_headers(headers, kind="cases"):
 
 # --------------------------------------------------------------------------- reading
 
-def read_table(path, kind="cases"):
+def read_table(path, kind="cases", part=None):
     """Read a CSV, XLSX or YAML table of ``kind`` (cases, measured or deflection).
 
     CSV: the delimiter (``,``, ``;`` or tab) is taken from the header line. XLSX: the
     sheet named for the kind (``cases``, ``measured``, ``deflection``), else the only
     sheet. YAML: a list of mappings, or a mapping with the kind's key holding one.
     Blank rows and blank unnamed columns (trailing delimiters) are left out.
+
+    ``part`` (a :class:`CsvPart` of the CSV file *path*, from :func:`csv_partitions`)
+    reads those records only, numbered as in the whole file; a part may hold no data.
     """
     path = Path(path)
     where = str(path)
     suffix = path.suffix.lower()
-    if suffix not in READ_SUFFIXES:
-        raise TableError(", ".join(READ_SUFFIXES), path=where,
-                         problem=f"unknown file type {suffix or '(none)'!r}")
-    if not path.is_file():
-        raise TableError("an existing file", path=where,
-                         problem="no such file" if not path.exists() else "not a file")
-    head = path.read_bytes()[:4]
-    if suffix == ".csv" and head == _ZIP_MAGIC:
-        raise TableError("rename it to .xlsx, or save it from the spreadsheet as CSV",
-                         path=where, problem="this is an XLSX (Excel) file, not CSV")
-    if suffix == ".xlsx" and head != _ZIP_MAGIC:
-        raise TableError("rename it to .csv if it is text, or save it as XLSX", path=where,
-                         problem="this is not an XLSX file (XLSX files are zip archives)")
+    if part is None:
+        _check_file(path, suffix)
     try:
         if suffix == ".csv":
-            frame, headers, rows, errors, delimiter = _read_csv(path, kind)
+            frame, headers, rows, errors, delimiter = _read_csv(path, kind, part)
         elif suffix == ".xlsx":
             frame, headers, rows, errors, delimiter = (*_read_xlsx(path, kind),
                                                        {}, "")
@@ -181,17 +174,107 @@ def read_table(path, kind="cases"):
         raise err.at(path=where) from None
     frame.columns = range(len(columns))
     keep = ~_blank_rows(frame) | np.isin(np.asarray(rows), list(errors))
-    frame, rows = frame[keep], np.asarray(rows)[keep]
-    if not len(frame) and not errors:
-        raise TableError("at least one row of data below the header", path=where,
-                         problem="no data rows")
+    frame, rows = frame[keep], np.asarray(rows, dtype=np.int64)[keep]
+    if not len(frame) and not errors and part is None:
+        raise no_data(where)
     return RawTable(frame.reset_index(drop=True), columns, rows, where, kind, delimiter,
                     {r: e.at(path=where) for r, e in errors.items()})
 
 
-def _read_csv(path, kind):
+def no_data(where):
+    return TableError("at least one row of data below the header", path=where,
+                      problem="no data rows")
+
+
+def _check_file(path, suffix):
+    """Refuse a path that is not a readable table of a known type, before reading it."""
+    where = str(path)
+    if suffix not in READ_SUFFIXES:
+        raise TableError(", ".join(READ_SUFFIXES), path=where,
+                         problem=f"unknown file type {suffix or '(none)'!r}")
+    if not path.is_file():
+        raise TableError("an existing file", path=where,
+                         problem="no such file" if not path.exists() else "not a file")
+    with path.open("rb") as f:
+        head = f.read(4)
+    if suffix == ".csv" and head == _ZIP_MAGIC:
+        raise TableError("rename it to .xlsx, or save it from the spreadsheet as CSV",
+                         path=where, problem="this is an XLSX (Excel) file, not CSV")
+    if suffix == ".xlsx" and head != _ZIP_MAGIC:
+        raise TableError("rename it to .csv if it is text, or save it as XLSX", path=where,
+                         problem="this is not an XLSX file (XLSX files are zip archives)")
+
+
+@dataclass(frozen=True)
+class CsvPart:
+    """Whole records of a CSV file, with its header line: what one partition reads."""
+
+    header: bytes      #: the header line as in the file
+    data: bytes        #: the records, each ending in a line break (the last may not)
+    first_row: int     #: row number of the first record
+    records: int       #: records in ``data``, blank lines included
+
+    def text(self):
+        """A text stream of header and records, decoded as the whole file is."""
+        import io
+
+        return io.TextIOWrapper(io.BytesIO(self.header + self.data), encoding="utf-8-sig",
+                                newline="")
+
+
+#: Bytes read at a time by :func:`csv_partitions`.
+PARTITION_BLOCK = 4 << 20
+
+
+def csv_partitions(path, rows):
+    """Cut a CSV file into :class:`CsvPart` of *rows* records each, reading it once.
+
+    Memory is bounded by one part: a record ends at a line break outside quotes (a
+    quoted field may hold line breaks), so a part is whole records, numbered as
+    :func:`read_table` numbers them. The file is checked as :func:`read_table` checks it.
+    """
+    path = Path(path)
+    _check_file(path, path.suffix.lower())
+    rows = max(1, int(rows))
+    with path.open("rb") as f:
+        header = f.readline()
+        pieces, count, first, inside = [], 0, 1, 0
+        while block := f.read(PARTITION_BLOCK):
+            ends, inside = _record_ends(block, inside)
+            start = taken = 0
+            while len(ends) - taken >= rows - count:
+                taken += rows - count
+                cut = int(ends[taken - 1]) + 1
+                pieces.append(block[start:cut])
+                yield CsvPart(header, b"".join(pieces), first, rows)
+                first, count, pieces, start = first + rows, 0, [], cut
+            pieces.append(block[start:])
+            count += len(ends) - taken
+        tail = b"".join(pieces)
+        if tail:
+            yield CsvPart(header, tail, first, count + (not tail.endswith(b"\n")))
+
+
+def _record_ends(block, inside):
+    """Offsets of the line breaks that end a record in *block*, and the quote state after.
+
+    *inside* is 1 when the block starts inside a quoted field. In CSV a quote inside a
+    quoted field is doubled, so a line break is outside quotes when the quotes before it
+    are even in number.
+    """
+    b = np.frombuffer(block, dtype=np.uint8)
+    quotes = np.cumsum(b == 34) + inside       # ord('"')
+    ends = np.flatnonzero((b == 10) & (quotes % 2 == 0))
+    return ends, int(quotes[-1] % 2)
+
+
+def _read_csv(path, kind, part=None):
     try:
-        text_head = path.open(encoding="utf-8-sig", newline="").readline()
+        if part is None:
+            with path.open(encoding="utf-8-sig", newline="") as f:
+                text_head = f.readline()
+        else:
+            text_head = part.header.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise TableError("a text file in UTF-8 (in Excel: Save As, CSV UTF-8)",
                          problem="not UTF-8 text") from None
@@ -205,18 +288,23 @@ def _read_csv(path, kind):
     options = dict(sep=delimiter, header=0, dtype=str, keep_default_na=False,
                    na_values=[""], skipinitialspace=True, index_col=False,
                    skip_blank_lines=False, encoding="utf-8-sig")
+
+    def text():
+        return path.open(encoding="utf-8-sig", newline="") if part is None else part.text()
+
+    first = 1 if part is None else part.first_row
     try:
-        frame = pd.read_csv(path, **options)
+        frame = pd.read_csv(path if part is None else part.text(), **options)
     except pd.errors.ParserError:         # rows of the wrong width: read line by line
-        frame, errors = _read_csv_by_line(path, delimiter, header)
+        frame, errors = _read_csv_by_line(text, delimiter, header, first)
     except UnicodeDecodeError:
         raise TableError("a text file in UTF-8 (in Excel: Save As, CSV UTF-8)",
                          problem="not UTF-8 text") from None
     else:
         errors = {}
         if frame.shape[1] != len(header):
-            frame, errors = _read_csv_by_line(path, delimiter, header)
-    return frame, header, list(range(1, len(frame) + 1)), errors, delimiter
+            frame, errors = _read_csv_by_line(text, delimiter, header, first)
+    return frame, header, list(range(first, first + len(frame))), errors, delimiter
 
 
 def split_header_safe(header):
@@ -226,19 +314,20 @@ def split_header_safe(header):
         return header
 
 
-def _read_csv_by_line(path, delimiter, header):
+def _read_csv_by_line(text, delimiter, header, first=1):
     """The slow path for rows whose field count is not the header's.
 
-    Empty fields beyond the last column (trailing delimiters) are dropped; a row with
-    more values than columns is refused (in a comma-separated file, often a decimal
-    comma), the others are kept.
+    ``text()`` opens the header and records; the first record is row *first*. Empty
+    fields beyond the last column (trailing delimiters) are dropped; a row with more
+    values than columns is refused (in a comma-separated file, often a decimal comma),
+    the others are kept.
     """
     width, rows, errors = len(header), [], {}
     hint = " (a decimal comma? write 1.5, not 1,5)" if delimiter == "," else ""
-    with path.open(encoding="utf-8-sig", newline="") as f:
+    with text() as f:
         reader = csv.reader(f, delimiter=delimiter, skipinitialspace=True)
         next(reader, None)
-        for number, fields in enumerate(reader, start=1):
+        for number, fields in enumerate(reader, start=first):
             while len(fields) > width and not fields[-1].strip():
                 fields = fields[:-1]
             if len(fields) > width:
@@ -365,15 +454,11 @@ def write_table(frame, path):
         raise TableError(".csv for more than 1,048,575 rows", path=str(path),
                          problem=f"{len(frame):,} rows do not fit in an XLSX sheet")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    with atomic_file(path) as tmp:
         if suffix == ".csv":
             frame.to_csv(tmp, index=False)
         else:
             _write_xlsx(frame, tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path
 
 

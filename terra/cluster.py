@@ -1,0 +1,122 @@
+"""Running on Dask: connect to a scheduler, or start a cluster on this machine.
+
+Only the ``--scheduler`` options of ``terra predict`` and ``terra reports`` import this
+module, and only this module imports Dask; without them nothing of Dask is loaded.
+terra has no cluster code of its own: any Dask scheduler will do (``dask scheduler``,
+dask-jobqueue on an HPC queue, a Kubernetes operator), provided every worker runs the
+same Python environment as the client, terra included (see the README).
+
+>>> describe("tcp://10.0.0.5:8786"), describe(LOCAL)
+('tcp://10.0.0.5:8786', 'a local cluster')
+"""
+
+import contextlib
+import os
+import sys
+
+#: ``--scheduler local``: a LocalCluster of one single-threaded worker per core.
+LOCAL = "local"
+#: How long to wait for a scheduler to answer [s].
+CONNECT_TIMEOUT = 30.0
+#: Times a task that raised is tried again (a lost worker's tasks are rerun regardless).
+RETRIES = 2
+INSTALL = "pip install 'dask[distributed]' (it is pinned in environment.txt)"
+
+
+def describe(address):
+    return "a local cluster" if address == LOCAL else address
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise ValueError(f"--scheduler needs Dask's distributed scheduler: {INSTALL}") from None
+    return distributed
+
+
+@contextlib.contextmanager
+def client(address, n_workers=None):
+    """A ``distributed.Client`` for the ``with`` block, closed (with its cluster) after it.
+
+    *address* is a scheduler's address (``tcp://host:8786``, ``host:8786``), the path of
+    a scheduler file (``dask scheduler --scheduler-file``) or :data:`LOCAL`, which starts
+    *n_workers* (default: one per core) worker processes of one thread each on 127.0.0.1.
+    A scheduler that does not answer within :data:`CONNECT_TIMEOUT` is a ``ValueError``
+    naming it.
+    """
+    distributed = _distributed()
+    cluster = None
+    if address == LOCAL:
+        cluster = distributed.LocalCluster(
+            n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+            host="127.0.0.1", dashboard_address=None)
+        target = {"address": cluster}
+    elif os.path.isfile(address):
+        target = {"scheduler_file": address}
+    else:
+        target = {"address": address}
+    try:
+        try:
+            dask_client = distributed.Client(**target, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError) as err:
+            raise ValueError(
+                f"--scheduler {address}: no Dask scheduler answered within "
+                f"{CONNECT_TIMEOUT:g} s ({type(err).__name__}: {err}); allowed: a running "
+                "scheduler's address such as tcp://host:8786, a scheduler file, or "
+                f"'{LOCAL}'") from None
+        try:
+            yield dask_client
+        finally:
+            dask_client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def wait_for_workers(dask_client, address, timeout=CONNECT_TIMEOUT):
+    """Wait until the scheduler has a worker; a ``ValueError`` when none comes in time."""
+    try:
+        dask_client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        raise ValueError(f"--scheduler {address}: the scheduler has no workers after "
+                         f"{timeout:g} s; start some with 'dask worker {address}'") from None
+    return len(dask_client.scheduler_info(n_workers=-1)["workers"])
+
+
+def worker_threads(dask_client):
+    """Threads across the cluster's workers now: the tasks it runs at once."""
+    workers = dask_client.scheduler_info(n_workers=-1)["workers"].values()
+    return sum(int(w.get("nthreads", 1)) for w in workers) or 1
+
+
+def note(text):
+    print(f"terra: {text}", file=sys.stderr, flush=True)
+
+
+def predict(address, cases, output, options, rows, progress=None, say=None):
+    """``terra predict --scheduler``: :func:`terra.io.partitioned.predict_file` on Dask.
+
+    Each part is a task; twice as many parts as the cluster has threads are in flight,
+    so the workers never wait for the client, and the client holds at most that many
+    parts' results. A part whose worker dies is computed again elsewhere by Dask.
+    """
+    from .io.partitioned import predict_file
+
+    with client(address) as dask_client:
+        workers = wait_for_workers(dask_client, address)
+        threads = worker_threads(dask_client)
+        note(f"predicting on {describe(address)}: {workers} worker{'s' * (workers != 1)}, "
+             f"{threads} thread{'s' * (threads != 1)}, {rows:,} rows a part")
+
+        def submit(fn, *args):
+            return dask_client.submit(fn, *args, pure=False, retries=RETRIES)
+
+        try:
+            return predict_file(cases, output, options, submit, in_flight=2 * threads,
+                                rows=rows, progress=progress, say=say)
+        except (ValueError, OSError):       # the input's own errors, raised on a worker
+            raise
+        except Exception as err:            # noqa: BLE001 - e.g. KilledWorker, no terra there
+            raise ValueError(f"--scheduler {address}: the cluster could not compute a part "
+                             f"({type(err).__name__}: {err}); nothing was written") from None

@@ -1,0 +1,242 @@
+"""``terra predict`` in partitions: a file read, computed and written part by part, in order.
+
+The cases file is cut into parts of whole rows (:func:`partitions`); each part goes
+through the same input layer, model and output as a whole file (:func:`predict_part`),
+wherever it runs: in this process, or as a task on a Dask worker (``terra.cluster``).
+:func:`predict_file` writes the parts' rows in file order as they come back, so memory
+holds a few parts at a time, never the file. The output is the one a single pass over
+the whole file writes, byte for byte:
+
+- rows are numbered as in the whole file, so messages name the same rows;
+- the input columns of an output depend on its rows (an input no row has is left out;
+  a1 has a column per α, see :class:`~terra.io.cases.Layout`). A part whose own layout
+  is not the file's is computed again with the file's layout before it is written; the
+  parts of ordinary files share one layout, and nothing is computed twice;
+- the uncertainty sample is drawn from one seed for all parts, and every case's sample
+  is the same whatever part it is in.
+
+A file of 5 rows in parts of 2 gives the same bytes as one pass:
+
+>>> import pathlib, tempfile
+>>> folder = pathlib.Path(tempfile.mkdtemp())
+>>> cases = folder / "cases.csv"
+>>> _ = cases.write_text("tire,soil,load [kgf]\\n" + "".join(
+...     f"14.00-24-10PR-FG,volcanic-clay-w98.2,{2000 + 100 * i}\\n" for i in range(5)))
+>>> summary = predict_file(cases, folder / "parts.csv", Options(str(cases)), rows=2)
+>>> summary.cases, summary.parts, summary.recomputed
+(5, 3, 0)
+>>> from terra.io import cases as c, tables
+>>> frame, _ = c.predict_output(c.read_cases(cases))
+>>> _ = tables.write_table(frame, folder / "whole.csv")
+>>> (folder / "parts.csv").read_bytes() == (folder / "whole.csv").read_bytes()
+True
+"""
+
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from ..batch._atomic import atomic_file, temp_sibling
+from . import cases as _cases
+from .tables import (XLSX_MAX_ROWS, CsvPart, RawTable, TableError, csv_partitions, no_data,
+                     read_table)
+
+#: Rows per part unless told otherwise: about 5 MB of cases and 30 MB of results.
+PART_ROWS = 50_000
+
+
+@dataclass(frozen=True)
+class Options:
+    """What every part is computed with (picklable, sent with each part)."""
+
+    path: str                  #: the cases file, for its type and for messages
+    system: str = "si"
+    models: tuple = ()
+    samples: int | None = None
+    seed: int | None = None    #: required with ``samples``: one seed for all parts
+    csv: bool = True           #: return the rows as CSV text (else a frame, for XLSX)
+
+
+@dataclass
+class PartResult:
+    """One part's output: its rows as CSV (or a frame), its layout and its messages."""
+
+    first_row: int
+    cases: int
+    layout: object = None      #: :class:`~terra.io.cases.Layout`; None for no rows
+    header: bytes = b""
+    body: bytes = b""
+    frame: object = None
+    messages: list = field(default_factory=list)
+    warned: int = 0
+
+
+@dataclass
+class Summary:
+    cases: int = 0
+    errors: int = 0
+    warned: int = 0
+    parts: int = 0
+    recomputed: int = 0        #: parts computed a second time with the file's layout
+
+
+def partitions(path, rows=PART_ROWS):
+    """The parts of a cases file: :class:`CsvPart` of a CSV, else slices of the table.
+
+    XLSX and YAML are read whole (an XLSX sheet holds at most ~1 million rows), then cut.
+    """
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        yield from csv_partitions(path, rows)
+        return
+    raw = read_table(path, "cases")
+    for start in range(0, len(raw.frame), rows):
+        numbers = raw.rows[start:start + rows]
+        yield RawTable(raw.frame.iloc[start:start + rows].reset_index(drop=True), raw.columns,
+                       numbers, raw.path, raw.kind, raw.delimiter,
+                       {r: e for r, e in raw.errors.items() if r in set(numbers.tolist())})
+
+
+def check(path, rows=PART_ROWS):
+    """Read the first part here, so that a bad header is refused before any work starts."""
+    for part in partitions(path, rows):
+        if isinstance(part, CsvPart):
+            read_table(path, "cases", part)
+        return
+
+
+def predict_part(part, options, layout=None):
+    """Resolve, compute and format one part (a :class:`CsvPart` or a :class:`RawTable`).
+
+    ``layout`` imposes the file's input columns; by default the part's own.
+    """
+    raw = part if isinstance(part, RawTable) else read_table(options.path, "cases", part)
+    first = int(raw.rows[0]) if len(raw.rows) else getattr(part, "first_row", 0)
+    if not len(raw.frame):
+        return PartResult(first, 0)
+    table = _cases.resolve(raw)
+    frame, _ = _cases.predict_output(table, options.system, options.models, options.samples,
+                                     options.seed, layout)
+    out = PartResult(first, table.n, layout or _cases.output_layout(table, options.models),
+                     messages=_cases.messages(table),
+                     warned=int((frame["warnings [-]"] != "").sum()))
+    if options.csv:
+        text = frame.to_csv(index=False).encode("utf-8")
+        cut = text.index(b"\n") + 1
+        out.header, out.body = text[:cut], text[cut:]
+    else:
+        out.frame = frame
+    return out
+
+
+class _Done:
+    """A finished future, for parts computed in this process."""
+
+    def __init__(self, value):
+        self._value = value
+
+    def result(self):
+        return self._value
+
+
+def run_here(fn, *args):
+    return _Done(fn(*args))
+
+
+def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART_ROWS,
+                 progress=None, say=None):
+    """Predict every row of *cases* into *output* (CSV or XLSX), part by part, atomically.
+
+    ``submit(fn, *args)`` returns a future of ``fn(*args)`` (default: run here); at most
+    *in_flight* parts are submitted ahead of the one being written. ``progress(rows)``
+    is called after each part is written, and ``say(message)`` with each row's error
+    message, in row order. Returns a :class:`Summary`.
+    """
+    output = Path(output)
+    say = say or (lambda message: None)
+    summary = Summary()
+    kept = []                      # per part: (layout, offset, length) or (layout, frame)
+    with atomic_file(output) as tmp:
+        with open(tmp, "wb") as out:
+            pending = deque()
+
+            def take():
+                part = pending.popleft().result()
+                summary.parts += 1
+                summary.cases += part.cases
+                summary.errors += len(part.messages)
+                summary.warned += part.warned
+                for message in part.messages:
+                    say(message)
+                if not options.csv and summary.cases > XLSX_MAX_ROWS:
+                    raise TableError(".csv for more than 1,048,575 rows", path=str(output),
+                                     problem=f"over {XLSX_MAX_ROWS:,} rows do not fit in "
+                                             "an XLSX sheet")
+                if part.layout is not None:
+                    if options.csv:
+                        if out.tell() == 0:
+                            out.write(part.header)
+                        kept.append((part.layout, out.tell(), len(part.body)))
+                        out.write(part.body)
+                    else:
+                        kept.append((part.layout, part.frame))
+                else:
+                    kept.append((None, 0, 0) if options.csv else (None, None))
+                if progress is not None:
+                    progress(part.cases)
+
+            for part in partitions(cases, rows):
+                pending.append(submit(predict_part, part, options))
+                while len(pending) > max(0, in_flight - 1):
+                    take()
+            while pending:
+                take()
+        layouts = [k[0] for k in kept if k[0] is not None]
+        if not layouts:
+            raise no_data(str(cases))
+        layout = layouts[0]
+        for other in layouts[1:]:
+            layout = layout.union(other)
+        redo = {i for i, k in enumerate(kept) if k[0] is not None and k[0] != layout}
+        summary.recomputed = len(redo)
+        redone = {}
+        if redo:                   # rare: compute those parts again, with the file's layout
+            for i, part in enumerate(partitions(cases, rows)):
+                if i in redo:
+                    redone[i] = submit(predict_part, part, options, layout).result()
+        if options.csv:
+            if redo:
+                _rewrite(tmp, kept, redone)
+        else:
+            frames = [redone[i].frame if i in redone else k[1] for i, k in enumerate(kept)
+                      if k[0] is not None]
+            _write_frame(pd.concat(frames, ignore_index=True), tmp)
+    return summary
+
+
+def _rewrite(tmp, kept, redone):
+    """Rewrite the spooled CSV *tmp*: the parts in *redone* replaced, the file's header."""
+    fresh = temp_sibling(Path(tmp))
+    try:
+        header = next(iter(redone.values())).header
+        with open(tmp, "rb") as old, open(fresh, "wb") as new:
+            new.write(header)
+            for i, (layout, offset, length) in enumerate(kept):
+                if layout is None:
+                    continue
+                if i in redone:
+                    new.write(redone[i].body)
+                else:
+                    old.seek(offset)
+                    new.write(old.read(length))
+        fresh.replace(tmp)
+    finally:
+        fresh.unlink(missing_ok=True)
+
+
+def _write_frame(frame, tmp):
+    from .tables import _write_xlsx
+
+    _write_xlsx(frame, tmp)

@@ -1,0 +1,99 @@
+"""A real Dask cluster for the tests: ``dask scheduler`` and ``dask worker`` processes.
+
+Everything listens on 127.0.0.1 on ports the system picks. Each process runs in its own
+session so that stopping it stops what it started (a worker's report processes and
+kernels); the scheduler exits by itself after ``IDLE`` seconds without clients and the
+workers when their scheduler is gone, so nothing outlives a test run that is killed.
+"""
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+DASK = str(Path(sys.executable).with_name("dask"))
+START_TIMEOUT = 60.0       # [s] for the scheduler and workers to come up
+IDLE = "300s"              # the scheduler's --idle-timeout
+
+
+class Cluster:
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self.scheduler_file = self.folder / "scheduler.json"
+        self.scheduler = None
+        self.workers = []
+
+    @property
+    def address(self):
+        import json
+
+        return json.loads(self.scheduler_file.read_text())["address"]
+
+    def _start(self, args, name):
+        log = open(self.folder / f"{name}.log", "wb")
+        return subprocess.Popen([DASK, *args], stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True, cwd=self.folder)
+
+    def start_worker(self, name, nthreads=1):
+        folder = self.folder / name
+        folder.mkdir(exist_ok=True)
+        # No nanny: a killed worker stays dead, as a lost machine would.
+        worker = self._start(["worker", "--scheduler-file", str(self.scheduler_file),
+                              "--nthreads", str(nthreads), "--no-nanny", "--no-dashboard",
+                              "--host", "127.0.0.1", "--name", name,
+                              "--local-directory", str(folder), "--death-timeout", "30"], name)
+        self.workers.append(worker)
+        return worker
+
+    def wait_for(self, n_workers):
+        from distributed import Client
+
+        with Client(scheduler_file=str(self.scheduler_file), timeout=START_TIMEOUT) as c:
+            c.wait_for_workers(n_workers, timeout=START_TIMEOUT)
+
+    def kill(self, process):
+        """SIGKILL a process and everything in its session."""
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait(10)
+
+    def stop(self):
+        for process in [*self.workers, self.scheduler]:
+            if process is None or process.poll() is not None:
+                continue
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGTERM)
+        deadline = time.monotonic() + 15
+        for process in [*self.workers, self.scheduler]:
+            if process is None:
+                continue
+            try:
+                process.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                self.kill(process)
+
+
+@contextlib.contextmanager
+def dask_cluster(folder, n_workers=2, nthreads=1):
+    """Start a scheduler and *n_workers* workers; yield the :class:`Cluster`; stop them."""
+    cluster = Cluster(folder)
+    try:
+        cluster.scheduler = cluster._start(
+            ["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+             "--scheduler-file", str(cluster.scheduler_file), "--idle-timeout", IDLE],
+            "scheduler")
+        deadline = time.monotonic() + START_TIMEOUT
+        while not cluster.scheduler_file.exists():
+            if cluster.scheduler.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError("the Dask scheduler did not start: "
+                                   + (cluster.folder / "scheduler.log").read_text()[-2000:])
+            time.sleep(0.1)
+        for i in range(n_workers):
+            cluster.start_worker(f"worker{i}", nthreads)
+        cluster.wait_for(n_workers)
+        yield cluster
+    finally:
+        cluster.stop()
