@@ -18,6 +18,7 @@ are read.
 import csv
 import difflib
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -223,7 +224,7 @@ class CsvPart:
 
 
 #: Bytes read at a time by :func:`csv_partitions`.
-PARTITION_BLOCK = 4 << 20
+PARTITION_BLOCK = 1 << 20
 
 
 def csv_partitions(path, rows):
@@ -263,9 +264,14 @@ def _record_ends(block, inside):
     are even in number.
     """
     b = np.frombuffer(block, dtype=np.uint8)
-    quotes = np.cumsum(b == 34) + inside       # ord('"')
-    ends = np.flatnonzero((b == 10) & (quotes % 2 == 0))
-    return ends, int(quotes[-1] % 2)
+    if not inside and block.find(b'"') < 0:
+        return np.flatnonzero(b == 10), 0          # ord('\n'); no quotes: every line break
+    # parity of the quotes so far; uint8 wraps at 256, which keeps the parity
+    odd = np.cumsum(b == 34, dtype=np.uint8)       # ord('"')
+    odd += inside
+    odd &= 1
+    ends = np.flatnonzero((b == 10) & (odd == 0))
+    return ends, int(odd[-1])
 
 
 def _read_csv(path, kind, part=None):
@@ -294,7 +300,10 @@ def _read_csv(path, kind, part=None):
 
     first = 1 if part is None else part.first_row
     try:
-        frame = pd.read_csv(path if part is None else part.text(), **options)
+        with warnings.catch_warnings(record=True) as said:
+            # an extra value in the first row only warns, and pandas drops it: refuse it
+            warnings.simplefilter("always", pd.errors.ParserWarning)
+            frame = pd.read_csv(path if part is None else part.text(), **options)
     except pd.errors.ParserError:         # rows of the wrong width: read line by line
         frame, errors = _read_csv_by_line(text, delimiter, header, first)
     except UnicodeDecodeError:
@@ -302,7 +311,8 @@ def _read_csv(path, kind, part=None):
                          problem="not UTF-8 text") from None
     else:
         errors = {}
-        if frame.shape[1] != len(header):
+        if frame.shape[1] != len(header) or any(
+                issubclass(w.category, pd.errors.ParserWarning) for w in said):
             frame, errors = _read_csv_by_line(text, delimiter, header, first)
     return frame, header, list(range(first, first + len(frame))), errors, delimiter
 

@@ -1,0 +1,201 @@
+"""``terra predict`` in partitions: the same bytes and messages as one pass, in bounded memory.
+
+Every test compares a partitioned run with the one-pass ``terra predict`` of the same
+file (prediction against prediction: the model is the same, the question is whether
+cutting the file changes anything). Cases files are synthetic, written here.
+"""
+
+import tracemalloc
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from terra.cli import main
+from terra.io import paper, partitioned, tables
+from terra.io.errors import TableError
+
+TIRE, SOIL = "14.00-24-10PR-FG", "volcanic-clay-w98.2"
+
+
+def _predict(capsys, cases, out, *extra):
+    code = main(["predict", str(cases), "-o", str(out), *extra])
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.startswith("row ")]
+    return code, out.read_bytes() if out.suffix == ".csv" else pd.read_excel(out), lines
+
+
+def _same_as_one_pass(capsys, tmp_path, cases, sizes, *extra, suffix=".csv"):
+    whole = _predict(capsys, cases, tmp_path / f"whole{suffix}", *extra)
+    for rows in sizes:
+        parts = _predict(capsys, cases, tmp_path / f"parts{rows}{suffix}",
+                         "--partition-rows", str(rows), *extra)
+        assert parts[0] == whole[0], rows
+        if suffix == ".csv":
+            assert parts[1] == whole[1], f"output differs in parts of {rows}"
+        else:
+            pd.testing.assert_frame_equal(parts[1], whole[1])
+        assert parts[2] == whole[2], f"messages differ in parts of {rows}"
+    return whole
+
+
+# A file with what a reader can trip on: quoted line breaks and delimiters in labels,
+# blank lines, a row with too many values, a bad value, an unknown id, CRLF endings.
+AWKWARD = (
+    '\ufeffcase,tire,soil,load [kgf],inflation_pressure [kgf/cm**2],slip [-]\r\n'
+    f'"first, with a comma",{TIRE},{SOIL},2600,1.6,0\r\n'
+    f'"a label\r\nover two lines",{TIRE},{SOIL},2600,1.2,1\r\n'
+    '\r\n'
+    f'too many,{TIRE},{SOIL},2600,1.6,0,7\r\n'
+    f'"say ""hi""",{TIRE},{SOIL},-5,1.6,0\r\n'
+    f'unknown,no-such-tire,{SOIL},2600,1.6,0\r\n'
+    '\r\n'
+    f'last,{TIRE},{SOIL},3000,2.0,0.5'            # no line break at the end
+)
+
+
+def test_awkward_csv_gives_the_same_bytes_and_row_numbers_in_any_parts(capsys, tmp_path):
+    cases = tmp_path / "cases.csv"
+    cases.write_bytes(AWKWARD.encode("utf-8"))
+    code, _, lines = _same_as_one_pass(capsys, tmp_path, cases, (1, 2, 3, 4, 100))
+    assert code == 1
+    assert [ln.split(":")[0] for ln in lines] == ["row 4", "row 5", "row 6"]
+
+
+def test_record_boundaries_respect_quotes(tmp_path):
+    cases = tmp_path / "cases.csv"
+    cases.write_bytes(AWKWARD.encode("utf-8"))
+    parts = list(tables.csv_partitions(cases, 2))
+    assert [(p.first_row, p.records) for p in parts] == [(1, 2), (3, 2), (5, 2), (7, 2)]
+    assert parts[0].data.endswith(b"lines\",14.00-24-10PR-FG,volcanic-clay-w98.2,2600,1.2,1\r\n")
+    assert b"".join(p.data for p in parts) == AWKWARD.encode("utf-8").split(b"\n", 1)[1]
+
+
+def test_block_edges_do_not_cut_records(monkeypatch, tmp_path):
+    # blocks of 7 bytes: quoted fields and records straddle every block boundary
+    monkeypatch.setattr(tables, "PARTITION_BLOCK", 7)
+    cases = tmp_path / "cases.csv"
+    cases.write_bytes(AWKWARD.encode("utf-8"))
+    parts = list(tables.csv_partitions(cases, 3))
+    assert [(p.first_row, p.records) for p in parts] == [(1, 3), (4, 3), (7, 2)]
+    assert b"".join(p.data for p in parts) == AWKWARD.encode("utf-8").split(b"\n", 1)[1]
+
+
+def test_parts_with_other_columns_are_computed_again_with_the_files(capsys, tmp_path):
+    # a1 given with α = 1 and α = 0.8 in different rows: a column each; one row with a
+    # cone index and no q; so each one-row part has a layout of its own
+    cases = tmp_path / "cases.csv"
+    cases.write_text(
+        "case,tire,soil,deflection_offset [cm],deflection_exponent [-],"
+        "deflection_coefficient [cm*(kgf/cm**2)**alpha/kgf],cone_index [kgf/cm**2]\n"
+        f"a,{TIRE},{SOIL},0.1,1.0,0.001,\n"
+        f"b,{TIRE},{SOIL},,,,\n"
+        f"c,{TIRE},{SOIL},0.1,0.8,0.002,\n"
+        f"d,{TIRE},sandy-loam-w6.9,,,,3.5\n")
+    _same_as_one_pass(capsys, tmp_path, cases, (1, 2, 3))
+    summary = partitioned.predict_file(cases, tmp_path / "p.csv",
+                                       partitioned.Options(str(cases)), rows=1)
+    assert (summary.cases, summary.parts, summary.recomputed) == (4, 4, 4)
+    header = (tmp_path / "p.csv").read_text().splitlines()[0]
+    assert "deflection_coefficient [m*Pa**0.8/N]" in header
+    assert "deflection_coefficient [m*Pa/N]" in header
+
+
+def _random_cases(path, n, seed=5):
+    rng = np.random.default_rng(seed)
+    tires = np.array(paper.tire_ids(), dtype=object)
+    soils = np.array(paper.soil_ids(), dtype=object)
+    pd.DataFrame({
+        "tire": tires[rng.integers(0, len(tires), n)],
+        "soil": soils[rng.integers(0, len(soils), n)],
+        "inflation_pressure [kgf/cm**2]": rng.uniform(0.8, 3.0, n),
+        "load [kgf]": rng.uniform(1500.0, 5000.0, n),
+        "slip [-]": rng.uniform(0.0, 1.0, n),
+    }).to_csv(path, index=False)
+    return path
+
+
+def test_uncertainty_and_models_are_the_same_in_parts(capsys, tmp_path):
+    cases = _random_cases(tmp_path / "cases.csv", 40)
+    _same_as_one_pass(capsys, tmp_path, cases, (7, 40), "--uncertainty", "64", "--seed", "11",
+                      "--models", "all", "--units", "paper")
+
+
+def test_xlsx_in_and_out(capsys, tmp_path):
+    frame = pd.read_csv(_random_cases(tmp_path / "c.csv", 25))
+    cases = tmp_path / "cases.xlsx"
+    frame.to_excel(cases, index=False)
+    _same_as_one_pass(capsys, tmp_path, cases, (4,), suffix=".xlsx")
+
+
+def test_yaml_in(capsys, tmp_path):
+    cases = tmp_path / "cases.yaml"
+    cases.write_text("\n".join(f"- {{tire: {TIRE}, soil: {SOIL}, 'load [kgf]': {2000 + i}}}"
+                               for i in range(9)) + "\n- {tire: nope, soil: " + SOIL + "}\n")
+    _same_as_one_pass(capsys, tmp_path, cases, (2, 3))
+
+
+def test_a_header_only_file_is_refused_as_in_one_pass(tmp_path):
+    cases = tmp_path / "cases.csv"
+    cases.write_text(f"tire,soil\n\n\n")
+    with pytest.raises(TableError) as one:
+        tables.read_table(cases)
+    with pytest.raises(TableError) as parts:
+        partitioned.predict_file(cases, tmp_path / "out.csv", partitioned.Options(str(cases)),
+                                 rows=1)
+    assert str(parts.value) == str(one.value)
+    assert not (tmp_path / "out.csv").exists()
+
+
+def test_a_bad_header_is_refused_before_anything_is_computed(capsys, tmp_path):
+    cases = tmp_path / "cases.csv"
+    cases.write_text(f"tire,soil,lode [kgf]\n{TIRE},{SOIL},2600\n")
+    assert main(["predict", str(cases), "-o", str(tmp_path / "o.csv"),
+                 "--partition-rows", "10"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown column 'lode'" in err and "did you mean 'load'" in err
+    assert "Traceback" not in err
+
+
+def test_bad_partition_rows(capsys, tmp_path):
+    cases = _random_cases(tmp_path / "cases.csv", 3)
+    assert main(["predict", str(cases), "-o", str(tmp_path / "o.csv"),
+                 "--partition-rows", "0"]) == 2
+    assert "--partition-rows = 0 is not allowed; allowed: a number of rows ≥ 1" in \
+        capsys.readouterr().err
+
+
+def _peak(fn):
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_memory_is_bounded_by_the_part_not_the_file(tmp_path):
+    cases = _random_cases(tmp_path / "cases.csv", 60_000)
+    options = partitioned.Options(str(cases))
+    whole = _peak(lambda: partitioned.predict_file(cases, tmp_path / "a.csv", options,
+                                                   rows=60_000))
+    parts = _peak(lambda: partitioned.predict_file(cases, tmp_path / "b.csv", options,
+                                                   rows=3_000))
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    # allocations scale with the part: 20 times fewer rows at a time, well under a third
+    assert parts < whole / 3, (parts, whole)
+
+
+@pytest.mark.parametrize("position", ["first", "later"])
+def test_a_row_with_an_extra_value_is_refused_wherever_it_is(tmp_path, position):
+    # pandas only warns, and drops the value, when the first data row is the long one
+    good, long = f"{TIRE},{SOIL},2600", f"{TIRE},{SOIL},2,600"
+    rows = [long, good] if position == "first" else [good, long]
+    cases = tmp_path / "cases.csv"
+    cases.write_text("tire,soil,load [kgf]\n" + "\n".join(rows) + "\n")
+    raw = tables.read_table(cases)
+    row = 1 if position == "first" else 2
+    assert list(raw.errors) == [row]
+    assert str(raw.errors[row]).endswith(
+        f"row {row}: 4 values in a row of 3 columns; allowed: 3 values, one per column "
+        "(a decimal comma? write 1.5, not 1,5)")
