@@ -1,0 +1,105 @@
+"""``terra predict --scheduler``: real ``dask scheduler`` and ``dask worker`` processes.
+
+The cluster (a scheduler and two single-threaded workers on 127.0.0.1) is started once
+for the module and always stopped. Each result is compared with the local one-pass run
+of the same synthetic cases file, byte for byte.
+"""
+
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytest.importorskip("distributed", reason="terra predict --scheduler needs dask[distributed]")
+
+from dask_cluster import dask_cluster  # noqa: E402
+from terra.cli import main  # noqa: E402
+from terra.io import paper  # noqa: E402
+
+TERRA = [sys.executable, "-m", "terra.cli"]
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    with dask_cluster(tmp_path_factory.mktemp("dask"), n_workers=2) as c:
+        yield c
+
+
+def _cases(path, n, seed=7, bad_every=0):
+    rng = np.random.default_rng(seed)
+    tires = np.array(paper.tire_ids(), dtype=object)
+    soils = np.array(paper.soil_ids(), dtype=object)
+    frame = pd.DataFrame({
+        "tire": tires[rng.integers(0, len(tires), n)],
+        "soil": soils[rng.integers(0, len(soils), n)],
+        "inflation_pressure [kgf/cm**2]": rng.uniform(0.8, 3.0, n),
+        "load [kgf]": rng.uniform(1500.0, 5000.0, n),
+        "slip [-]": rng.uniform(0.0, 1.0, n),
+    })
+    if bad_every:
+        frame.loc[::bad_every, "load [kgf]"] = -1.0
+    frame.to_csv(path, index=False)
+    return path
+
+
+def _run(args, timeout=600):
+    done = subprocess.run([*TERRA, "predict", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout)
+    return done.returncode, [ln for ln in done.stderr.splitlines() if ln.startswith("row ")], \
+        done.stderr
+
+
+def test_100000_rows_through_the_cluster_are_the_local_bytes(cluster, tmp_path):
+    cases = _cases(tmp_path / "cases.csv", 100_000, bad_every=9_973)
+    local = _run([cases, "-o", tmp_path / "local.csv"])
+    start = time.perf_counter()
+    remote = _run([cases, "-o", tmp_path / "dask.csv", "--scheduler", cluster.address,
+                   "--partition-rows", "20000"])
+    seconds = time.perf_counter() - start
+    assert remote[0] == local[0] == 1, remote[2]
+    assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
+    assert remote[1] == local[1] and len(local[1]) == 11        # rows 1, 9974, ... in order
+    assert "2 workers, 2 threads, 20,000 rows a part" in remote[2]
+    assert "Traceback" not in remote[2]
+    print(f"100,000 rows through 2 Dask workers: {seconds:.1f} s")
+
+
+def test_uncertainty_through_the_cluster_is_the_local_result(cluster, tmp_path):
+    cases = _cases(tmp_path / "cases.csv", 600, seed=3)
+    common = ["--uncertainty", "100", "--seed", "1977", "--units", "paper"]
+    assert _run([cases, "-o", tmp_path / "local.csv", *common])[0] == 0
+    remote = _run([cases, "-o", tmp_path / "dask.csv", "--scheduler", cluster.address,
+                   "--partition-rows", "150", *common])
+    assert remote[0] == 0, remote[2]
+    assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
+
+
+def test_a_scheduler_that_does_not_answer_is_one_line(capsys, tmp_path, monkeypatch):
+    from terra import cluster as terra_cluster
+
+    monkeypatch.setattr(terra_cluster, "CONNECT_TIMEOUT", 2.0)
+    cases = _cases(tmp_path / "cases.csv", 5)
+    code = main(["predict", str(cases), "-o", str(tmp_path / "o.csv"),
+                 "--scheduler", "tcp://127.0.0.1:9"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("terra predict: error: --scheduler tcp://127.0.0.1:9: no Dask "
+                          "scheduler answered within 2 s"), err
+    assert "Traceback" not in err and not (tmp_path / "o.csv").exists()
+
+
+def test_predict_without_a_scheduler_starts_no_dask(tmp_path):
+    # pint imports dask.base when Dask is installed (its array support); terra itself
+    # imports neither dask's schedulers nor distributed without --scheduler
+    cases = _cases(tmp_path / "cases.csv", 5)
+    code = ("import sys; from terra.cli import main; "
+            f"main(['predict', {str(cases)!r}, '-o', {str(tmp_path / 'o.csv')!r}, "
+            "'--partition-rows', '2']); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'distributed' or "
+            "m in ('dask.dataframe', 'dask.distributed', 'terra.cluster')))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.stdout.strip() == "[]", done.stderr
