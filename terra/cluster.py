@@ -50,7 +50,9 @@ def client(address, n_workers=None):
     if address == LOCAL:
         cluster = distributed.LocalCluster(
             n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-            host="127.0.0.1", dashboard_address=None)
+            host="127.0.0.1", dashboard_address=None,
+            # no dashboard; its HTTP server (health checks) on a free port, not 8787
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
         target = {"address": cluster}
     elif os.path.isfile(address):
         target = {"scheduler_file": address}

@@ -22,6 +22,7 @@ IDLE = "300s"              # the scheduler's --idle-timeout
 class Cluster:
     def __init__(self, folder):
         self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
         self.scheduler_file = self.folder / "scheduler.json"
         self.scheduler = None
         self.workers = []

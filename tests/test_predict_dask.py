@@ -103,3 +103,15 @@ def test_predict_without_a_scheduler_starts_no_dask(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert done.stdout.strip() == "[]", done.stderr
+
+
+def test_a_local_cluster_gives_the_local_bytes(tmp_path):
+    cases = _cases(tmp_path / "cases.csv", 3_000, seed=11, bad_every=1_000)
+    local = _run([cases, "-o", tmp_path / "local.csv"])
+    remote = _run([cases, "-o", tmp_path / "dask.csv", "--scheduler", "local",
+                   "--partition-rows", "700"])
+    assert remote[0] == local[0] == 1, remote[2]
+    assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
+    assert remote[1] == local[1] and len(local[1]) == 3
+    assert "terra: predicting on a local cluster" in remote[2]
+    assert "Warning" not in remote[2] and "Traceback" not in remote[2], remote[2]
