@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import hashlib
 import json
 import multiprocessing
@@ -162,7 +163,8 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
           index: IndexSpec | None = IndexSpec(), version: str | None = None,
           kernel_name: str | None = "python3", cell_timeout: float | None = None,
           template_dir: Path = render.TEMPLATES_DIR,
-          lock_timeout: float | None = None, preload: Sequence[str] = ()) -> BuildResult:
+          lock_timeout: float | None = None, preload: Sequence[str] = (),
+          scheduler: str | None = None) -> BuildResult:
     """Execute and render every job that is not up to date, in parallel.
 
     Parameters
@@ -195,6 +197,10 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     lock_timeout : float, optional
         How long to wait [s] while another build holds ``out_dir``; default forever,
         0 gives up at once.
+    scheduler : str, optional
+        Run each report as a task on this Dask cluster instead of in local processes: a
+        scheduler's address, a scheduler file, or "local" (``terra.cluster.client``; see
+        ``terra.batch.remote``). Only then is Dask imported. *n_jobs* is then unused.
 
     Returns
     -------
@@ -205,28 +211,51 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     ------
     FolderBusy
         When another build still holds ``out_dir`` after *lock_timeout*.
+    ValueError
+        When no Dask scheduler answers at *scheduler*, or it has no workers.
     """
     out_dir = Path(out_dir)
     _check_jobs(jobs)
     out_dir.mkdir(parents=True, exist_ok=True)
-    with folder_lock(out_dir, lock_timeout):  # execute, render, tables and index
-        return _build_locked(jobs, out_dir, n_jobs=n_jobs, pdf=pdf, progress=progress,
-                             extra_fingerprint=extra_fingerprint, index=index, version=version,
-                             kernel_name=kernel_name, cell_timeout=cell_timeout,
-                             template_dir=template_dir, preload=preload)
+    kw = dict(n_jobs=n_jobs, pdf=pdf, progress=progress, extra_fingerprint=extra_fingerprint,
+              index=index, version=version, kernel_name=kernel_name,
+              cell_timeout=cell_timeout, template_dir=template_dir, preload=preload)
+    if scheduler is None:
+        with folder_lock(out_dir, lock_timeout):  # execute, render, tables and index
+            return _build_locked(jobs, out_dir, **kw)
+    from . import remote
+
+    with remote.connect(scheduler, progress) as client:  # a bad address fails before the lock
+        with folder_lock(out_dir, lock_timeout):
+            return _build_locked(jobs, out_dir, **kw, dask_client=client)
 
 
 def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, index, version,
-                  kernel_name, cell_timeout, template_dir, preload=()) -> BuildResult:
-    """``build``, once it holds the folder's lock (``seconds`` counts from here)."""
+                  kernel_name, cell_timeout, template_dir, preload=(),
+                  dask_client=None) -> BuildResult:
+    """``build``, once it holds the folder's lock (``seconds`` counts from here).
+
+    With *dask_client*, the reports are made on its cluster (``remote.run_on_dask``) and
+    the PDFs need Chromium on its workers; everything else happens here all the same.
+    """
     from .kernel import remove_stale_kernel_dirs
 
     start = time.perf_counter()
     remove_stale_kernel_dirs()  # left by killed builds, in $TMPDIR
     remove_stale_temps(out_dir)  # summary and index temporaries of killed builds
-    if pdf and not render.pdf_available():
-        print(render.pdf_unavailable_message(), file=sys.stderr)
-        pdf = False
+    run_all = _run_all
+    if dask_client is not None:
+        from . import remote
+
+        run_all = functools.partial(remote.run_on_dask, dask_client)
+    if pdf:
+        if dask_client is None:
+            no_pdf = None if render.pdf_available() else render.pdf_unavailable_message()
+        else:
+            no_pdf = remote.pdf_unavailable_message(dask_client)
+        if no_pdf:
+            print(no_pdf, file=sys.stderr)
+            pdf = False
     version = version or _default_version()
     static = _static_fingerprint(template_dir)
 
@@ -248,8 +277,8 @@ def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, in
     if tasks:
         jobs_by_key = {j.key: j for j in jobs}
         tasks.sort(key=lambda t: -jobs_by_key[t.key].cost)  # stable: given order otherwise
-        for outcome in _run_all(tasks, n_jobs, progress, len(jobs), len(results),
-                                tuple(preload)):
+        for outcome in run_all(tasks, n_jobs, progress, len(jobs), len(results),
+                               tuple(preload)):
             results[outcome.key] = _from_outcome(jobs_by_key[outcome.key], out_dir, outcome)
 
     result = BuildResult(out_dir, [results[j.key] for j in jobs], pdf,
@@ -473,33 +502,47 @@ def _holder(out_dir: Path) -> str:
 def _run_all(tasks: list[Task], n_jobs: int | None, progress: bool, total: int, done: int,
              preload: tuple[str, ...] = ()):
     """Yield an Outcome per task, running them in a pool of worker processes."""
-    from tqdm import tqdm
-
     from .worker import init_worker, run_task
 
     workers = max(1, min(n_jobs or os.cpu_count() or 1, len(tasks)))
     # spawn: workers must not inherit the parent's threads, locks or event loops.
     ctx = multiprocessing.get_context("spawn")
+    with progress_bar(total, done, progress) as advance:
+        pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker,
+                                   initargs=(preload, any(t.pdf for t in tasks)))
+        try:
+            futures = {pool.submit(run_task, t): t for t in tasks}
+            for future in as_completed(futures):
+                task = futures[future]
+                try:
+                    outcome = future.result()
+                except Exception as exc:  # noqa: BLE001 - worker process died (e.g. OOM)
+                    outcome = Outcome(task.key, ok=False,
+                                      reason=f"worker process failed: {type(exc).__name__}: {exc}")
+                advance(outcome)
+                yield outcome
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+@contextlib.contextmanager
+def progress_bar(total: int, done: int, progress: bool):
+    """A report progress bar on stderr for the block; yields ``advance(outcome)``."""
+    from tqdm import tqdm
+
     bar = tqdm(total=total, initial=done, unit="report", file=sys.stderr,
                disable=not progress, dynamic_ncols=True)
-    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker,
-                               initargs=(preload, any(t.pdf for t in tasks)))
+    failed = 0
+
+    def advance(outcome: Outcome) -> None:
+        nonlocal failed
+        failed += not outcome.ok
+        bar.set_postfix_str(f"{failed} failed" if failed else outcome.key, refresh=False)
+        bar.update()
+
     try:
-        futures = {pool.submit(run_task, t): t for t in tasks}
-        failed = 0
-        for future in as_completed(futures):
-            task = futures[future]
-            try:
-                outcome = future.result()
-            except Exception as exc:  # noqa: BLE001 - worker process died (e.g. OOM)
-                outcome = Outcome(task.key, ok=False,
-                                  reason=f"worker process failed: {type(exc).__name__}: {exc}")
-            failed += not outcome.ok
-            bar.set_postfix_str(f"{failed} failed" if failed else task.key, refresh=False)
-            bar.update()
-            yield outcome
+        yield advance
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
         bar.close()
 
 

@@ -135,11 +135,17 @@ class IsolatedKernelManager(AsyncKernelManager):
     cleanup_resources = _async_cleanup_resources
 
 
+#: The private folders in $TMPDIR named ``terra-<kind>-<pid>-*`` by the process using them.
+STALE_KINDS = ("kernel", "chromium", "stage")
+
+
 def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
     """Remove the ``terra-kernel-<pid>-*`` folders whose creating process is gone.
 
     A batch killed while a kernel ran leaves its private folder (connection file, IPC
-    sockets) in *tmp_dir* (default ``tempfile.gettempdir()``, i.e. $TMPDIR). Only this
+    sockets) in *tmp_dir* (default ``tempfile.gettempdir()``, i.e. $TMPDIR); so does a
+    Chromium (``terra-chromium-``) and a report run for a Dask build (``terra-stage-``,
+    see ``terra.batch.remote``). Only this
     user's folders are considered; a folder is removed when the process named in it is
     provably gone (``terra.batch._atomic.owner_gone``), or, named without a pid (before
     pids were recorded), when untouched for ``UNVERIFIABLE_AGE``. Returns those removed.
@@ -152,7 +158,7 @@ def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
 
     root = Path(tempfile.gettempdir() if tmp_dir is None else tmp_dir)
     try:
-        candidates = [*root.glob("terra-kernel-*"), *root.glob("terra-chromium-*")]
+        candidates = [p for kind in STALE_KINDS for p in root.glob(f"terra-{kind}-*")]
     except OSError:
         return []
     removed = []
@@ -163,7 +169,7 @@ def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
             continue
         if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid():
             continue
-        match = re.match(r"terra-(?:kernel|chromium)-(\d+)-", path.name)
+        match = re.match(rf"terra-(?:{'|'.join(STALE_KINDS)})-(\d+)-", path.name)
         if match:
             stale = owner_gone(int(match[1]), st.st_mtime)
         else:

@@ -44,6 +44,7 @@ class Task:
     template_dir: Path
     kernel_name: str | None
     cell_timeout: float | None
+    cwd: Path | None = None  # where the notebook runs; default its own folder, as in Jupyter
 
 
 @dataclass
@@ -124,8 +125,13 @@ def run_task(task: Task) -> Outcome:
         return _run_task(task)
     except Exception as exc:  # noqa: BLE001 - a job's failure must not stop the batch
         traceback.print_exc()  # the full story on the worker's stderr
-        return Outcome(task.key, ok=False,
-                       reason=f"internal error: {type(exc).__name__}: {one_line(str(exc))}")
+        return internal_error(task.key, exc)
+
+
+def internal_error(key: str, exc: Exception) -> Outcome:
+    """The failed Outcome of a job whose building raised *exc* (not its notebook)."""
+    return Outcome(key, ok=False,
+                   reason=f"internal error: {type(exc).__name__}: {one_line(str(exc))}")
 
 
 def _execute(task: Task, executed_path: Path):
@@ -150,7 +156,7 @@ def _execute(task: Task, executed_path: Path):
             nb, str(executed_path),
             parameters=task.parameters,
             kernel_name=task.kernel_name,
-            cwd=str(task.notebook.parent),  # notebooks run in their own folder, as in Jupyter
+            cwd=str(task.cwd or task.notebook.parent),
             progress_bar=False,
             request_save_on_cell_execute=False,  # one write at the end, not one per cell
             execution_timeout=task.cell_timeout,
@@ -171,60 +177,81 @@ def _execute(task: Task, executed_path: Path):
 
 
 def _run_task(task: Task) -> Outcome:
+    if _build_gone():  # a task still queued when the build was killed
+        return Outcome(task.key, ok=False, reason=ABANDONED)
+    task.job_dir.mkdir(parents=True, exist_ok=True)
+    remove_stale_temps(task.job_dir)  # only those of dead processes (see _atomic)
+    executed_tmp = temp_sibling(output_paths(task.job_dir, task.key)["ipynb"])
+    try:
+        outcome, files = make_report(task, executed_tmp)
+        if _build_gone():
+            return Outcome(task.key, ok=False, reason=ABANDONED)
+        commit(task, outcome, files)
+    finally:
+        executed_tmp.unlink(missing_ok=True)
+    return outcome
+
+
+def make_report(task: Task, executed_path: Path) -> tuple[Outcome, dict]:
+    """Execute and render one report, placing nothing in ``task.job_dir``.
+
+    The executed notebook goes to *executed_path*; returns the Outcome (without
+    ``outputs``) and the report's files by kind for ``commit``: the notebook's path, the
+    HTML text and the PDF bytes, None for a kind not produced (no HTML when rendering
+    failed, no PDF when off or when the report failed).
+    """
     import nbformat
 
     from . import render
     from .summary import read_summary
 
-    if _build_gone():  # a task still queued when the build was killed
-        return Outcome(task.key, ok=False, reason=ABANDONED)
-    task.job_dir.mkdir(parents=True, exist_ok=True)
-    remove_stale_temps(task.job_dir)  # only those of dead processes (see _atomic)
-    final = output_paths(task.job_dir, task.key)
-    executed_tmp = temp_sibling(final["ipynb"])
-    try:
-        reason, timings, executed = _execute(task, executed_tmp)
-        if executed is None:
-            executed = nbformat.read(str(executed_tmp), as_version=4)
-        cells = [c.metadata.get("papermill", {}).get("duration") or 0.0 for c in executed.cells]
-        timings["cells"] = float(sum(cells))
+    reason, timings, executed = _execute(task, executed_path)
+    if executed is None:
+        executed = nbformat.read(str(executed_path), as_version=4)
+    cells = [c.metadata.get("papermill", {}).get("duration") or 0.0 for c in executed.cells]
+    timings["cells"] = float(sum(cells))
 
+    start = time.perf_counter()
+    try:
+        page = render.render_html(executed, task.key, task.template_dir)
+    except Exception as exc:  # noqa: BLE001 - e.g. math that cannot become MathML
+        page, reason = None, reason or f"HTML: {one_line(str(exc))}"
+    timings["html"] = time.perf_counter() - start
+
+    pdf = None
+    if task.pdf and not reason:
         start = time.perf_counter()
         try:
-            page = render.render_html(executed, task.key, task.template_dir)
-        except Exception as exc:  # noqa: BLE001 - e.g. math that cannot become MathML
-            page, reason = None, reason or f"HTML: {one_line(str(exc))}"
-        if _build_gone():
-            return Outcome(task.key, ok=False, reason=ABANDONED)
-        if page is None:
-            final["html"].unlink(missing_ok=True)  # the executed notebook is kept, below
+            pdf = render.render_pdf(executed, task.key, task.template_dir, html=page)
+        except Exception as exc:  # noqa: BLE001 - keep the HTML, report the PDF failure
+            reason = f"PDF: {one_line(str(exc))}"
+        timings["pdf"] = time.perf_counter() - start
+    outcome = Outcome(task.key, ok=not reason, reason=reason, summary=read_summary(executed),
+                      timings=timings)
+    return outcome, {"ipynb": executed_path, "html": page, "pdf": pdf}
+
+
+def commit(task: Task, outcome: Outcome, files: dict) -> None:
+    """Move a report's *files* into ``task.job_dir``; the manifest last, for a success only.
+
+    *files* maps each kind of ``output_paths`` to a temporary file in that folder (renamed
+    into place), the contents (str or bytes, written atomically), or None: an output of
+    an older run of that kind is removed, so that none outlives its report. Sets
+    ``outcome.outputs`` to the names placed.
+    """
+    final = output_paths(task.job_dir, task.key)
+    for kind, path in final.items():
+        data = files.get(kind)
+        if data is None:
+            path.unlink(missing_ok=True)
+        elif isinstance(data, Path):
+            os.replace(data, path)
         else:
-            atomic_write(final["html"], page)
-        timings["html"] = time.perf_counter() - start
-
-        if task.pdf and not reason:
-            start = time.perf_counter()
-            try:
-                atomic_write(final["pdf"], render.render_pdf(executed, task.key, task.template_dir,
-                                                               html=page))
-            except Exception as exc:  # noqa: BLE001 - keep the HTML, report the PDF failure
-                reason = f"PDF: {one_line(str(exc))}"
-            timings["pdf"] = time.perf_counter() - start
-        if reason or not task.pdf:
-            final["pdf"].unlink(missing_ok=True)  # never leave a PDF of an older run
-
-        if _build_gone():
-            return Outcome(task.key, ok=False, reason=ABANDONED)
-        os.replace(executed_tmp, final["ipynb"])
-    finally:
-        executed_tmp.unlink(missing_ok=True)
-
-    outputs = {kind: path.name for kind, path in final.items() if path.exists()}
-    outcome = Outcome(task.key, ok=not reason, reason=reason, outputs=outputs,
-                      summary=read_summary(executed), timings=timings)
-    if outcome.ok and not _build_gone():
+            atomic_write(path, data)
+    outcome.outputs = {kind: path.name for kind, path in final.items()
+                       if files.get(kind) is not None}
+    if outcome.ok:
         write_manifest(task, outcome)  # last: its presence certifies the outputs above
-    return outcome
 
 
 ABANDONED = "abandoned: the build process is gone (its folder lock with it)"

@@ -202,7 +202,8 @@ def main(args):
                        index=IndexSpec(title=f"terra {__version__} — design reports "
                                              "(Fujimoto 1977)",
                                        columns=INDEX_COLUMNS, extra_links=extra_links),
-                       lock_timeout=0 if no_wait else None, preload=PRELOAD)
+                       lock_timeout=0 if no_wait else None, preload=PRELOAD,
+                       scheduler=getattr(args, "scheduler", None))
     except FolderBusy as err:  # only with --no-wait: otherwise build waits for the folder
         print(f"terra reports: {err} (--no-wait)", file=sys.stderr)
         return 1
