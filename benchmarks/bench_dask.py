@@ -5,6 +5,7 @@ Usage::
     python benchmarks/bench_dask.py                          # every section
     python benchmarks/bench_dask.py --only reports           # 24 design reports
     python benchmarks/bench_dask.py --only reports --reports 48 --no-pdf
+    python benchmarks/bench_dask.py --only predict --predict-rows 2000000
 
 reports: the same N design reports (``terra.reports.build:default_jobs``; HTML and PDF
 where Chromium is installed) built by the local pool of 2 processes and through a
@@ -14,6 +15,10 @@ folder; prints reports/s for both and the ratio Dask/local against its target. B
 builds pay their own warm-up (a pool's preloading, a worker's report processes); the
 cluster's start is not counted. The machine's noise is large on a small VM: ``--rounds``
 repeats both and compares the medians.
+
+predict: ``terra predict`` of a 10,000,000-row cases file (``--predict-rows``) through a
+2-worker cluster against one local pass over 1,000,000 rows (``--baseline-rows``): rows/s
+of both, their ratio, and the client's peak memory against its target of 2 GB.
 
 Figures are printed, never asserted.
 """
