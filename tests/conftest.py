@@ -55,6 +55,32 @@ def take(tire, soil, load, slip, index):
     return pick(tire), pick(soil), np.asarray(load)[index], np.asarray(slip)[index]
 
 
+def random_cases_file(path, n, seed, bad_every=0):
+    """A synthetic cases CSV of *n* rows: bundled tire and soil ids, pressure, load, slip.
+
+    The layout of benchmarks/bench_predict.py's file; with *bad_every*, every such row
+    gets a load of -1 kgf (refused). Returns *path*.
+    """
+    import pandas as pd
+
+    from terra.io import paper
+
+    rng = np.random.default_rng(seed)
+    tires = np.array(paper.tire_ids(), dtype=object)
+    soils = np.array(paper.soil_ids(), dtype=object)
+    frame = pd.DataFrame({
+        "tire": tires[rng.integers(0, len(tires), n)],
+        "soil": soils[rng.integers(0, len(soils), n)],
+        "inflation_pressure [kgf/cm**2]": rng.uniform(0.8, 3.0, n),
+        "load [kgf]": rng.uniform(1500.0, 5000.0, n),
+        "slip [-]": rng.uniform(0.0, 1.0, n),
+    })
+    if bad_every:
+        frame.loc[::bad_every, "load [kgf]"] = -1.0
+    frame.to_csv(path, index=False)
+    return path
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(19770191)

@@ -7,13 +7,14 @@ cutting the file changes anything). Cases files are synthetic, written here.
 
 import tracemalloc
 
-import numpy as np
 import pandas as pd
 import pytest
 
 from terra.cli import main
-from terra.io import paper, partitioned, tables
+from terra.io import partitioned, tables
 from terra.io.errors import TableError
+
+from conftest import random_cases_file
 
 TIRE, SOIL = "14.00-24-10PR-FG", "volcanic-clay-w98.2"
 
@@ -102,17 +103,7 @@ def test_parts_with_other_columns_are_computed_again_with_the_files(capsys, tmp_
 
 
 def _random_cases(path, n, seed=5):
-    rng = np.random.default_rng(seed)
-    tires = np.array(paper.tire_ids(), dtype=object)
-    soils = np.array(paper.soil_ids(), dtype=object)
-    pd.DataFrame({
-        "tire": tires[rng.integers(0, len(tires), n)],
-        "soil": soils[rng.integers(0, len(soils), n)],
-        "inflation_pressure [kgf/cm**2]": rng.uniform(0.8, 3.0, n),
-        "load [kgf]": rng.uniform(1500.0, 5000.0, n),
-        "slip [-]": rng.uniform(0.0, 1.0, n),
-    }).to_csv(path, index=False)
-    return path
+    return random_cases_file(path, n, seed)
 
 
 def test_uncertainty_and_models_are_the_same_in_parts(capsys, tmp_path):

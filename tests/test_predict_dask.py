@@ -9,15 +9,13 @@ import subprocess
 import sys
 import time
 
-import numpy as np
-import pandas as pd
 import pytest
 
 pytest.importorskip("distributed", reason="terra predict --scheduler needs dask[distributed]")
 
+from conftest import random_cases_file  # noqa: E402
 from dask_cluster import dask_cluster  # noqa: E402
 from terra.cli import main  # noqa: E402
-from terra.io import paper  # noqa: E402
 
 TERRA = [sys.executable, "-m", "terra.cli"]
 
@@ -29,20 +27,7 @@ def cluster(tmp_path_factory):
 
 
 def _cases(path, n, seed=7, bad_every=0):
-    rng = np.random.default_rng(seed)
-    tires = np.array(paper.tire_ids(), dtype=object)
-    soils = np.array(paper.soil_ids(), dtype=object)
-    frame = pd.DataFrame({
-        "tire": tires[rng.integers(0, len(tires), n)],
-        "soil": soils[rng.integers(0, len(soils), n)],
-        "inflation_pressure [kgf/cm**2]": rng.uniform(0.8, 3.0, n),
-        "load [kgf]": rng.uniform(1500.0, 5000.0, n),
-        "slip [-]": rng.uniform(0.0, 1.0, n),
-    })
-    if bad_every:
-        frame.loc[::bad_every, "load [kgf]"] = -1.0
-    frame.to_csv(path, index=False)
-    return path
+    return random_cases_file(path, n, seed, bad_every)
 
 
 def _run(args, timeout=600):
