@@ -25,7 +25,7 @@ import nbformat
 import pytest
 
 from terra.batch import Job, build
-from terra.batch._atomic import UNVERIFIABLE_AGE, host_tag, remove_stale_temps, temp_sibling
+from terra.files import UNVERIFIABLE_AGE, host_tag, remove_stale_temps, temp_sibling
 from terra.batch.batch import HOLDER_FILE, LOCK_FILE, FolderBusy, folder_lock
 from terra.batch.kernel import IsolatedKernelManager, remove_stale_kernel_dirs
 

@@ -34,7 +34,7 @@ from test_build_concurrency import gated_notebook, wait_until  # noqa: E402
 
 from terra.batch import Job, build, pdf_available  # noqa: E402
 from terra.batch import remote  # noqa: E402
-from terra.batch._atomic import owner_gone  # noqa: E402
+from terra.files import owner_gone  # noqa: E402
 from terra.batch.worker import MANIFEST, Outcome, Task, read_manifest  # noqa: E402
 from terra.reports.build import PRELOAD, case_jobs, default_jobs  # noqa: E402
 

@@ -55,7 +55,7 @@ from datetime import date, datetime
 from pathlib import Path
 
 from . import render
-from ._atomic import atomic_write, remove_stale_temps
+from ..files import atomic_write, remove_stale_temps
 from .worker import MANIFEST, Outcome, Task, output_paths, read_manifest
 
 FORMAT = 1  # bump to invalidate every cached report when the layout changes

@@ -46,7 +46,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import NamedTuple
 
-from ._atomic import atomic_write
+from ..files import atomic_write
 from .summary import summary_fields
 
 #: Between a subtitle's column part and its case label (see ``case_subtitle``).

@@ -147,14 +147,14 @@ def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
     Chromium (``terra-chromium-``) and a report run for a Dask build (``terra-stage-``,
     see ``terra.batch.remote``). Only this
     user's folders are considered; a folder is removed when the process named in it is
-    provably gone (``terra.batch._atomic.owner_gone``), or, named without a pid (before
+    provably gone (``terra.files.owner_gone``), or, named without a pid (before
     pids were recorded), when untouched for ``UNVERIFIABLE_AGE``. Returns those removed.
     """
     import re
     import stat
     import time
 
-    from ._atomic import UNVERIFIABLE_AGE, owner_gone
+    from ..files import UNVERIFIABLE_AGE, owner_gone
 
     root = Path(tempfile.gettempdir() if tmp_dir is None else tmp_dir)
     try:

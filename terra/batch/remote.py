@@ -47,7 +47,7 @@ import uuid
 from pathlib import Path
 
 from . import render
-from ._atomic import remove_stale_temps
+from ..files import remove_stale_temps
 from .worker import Outcome, Task, commit, internal_error, make_report, one_line
 
 #: Retries of a task that raised (its report process died, say), on top of the reruns of
@@ -140,7 +140,7 @@ def _collect(task: Task, future) -> Outcome:
                        reason=f"on Dask: {type(exc).__name__}: {one_line(str(exc))}")
     if files is not None:  # None: an internal error, and nothing to place
         task.job_dir.mkdir(parents=True, exist_ok=True)
-        remove_stale_temps(task.job_dir)  # only those of dead processes (see _atomic)
+        remove_stale_temps(task.job_dir)  # only those of dead processes (see terra.files)
         commit(task, outcome, files)
     return outcome
 

@@ -19,7 +19,7 @@ import io
 from collections.abc import Sequence
 from pathlib import Path
 
-from ._atomic import atomic_write, temp_sibling
+from ..files import atomic_write, temp_sibling
 from .notebook import SUMMARY_MIME
 
 BASE_COLUMNS = ("key", "title", "subtitle", "status", "reason")

@@ -25,7 +25,7 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ._atomic import atomic_write, remove_stale_temps, temp_sibling
+from ..files import atomic_write, remove_stale_temps, temp_sibling
 
 MANIFEST = "fingerprint.json"
 
@@ -180,7 +180,7 @@ def _run_task(task: Task) -> Outcome:
     if _build_gone():  # a task still queued when the build was killed
         return Outcome(task.key, ok=False, reason=ABANDONED)
     task.job_dir.mkdir(parents=True, exist_ok=True)
-    remove_stale_temps(task.job_dir)  # only those of dead processes (see _atomic)
+    remove_stale_temps(task.job_dir)  # only those of dead processes (see terra.files)
     executed_tmp = temp_sibling(output_paths(task.job_dir, task.key)["ipynb"])
     try:
         outcome, files = make_report(task, executed_tmp)

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..batch._atomic import atomic_file, temp_sibling
+from ..files import atomic_file, temp_sibling
 from . import cases as _cases
 from .tables import (XLSX_MAX_ROWS, CsvPart, RawTable, TableError, csv_partitions, no_data,
                      read_table)

@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from ..batch._atomic import atomic_file
+from ..files import atomic_file
 from .errors import InputError, TableError
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
