@@ -151,7 +151,7 @@ def case_ranges(table, ranges=None):
         nominal = v[name] if name in v else np.full(n, np.nan)
         low, mode, high = (np.full(n, np.nan) for _ in range(3))
         if spec.distribution == "student-t":         # q from eq. 31: the fit's scatter
-            from .analysis.validation import fig20_fit
+            from .fig20 import fig20_fit
 
             fit = fig20_fit()
             ci = v["cone_index"] / KGF_CM2

@@ -14,6 +14,7 @@ import yaml
 from numpy.testing import assert_allclose
 
 from terra.analysis import calibration, validation
+from terra import fig20
 from terra.analysis.calibration import CalibrationError, calibrate
 from terra.analysis.validation import MeasuredDataError
 from terra.io import cases, paper
@@ -114,9 +115,9 @@ def test_eq31_from_table2_soils_matches_fig20(tmp_path):
     assert set(validation.read_measured(path).text("soil")) == set(SOILS)
     result = calibrate(path, "eq31")
     got = {p.input: p for p in result.parameters}
-    fig20 = validation.fig20_fit()
-    assert_allclose(got["slope"].value, fig20.slope)
-    assert_allclose(got["intercept"].stderr, fig20.intercept_stderr)
+    fit = fig20.fig20_fit()
+    assert_allclose(got["slope"].value, fit.slope)
+    assert_allclose(got["intercept"].stderr, fit.intercept_stderr)
     assert got["slope"].determined and got["intercept"].determined
     two = synthetic_tests(tmp_path, {}, quantities=("sinkage",), tires=TIRES[:1],
                           soils=SOILS[:2], name="two.csv")

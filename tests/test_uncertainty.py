@@ -47,7 +47,7 @@ def test_user_values_are_certain_unless_the_case_gives_a_range():
 
 
 def test_q_from_the_cone_index_carries_the_fit_scatter():
-    from terra.analysis.validation import fig20_fit
+    from terra.fig20 import fig20_fit
 
     table = resolve_case({"tire": "14.00-24-10PR-FG", "cone_index": "3.5 kgf/cm**2",
                           "adhesion": "0.04 kgf/cm**2", "friction_angle": "29 deg",

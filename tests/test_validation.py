@@ -16,6 +16,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from terra.analysis import validation
+from terra import fig20
 from terra.analysis.validation import MeasuredDataError, read_measured
 from terra.equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
 from terra.io import cases, paper
@@ -262,7 +263,7 @@ def test_fig20_fit_reproduces_eq31():
     numbers. This is tighter than the fit's own standard errors (≈0.10 and ≈0.37 from
     eight points), which the test also checks the printed values lie inside (1σ).
     """
-    fit = validation.fig20_fit()
+    fit = fig20.fig20_fit()
     assert fit.n == 8
     assert abs(fit.slope - PAPER_SLOPE) <= 0.05
     assert abs(fit.intercept - PAPER_INTERCEPT_KGF_CM2) <= 0.05

@@ -70,6 +70,7 @@ import yaml
 
 from .. import __version__
 from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+from ..fig20 import line_fit
 from ..io import cases, paper
 from ..io.errors import InputError
 from ..io.overrides import check_overrides, load_overrides, override_values
@@ -494,7 +495,7 @@ def _fit_eq31(measured, overrides):
             p.reason = (f"too few data: {len(np.unique(ci))} distinct (CI, q) pairs with "
                         "different CI for 2 coefficients (need at least 3)")
         return params
-    line = validation.line_fit(ci, q)
+    line = line_fit(ci, q)
     params[0].value, params[0].stderr = line.slope, line.slope_stderr
     params[1].value, params[1].stderr = line.intercept, line.intercept_stderr
     for p in params:

@@ -29,9 +29,6 @@ tests, predicted towed (s = 0) and at 100 % slip (s = 1) in two vectorised calls
 >>> s = statistics([2.0, 4.0, 6.0, 8.0], [1.0, 5.0, 6.0, 6.0])
 >>> s["n"], s["mean_bias"], round(s["rmse"], 4), round(s["mean_ratio"], 4), s["r2"]
 (4, 0.5, 1.2247, 1.2833, 0.7)
->>> fit = line_fit([1.0, 2.0, 3.0, 4.0], [0.1, 0.8, 1.4, 2.3])
->>> round(fit.slope, 3), round(fit.intercept, 3), round(fit.slope_stderr, 4), fit.n
-(0.72, -0.65, 0.0424, 4)
 """
 
 from dataclasses import dataclass
@@ -46,6 +43,7 @@ from ..io.errors import InputError, TableError
 from ..io.overrides import load_overrides
 from ..io.schema import NON_NEGATIVE
 from ..io.tables import Column, RawTable, read_table
+from ..fig20 import fig20_fit
 from ..uncertainty import DEFAULT_SEED
 from ..io.values import column_to_si
 from ..model import STATES
@@ -534,79 +532,6 @@ def coverage_summary(tests):
 
 
 # --------------------------------------------------------------------------- Fig. 20
-
-@dataclass(frozen=True)
-class LineFit:
-    """An ordinary least-squares line y = slope·x + intercept, with its standard errors."""
-
-    slope: float
-    intercept: float            #: [kgf/cm²] for Fig. 20
-    slope_stderr: float
-    intercept_stderr: float
-    r: float                    #: Pearson correlation
-    n: int
-    residuals: pd.DataFrame     #: per point: x, y, fitted, residual (y − fitted)
-
-    def prediction_stderr(self, x):
-        r"""Standard error of a new point's y about the line at ``x``.
-
-        .. math:: s\sqrt{1 + 1/n + (x - \bar x)^2 / S_{xx}}, \quad
-                  s^2 = \sum e^2 / (n - 2)
-
-        NaN for n < 3.
-        """
-        res = self.residuals
-        if self.n < 3:
-            return np.full(np.shape(x), np.nan)
-        s = np.sqrt((res["residual"] ** 2).sum() / (self.n - 2))
-        xs = res.iloc[:, 0].to_numpy(float)
-        sxx = ((xs - xs.mean()) ** 2).sum()
-        return s * np.sqrt(1 + 1 / self.n + (np.asarray(x, dtype=float) - xs.mean()) ** 2 / sxx)
-
-    def table(self):
-        """Coefficients with standard errors, beside the paper's eq. (31)."""
-        from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
-        return pd.DataFrame(
-            {"terra fit": [self.slope, self.intercept],
-             "standard error": [self.slope_stderr, self.intercept_stderr],
-             "paper, eq. (31)": [PAPER_SLOPE, PAPER_INTERCEPT_KGF_CM2]},
-            index=pd.Index(["slope [-]", "intercept [kgf/cm**2]"], name="coefficient"))
-
-
-def line_fit(x, y, labels=None):
-    """OLS fit of y on x (:func:`scipy.stats.linregress`); NaN errors if n < 3."""
-    from scipy import stats as sps
-
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if x.size < 2 or np.ptp(x) == 0:
-        raise ValueError(f"a line needs at least 2 points with different x; got {x.size}")
-    fit = sps.linregress(x, y)
-    fitted = fit.slope * x + fit.intercept
-    se = (fit.stderr, fit.intercept_stderr) if x.size > 2 else (np.nan, np.nan)
-    residuals = pd.DataFrame({"x": x, "y": y, "fitted": fitted, "residual": y - fitted},
-                             index=pd.Index(labels if labels is not None else range(x.size)))
-    return LineFit(float(fit.slope), float(fit.intercept), float(se[0]), float(se[1]),
-                   float(fit.rvalue), int(x.size), residuals)
-
-
-def fig20_fit():
-    """Fig. 20: q on CI for the eight soils of Table 2, by least squares [kgf/cm²].
-
-    The residuals frame has columns ``cone_index``, ``q``, ``fitted``, ``residual``,
-    ``paper_line`` (0.7 CI − 0.6) and ``paper_residual``, indexed by soil id.
-    """
-    from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
-
-    t = paper.table2()
-    fit = line_fit(t["cone_index"], t["q"], labels=t.index)
-    res = fit.residuals.rename(columns={"x": "cone_index", "y": "q"})
-    res["paper_line"] = PAPER_SLOPE * res["cone_index"] + PAPER_INTERCEPT_KGF_CM2
-    res["paper_residual"] = res["q"] - res["paper_line"]
-    res.index.name = "soil"
-    return LineFit(fit.slope, fit.intercept, fit.slope_stderr, fit.intercept_stderr,
-                   fit.r, fit.n, res)
-
 
 def plot_fig20(fit=None, ax=None):
     """Fig. 20: Table 2's (CI, q) points, the paper's line and terra's fit."""
