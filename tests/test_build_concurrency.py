@@ -23,6 +23,8 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from support import (FakeClock, dead_pid, finish, gated_notebook, process_alive, python_env,
+                     start, wait_until)
 
 from terra.batch import Job, build
 from terra.files import UNVERIFIABLE_AGE, host_tag, remove_stale_temps, temp_sibling
@@ -57,70 +59,8 @@ with folder_lock(Path(sys.argv[1])):
 """
 
 
-def env(tmp_path):
-    tmpdir = tmp_path / "tmpdir"
-    tmpdir.mkdir(exist_ok=True)
-    return {**os.environ, "TMPDIR": str(tmpdir), "PYTHONPATH": str(ROOT)}
-
-
-def start(code, args, tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE):
-    return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], cwd=tmp_path,
-                            env=env(tmp_path), stdout=stdout, stderr=stderr,
-                            stdin=subprocess.PIPE, text=True)
-
-
 def spec(out, notebook, jobs, **kw):
     return json.dumps({"out": str(out), "notebook": str(notebook), "jobs": jobs, **kw})
-
-
-def finish(proc, timeout=TIMEOUT):
-    """(stdout, stderr) of *proc*, killing it when it outlives *timeout*."""
-    try:
-        return proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        try:
-            _, err = proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:  # a grandchild still holds the pipes
-            err = "(unreadable)"
-        pytest.fail(f"subprocess still running after {timeout} s; stderr:\n{err}")
-
-
-def wait_until(condition, timeout, what, proc=None):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if proc is not None and proc.poll() is not None:
-            pytest.fail(f"process ended (status {proc.returncode}) before {what}: "
-                        f"{proc.stderr.read() if proc.stderr else ''}")
-        if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.05)
-
-
-def gated_notebook(tmp_path) -> Path:
-    """A notebook that writes *marker* when it starts and then waits for *gate* (≤ 60 s)."""
-    nb = nbformat.v4.new_notebook()
-    params = nbformat.v4.new_code_cell('marker = ""\ngate = ""')
-    params.metadata["tags"] = ["parameters"]
-    nb.cells = [params, nbformat.v4.new_code_cell(
-        "import pathlib, time\n"
-        "if marker:\n"
-        "    pathlib.Path(marker).write_text('started')\n"
-        "deadline = time.monotonic() + 60\n"
-        "while gate and not pathlib.Path(gate).exists() and time.monotonic() < deadline:\n"
-        "    time.sleep(0.05)")]
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
-                                 "language": "python"}
-    path = tmp_path / "gated.ipynb"
-    nbformat.write(nb, path)
-    return path
-
-
-def dead_pid() -> int:
-    """The pid of a process that has exited and been reaped."""
-    proc = subprocess.Popen([sys.executable, "-c", "pass"])
-    proc.wait(timeout=30)
-    return proc.pid
 
 
 @pytest.fixture
@@ -237,27 +177,34 @@ def test_a_failed_other_report_does_not_fail_this_build(tmp_path):
 # --- (b) refusing, timing out, and a dead holder ----------------------------------------
 
 
-def test_no_wait_refuses_while_another_process_holds_the_folder(tmp_path, capsys):
+def test_no_wait_refuses_while_another_process_holds_the_folder(tmp_path, capsys,
+                                                              monkeypatch):
     out = tmp_path / "reports"
     out.mkdir()
     holder = start(HOLD, [out], tmp_path)
     try:
         wait_until((out / HOLDER_FILE).exists, 60, "the holder to lock the folder", holder)
+        # The lock's waits on a fake clock: how long it waited is what it slept, exactly.
+        clock = FakeClock()
+        monkeypatch.setitem(folder_lock.__wrapped__.__globals__, "time", clock)
 
-        t0 = time.monotonic()
         with pytest.raises(FolderBusy) as err:
             build([Job("e", EMPTY, {}, "E")], out, pdf=False, progress=False, lock_timeout=0)
-        assert time.monotonic() - t0 < 2.0
+        assert clock.sleeps == []  # refused at once
+        assert "waiting" not in capsys.readouterr().err
         message = str(err.value)
         assert str(out.resolve()) in message and f"pid {holder.pid} on " in message
         assert "started" in message and message.endswith("not waiting")
         assert not (out / "e").exists()
 
-        t0 = time.monotonic()
         with pytest.raises(FolderBusy, match="after waiting 0.5 s"):
             build([Job("e", EMPTY, {}, "E")], out, pdf=False, progress=False, lock_timeout=0.5)
-        assert 0.5 <= time.monotonic() - t0 < 3.0
-        assert f"in use by another build (pid {holder.pid}" in capsys.readouterr().err
+        # polled every 0.2 s (the default), for 0.5 s in all
+        assert clock.sleeps == pytest.approx([0.2, 0.2, 0.1])
+        err = capsys.readouterr().err
+        assert f"in use by another build (pid {holder.pid}" in err
+        assert "waiting for it to finish (at most 0.5 s)" in err
+        monkeypatch.undo()
 
         cli = start("import sys; from terra.cli import main; sys.exit(main())",
                     ["reports", "--no-wait", "--no-pdf", "-o", out], tmp_path)
@@ -365,7 +312,7 @@ def test_remove_stale_kernel_dirs(tmp_path, live_pid):
 
 
 def test_a_build_removes_kernel_dirs_of_dead_processes(tmp_path, live_pid):
-    tmpdir = Path(env(tmp_path)["TMPDIR"])
+    tmpdir = Path(python_env(tmp_path)["TMPDIR"])
     dead = tmpdir / f"terra-kernel-{dead_pid()}-x"
     live = tmpdir / f"terra-kernel-{live_pid}-y"
     for folder in (dead, live):
@@ -384,16 +331,15 @@ def test_a_build_removes_kernel_dirs_of_dead_processes(tmp_path, live_pid):
 # --- the workers of a killed build -------------------------------------------------------
 
 
-def _running(process):
-    import psutil
-
-    try:
-        return process.status() != psutil.STATUS_ZOMBIE
-    except psutil.NoSuchProcess:
-        return False
-
-
 def test_workers_of_a_killed_build_move_nothing_into_place(tmp_path):
+    """SIGKILL a build while its worker runs a report: the worker, its kernel and all
+    the build's processes end, and nothing is moved into the reports folder.
+
+    The worker hears of it by SIGTERM (PR_SET_PDEATHSIG), sent again each time it passes
+    to another of the dying build's threads, milliseconds apart: the first unwinds it
+    and kills its kernel, and no later one may cut that short (it did, now and then,
+    under load: the kernel and the worker then lived on).
+    """
     psutil = pytest.importorskip("psutil")
     nb, out = gated_notebook(tmp_path), tmp_path / "reports"
     marker, gate = tmp_path / "started", tmp_path / "gate"
@@ -406,28 +352,27 @@ def test_workers_of_a_killed_build_move_nothing_into_place(tmp_path):
         workers = psutil.Process(proc.pid).children(recursive=True)
         kernels = [p for p in workers if p.ppid() != proc.pid]  # the workers' children
         assert kernels, "no kernel process found"
+        names = [f"{p.pid} {' '.join(p.cmdline())[-50:]}" for p in workers]
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
-        gate.write_text("open")  # the orphaned worker's notebook now completes
+        gate.write_text("open")  # a notebook still running would now complete
 
-        # Its kernel ends and its temporary notebook goes: the worker is through the point
-        # where it would have moved its outputs into place, and has moved nothing.
-        gone, alive = psutil.wait_procs(kernels, timeout=60)
-        # an orphan that ended may wait unreaped as a zombie under a PID 1 that does not reap
-        alive = [p for p in alive if _running(p)]
-        assert not alive, "the orphaned worker's kernel did not end"
-        wait_until(lambda: not list((out / "w").glob(".*.tmp*")), 60,
-                   "the worker to drop its temporary notebook")
-        time.sleep(1.0)
-        assert not (out / "w" / "w.html").exists() and not (out / "w" / "w.ipynb").exists()
-        assert not (out / "w" / "fingerprint.json").exists()
+        wait_until(lambda: not any(process_alive(k.pid) for k in kernels), 60,
+                   "the orphaned worker's kernel to end")
+        wait_until(lambda: not any(process_alive(p.pid) for p in workers), 60,
+                   f"the killed build's processes to end (its worker and resource "
+                   f"tracker: {names})")
+        # Gone, the worker can place nothing more, and it placed nothing, not even a
+        # temporary file.
+        assert sorted(p.name for p in out.rglob("*") if p.parent != out) == [], \
+            "the killed build's worker left files in the report's folder"
 
         result = build([Job("w", nb, {}, "W")], out, pdf=False, progress=False,
                        lock_timeout=10)  # the killed build's lock is gone with it
         assert [j.status for j in result.jobs] == ["built"]
     finally:
         gate.write_text("open")
-        for p in workers:  # orphaned pool workers idle forever on their queue
+        for p in workers:  # a worker that failed to end would idle on its queue for ever
             try:
                 p.kill()
             except psutil.Error:

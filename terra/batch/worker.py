@@ -102,10 +102,23 @@ def _die_with_the_build() -> None:
             return
     except (OSError, AttributeError):  # not Linux
         return
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+    signal.signal(signal.SIGTERM, _end_with_the_build)
     parent = multiprocessing.parent_process()
     if parent is not None and os.getppid() != parent.pid:  # it died before prctl
         sys.exit(128 + signal.SIGTERM)
+
+
+def _end_with_the_build(signum, frame) -> None:
+    """SIGTERM: unwind (papermill's cleanup kills the kernel); ignore any SIGTERM after.
+
+    A build dies thread by thread and the kernel sends the parent-death signal anew each
+    time this worker passes to another of its threads: a second SystemExit, ms later,
+    would cut short the kill of the kernel that the first set off.
+    """
+    import signal
+
+    signal.signal(signum, signal.SIG_IGN)
+    sys.exit(128 + signum)
 
 
 def output_paths(job_dir: Path, key: str) -> dict[str, Path]:
@@ -123,6 +136,12 @@ def run_task(task: Task) -> Outcome:
     """Build one report; never raises (an unexpected error becomes a failed Outcome)."""
     try:
         return _run_task(task)
+    except SystemExit as exc:  # the build died (_end_with_the_build): its cleanups ran
+        import atexit  # concurrent.futures would catch it and keep us idle for ever
+
+        atexit._run_exitfuncs()  # the Chromium's close, as at any exit
+        sys.stderr.flush()
+        os._exit(exc.code if isinstance(exc.code, int) else 1)
     except Exception as exc:  # noqa: BLE001 - a job's failure must not stop the batch
         traceback.print_exc()  # the full story on the worker's stderr
         return internal_error(task.key, exc)
