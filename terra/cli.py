@@ -127,10 +127,48 @@ def _reports(args):
     return build.main(args)
 
 
-def _calibrate(args):
-    from .analysis import calibration
+def calibrate(args):
+    """``terra calibrate MEASURED --fit a,b -o overrides.yaml``; returns the exit code."""
+    # imported here, as for every command, to keep them out of terra's start-up
+    import math
 
-    return calibration.main(args)
+    import pandas as pd
+
+    from .analysis import calibration
+    from .io.overrides import check_output, write_overrides
+
+    try:
+        check_output(args.output)
+        calibration.parse_fit(args.fit)
+        result = calibration.calibrate(getattr(args, "measured", None), args.fit,
+                                       overrides=getattr(args, "overrides", None),
+                                       deflection=getattr(args, "deflection", None))
+        write_overrides(result, args.output)
+    except (ValueError, OSError) as err:
+        print(f"terra calibrate: error: {err}", file=sys.stderr)
+        return 2
+    pd.set_option("display.width", 160)
+    table = result.table()[["constant", "key", "unit", "initial", "value", "stderr",
+                            "status", "reason"]]
+    print("Fitted constants (value blank where not determined):")
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    if math.isfinite(result.condition_number):
+        print(f"condition number of scaled JᵀJ: {result.condition_number:.3g}")
+    for d in result.flat_directions:
+        print("flat direction: " + ", ".join(f"{k} {v:+.2f}" for k, v in d.items()))
+    comparison = result.before_after()
+    if comparison is not None:
+        print(f"\nStatistics before and after ({result.n_data} measured values; "
+              "paper units):")
+        print(comparison.to_string(float_format=lambda v: f"{v:.4g}"))
+    for note in result.notes:
+        print(f"note: {note}")
+    undetermined = [p for p in result.parameters if not p.determined]
+    if undetermined:
+        print(f"{len(undetermined)} constant(s) not determined by these data; not written.",
+              file=sys.stderr)
+    print(f"overrides written to {args.output}", file=sys.stderr)
+    return 0
 
 
 def build_parser():
@@ -195,7 +233,7 @@ def build_parser():
                                         "inflation_pressure, deflection, source) for the "
                                         "hard-ground law δ0, a1, α")
     c.add_argument("--overrides", help="overrides file to start from (a previous calibration)")
-    c.set_defaults(run=_calibrate)
+    c.set_defaults(run=calibrate)
     return parser
 
 

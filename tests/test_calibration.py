@@ -14,12 +14,12 @@ import yaml
 from numpy.testing import assert_allclose
 
 from terra.analysis import calibration, validation
-from terra import fig20
+from terra import cli, fig20
 from terra.analysis.calibration import CalibrationError, calibrate
-from terra.analysis.validation import MeasuredDataError
 from terra.io import cases, paper
 from terra.io.errors import InputError
-from terra.io.overrides import load_overrides
+from terra.io.measured import MeasuredDataError, read_deflection, read_measured
+from terra.io.overrides import OverridesError, load_overrides, write_overrides
 from terra.units import KGF, KGF_CM2
 
 CM = 0.01
@@ -112,7 +112,7 @@ def test_parameter_at_bound_not_determined(tmp_path):
 
 def test_eq31_from_table2_soils_matches_fig20(tmp_path):
     path = synthetic_tests(tmp_path, {}, quantities=("sinkage",))
-    assert set(validation.read_measured(path).text("soil")) == set(SOILS)
+    assert set(read_measured(path).text("soil")) == set(SOILS)
     result = calibrate(path, "eq31")
     got = {p.input: p for p in result.parameters}
     fit = fig20.fig20_fit()
@@ -191,7 +191,7 @@ def test_deflection_file_refuses_bad_values(tmp_path, line, column, value, words
     path = tmp_path / "bad.csv"
     path.write_text(DEFLECTION_HEADER + f"{TIRES[0]},1000,2.0,2.5,SYNTHETIC\n" + line + "\n")
     with pytest.raises(MeasuredDataError) as err:
-        calibration.read_deflection(path)
+        read_deflection(path)
     e = err.value
     assert (e.row, e.column) == (2, column) and words in str(e)
     if value is not None:
@@ -201,7 +201,7 @@ def test_deflection_file_refuses_bad_values(tmp_path, line, column, value, words
 def test_read_deflection_in_si(tmp_path):
     path = tmp_path / "d.csv"
     path.write_text(DEFLECTION_HEADER + f"{TIRES[0]},2000,2.0,3.0,SYNTHETIC\n")
-    data = calibration.read_deflection(path)
+    data = read_deflection(path)
     assert_allclose(data[["load", "inflation_pressure", "deflection"]].iloc[0],
                     [2000 * KGF, 2 * KGF_CM2, 0.03])
     assert np.isnan(data["carcass_pressure"].iloc[0]) and data.attrs["path"] == str(path)
@@ -212,13 +212,13 @@ def test_read_deflection_in_si(tmp_path):
 def test_overrides_round_trip_reproduce_fitted_predictions(tmp_path):
     path = synthetic_tests(tmp_path, {"shear_modulus": "2.2 cm", "k": 1.2}, tires=TIRES[:3])
     result = calibrate(path, "shear_modulus_shared,k")
-    out = calibration.write_overrides(result, tmp_path / "overrides.yaml")
+    out = write_overrides(result, tmp_path / "overrides.yaml")
     text = out.read_text()
     assert text.startswith("# terra calibration overrides")
     assert "synthetic.csv" in text and "written:" in text
     data = load_overrides(out)
     assert set(data["all"]) == {"shear_modulus", "k"}
-    comp = validation.predict_for_tests(validation.read_measured(path), out)
+    comp = validation.predict_for_tests(read_measured(path), out)
     assert_allclose(comp["predicted_max_torque"],
                     result.comparison_after["predicted_max_torque"], rtol=1e-6)
 
@@ -226,7 +226,7 @@ def test_overrides_round_trip_reproduce_fitted_predictions(tmp_path):
 def test_hard_ground_overrides_resolve(tmp_path):
     true = {"d0": 0.3, "a1": 0.006, "alpha": 0.9, "p0": 0.5}
     result = calibrate(None, HARD, deflection=synthetic_deflection(tmp_path, true))
-    out = calibration.write_overrides(result, tmp_path / "o.yaml")
+    out = write_overrides(result, tmp_path / "o.yaml")
     table = cases.resolve_case({"tire": TIRES[0], "soil": SOILS[0]}, load_overrides(out))
     resolved = cases.case_values(table)
     assert resolved["deflection_exponent"].source == cases.SOURCE_OVERRIDE
@@ -280,10 +280,10 @@ def test_overrides_yaml_ends_with_a_newline(tmp_path):
     path = synthetic_tests(tmp_path, {"shear_modulus": "2.2 cm"}, tires=TIRES[:2],
                            soils=SOILS[:3])
     result = calibrate(path, "shear_modulus_shared")
-    text = calibration.write_overrides(result, tmp_path / "o.yaml").read_text()
+    text = write_overrides(result, tmp_path / "o.yaml").read_text()
     assert text.endswith("\n") and not text.endswith("\n\n")
     empty = calibration.CalibrationResult(parameters=[], date="2026-01-01T00:00:00+00:00")
-    text = calibration.write_overrides(empty, tmp_path / "empty.yml").read_text()
+    text = write_overrides(empty, tmp_path / "empty.yml").read_text()
     assert text.endswith("{}\n")
     assert load_overrides(tmp_path / "empty.yml") == {}
 
@@ -355,7 +355,7 @@ def test_trial_that_loses_a_kept_test_gets_a_guard_and_a_note(tmp_path, monkeypa
 
 def test_trial_deflection_beyond_the_radius_is_not_run(tmp_path):
     path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:3])
-    table = validation.read_measured(path).resolved()
+    table = read_measured(path).resolved()
     assert cases.runnable(table).all()
     table.values["load"][0] *= 1e3
     assert list(cases.runnable(table)) == [False] + [True] * (table.n - 1)
@@ -372,7 +372,7 @@ def args(measured, fit, output, **kw):
 def test_main_prints_table_and_writes(tmp_path, capsys):
     path = synthetic_tests(tmp_path, {"shear_modulus": "2.2 cm"}, tires=TIRES[:2],
                            soils=SOILS[:3])
-    code = calibration.main(args(path, "shear_modulus_shared", tmp_path / "o.yaml"))
+    code = cli.calibrate(args(path, "shear_modulus_shared", tmp_path / "o.yaml"))
     out = capsys.readouterr()
     assert code == 0
     assert "stderr" in out.out and "before" in out.out and "after" in out.out
@@ -382,11 +382,11 @@ def test_main_prints_table_and_writes(tmp_path, capsys):
 def test_main_bad_input_exit_2_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.csv"
     bad.write_text("test_id,source,sinkage [cm]\nt1,SYNTHETIC,xyz\n")
-    code = calibration.main(args(bad, "k", tmp_path / "o.yaml"))
+    code = cli.calibrate(args(bad, "k", tmp_path / "o.yaml"))
     err = capsys.readouterr().err.strip()
     assert code == 2
     assert len(err.splitlines()) == 1 and "row 1" in err and "Traceback" not in err
-    assert calibration.main(args(bad, "nonsense", tmp_path / "o.yaml")) == 2
+    assert cli.calibrate(args(bad, "nonsense", tmp_path / "o.yaml")) == 2
     assert not (tmp_path / "o.yaml").exists()
 
 
@@ -397,19 +397,18 @@ def test_main_refuses_output_that_is_not_yaml_before_fitting(tmp_path, capsys, m
         raise AssertionError("the output path is checked before fitting")
 
     monkeypatch.setattr(calibration, "calibrate", no_fit)
-    code = calibration.main(args(path, "k", tmp_path / "out.json"))
+    code = cli.calibrate(args(path, "k", tmp_path / "out.json"))
     err = capsys.readouterr().err
     assert code == 2 and "out.json" in err and ".yaml or .yml" in err
     assert not (tmp_path / "out.json").exists()
-    assert calibration.main(args(path, "k,k", tmp_path / "o.yaml")) == 2
+    assert cli.calibrate(args(path, "k,k", tmp_path / "o.yaml")) == 2
     assert "named more than once" in capsys.readouterr().err
-    with pytest.raises(CalibrationError, match=".yaml or .yml"):
-        calibration.write_overrides(calibration.CalibrationResult(parameters=[]),
+    with pytest.raises(OverridesError, match=".yaml or .yml"):
+        write_overrides(calibration.CalibrationResult(parameters=[]),
                                     tmp_path / "o.txt")
 
 
 def test_cli_calibrate_wired(tmp_path, capsys):
-    from terra import cli
     path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
     assert cli.main(["calibrate", str(path), "--fit", "k", "-o", str(tmp_path / "o.json")]) == 2
     assert ".yaml or .yml" in capsys.readouterr().err

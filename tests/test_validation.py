@@ -17,10 +17,10 @@ from numpy.testing import assert_allclose
 
 from terra.analysis import validation
 from terra import fig20
-from terra.analysis.validation import MeasuredDataError, read_measured
 from terra.equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
 from terra.io import cases, paper
 from terra.io.errors import InputError, TableError
+from terra.io.measured import MeasuredDataError, read_measured
 from terra.io.schema import MEASURED
 from terra.units import KGF
 

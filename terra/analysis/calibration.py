@@ -1,82 +1,26 @@
 """Fit the constants the paper does not give to the user's own measured tests.
 
-Constants that can be fitted (``fit=`` names):
-
-=========================  =======  ==========================================  ===========
-name                       scope    data used                                   unit shown
-=========================  =======  ==========================================  ===========
-``shear_modulus``          soil     measured tests (pull and torque at s = 1)   cm
-``shear_modulus_shared``   all      as above, one K for every soil              cm
-``k``                      all      measured tests (elastic state only)         -
-``carcass_pressure``       tire     measured tests                              kgf/cm²
-``carcass_pressure_shared`` all     measured tests, one p0 for every tire       kgf/cm²
-``eq31``                   all      (CI, q) pairs of the tests' soils           -, kgf/cm²
-``deflection_offset``      tire     load–deflection file (δ0 of eq. 12)         cm
-``deflection_coefficient`` tire     load–deflection file (a1 of eq. 13)         cm·(kgf/cm²)^α/kgf
-``deflection_exponent``    tire     load–deflection file (α of eq. 13)          -
-=========================  =======  ==========================================  ===========
-
-The measured-test constants are fitted together by :func:`scipy.optimize.least_squares`
-on relative residuals (predicted − measured)/measured over every measured value; eq. 31
-by ordinary least squares on (CI, q); the hard-ground law per tire on relative residuals
-of δ = δ0 + a1 W/(p0 + pi)^α. Standard errors are sqrt(diag(σ² (JᵀJ)⁻¹)) with
-σ² = Σr²/(n − p). A constant is reported "not determined" (and not written to the
-overrides file) when n ≤ p, when it lies along a flat direction of JᵀJ (eigenvalue below
-1e-10 of the largest, in parameters scaled by their values), when it ends on a bound, or
-when its standard error is as large as its value.
-
-The overrides file (its format is in :mod:`terra.io.overrides`, which reads and applies
-it) is written by :func:`write_overrides`, with header comments naming the data (path and
-sha256), the date and the terra version.
-
-The tests fit runs on one :class:`~terra.io.cases.CaseTable` of the tests: each trial
-writes its constants into the table's columns and predicts every test at s = 0 and
-s = 1 in two vectorised calls. Tests that cannot be predicted with the starting
-constants (immobilised, or outside the model's range) are left out of the fit and named
-in ``result.notes``. A trial that makes a kept test unpredictable gets the residual
-:data:`GUARD_RESIDUAL` for it, a guard that turns the fit away, never data; the notes
-say when that happened.
-
-A worked example, on SYNTHETIC load–deflection points made from eq. 14 with δ0 = 0.3 cm,
-a1 = 0.006 cm·(kgf/cm²)^0.9/kgf, α = 0.9 and p0 = 0.5 kgf/cm² (no noise):
-
->>> from terra.units import KGF, KGF_CM2, convert
->>> w, pi = (a.ravel() for a in np.meshgrid([1000.0, 3000.0, 5000.0], [1.0, 2.0, 3.0]))
->>> delta = convert(0.3 + 0.006 * w / (0.5 + pi) ** 0.9, "cm", "m")
->>> data = pd.DataFrame({"tire": "10.00-20-10PR-FG", "load": w * KGF,
-...                      "inflation_pressure": pi * KGF_CM2, "deflection": delta,
-...                      "carcass_pressure": 0.5 * KGF_CM2, "source": "SYNTHETIC"})
->>> result = calibrate(fit="deflection_offset,deflection_coefficient,deflection_exponent",
-...                    deflection=data)
->>> for p in result.parameters:
-...     print(p.constant, round(p.value, 4), p.status)
-deflection_offset 0.3 determined
-deflection_coefficient 0.006 determined
-deflection_exponent 0.9 determined
->>> result.overrides()["tire"]["10.00-20-10PR-FG"]["deflection_coefficient"]
-'0.006 cm*(kgf/cm**2)**0.9/kgf'
+The constants (:data:`CONSTANTS`), the method and when a constant counts as determined
+are in docs/measured-data.md; the overrides file is written by
+:func:`terra.io.overrides.write_overrides`.
 """
 
 import dataclasses
 import datetime as _dt
-import hashlib
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
-from .. import __version__
 from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
 from ..fig20 import line_fit
 from ..io import cases, paper
 from ..io.errors import InputError
+from ..io.measured import read_deflection, read_measured
 from ..io.overrides import check_overrides, load_overrides, override_values
-from ..io.schema import FIELDS, unit_for
-from ..io.tables import read_table
-from ..io.values import column_to_si, describe_domain, factor
+from ..io.schema import unit_for
+from ..io.values import factor
 from ..units import KGF, KGF_CM2, convert
 from . import validation
 
@@ -85,7 +29,6 @@ GUARD_RESIDUAL = 1e3
 #: Columns that make a test's soil or tire "given by values" rather than by its id.
 SOIL_VALUES = ("q", "cone_index", "adhesion", "friction_angle")
 TIRE_VALUES = ("diameter", "width")
-OUTPUT_SUFFIXES = (".yaml", ".yml")
 
 
 @dataclass(frozen=True)
@@ -118,7 +61,7 @@ FLAT_COMPONENT = 0.1       #: component of a parameter in a flat direction that 
 
 
 class CalibrationError(InputError):
-    """Input the calibration cannot use (``fit``, the output path, missing data)."""
+    """Input the calibration cannot use (``fit``, missing data)."""
 
 
 @dataclass
@@ -187,7 +130,7 @@ class CalibrationResult:
         return out
 
     def overrides(self):
-        """The determined constants as an overrides mapping (see the module docstring)."""
+        """The determined constants as an overrides mapping (:mod:`terra.io.overrides`)."""
         out = {}
         for p in self.parameters:
             if not p.determined or not p.by_id:
@@ -219,69 +162,6 @@ def _quantity_text(value, unit):
         return float(f"{value:.6g}")
     return f"{value:.6g} {unit}"
 
-
-
-# --------------------------------------------------------------------------- overrides file
-
-def describe_overrides(path):
-    """One line naming an overrides file and its header comments, for reports."""
-    path = Path(path)
-    header = [line[1:].strip() for line in path.read_text(encoding="utf-8").splitlines()
-              if line.startswith("#")]
-    return f"{path.name}: " + "; ".join(header[1:]) if header else path.name
-
-
-def check_output(path):
-    """``path`` as a Path; raises :class:`CalibrationError` unless it ends .yaml or .yml."""
-    path = Path(path)
-    if path.suffix.lower() not in OUTPUT_SUFFIXES:
-        raise CalibrationError(".yaml or .yml", column="output", path=str(path),
-                               problem=f"an overrides file is YAML, not "
-                                       f"{path.suffix or 'a file without suffix'}")
-    return path
-
-
-def write_overrides(result, path):
-    """Write the determined constants of ``result`` as an overrides YAML file.
-
-    The header comments name the measured data (path and sha256), the date and the terra
-    version; constants that were not determined are listed as comments, not written.
-    """
-    path = check_output(path)
-    lines = ["# terra calibration overrides"]
-    for label, data_path in (("measured data", result.measured_path),
-                             ("load-deflection data", result.deflection_path)):
-        if data_path:
-            lines.append(f"# {label}: {data_path} (sha256 {_sha256(data_path)[:16]})")
-    for source in result.sources:
-        lines.append(f"# source: {_one_line(source)}")
-    lines.append(f"# written: {result.date} by terra {__version__}")
-    for p in result.parameters:
-        if not p.determined:
-            lines.append(f"# not determined, not written: {p.constant} ({_one_line(p.key)}): "
-                         f"{p.reason}")
-        elif not p.by_id:
-            lines.append(f"# not written (given by values, no id): {p.constant} "
-                         f"({_one_line(p.key)}) = {p.value:.6g} {p.unit}")
-    body = yaml.safe_dump(result.overrides(), sort_keys=False, allow_unicode=True)
-    text = "\n".join(lines) + "\n" + (body if body.strip() != "{}" else "{}\n")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
-    return path
-
-
-def _one_line(text):
-    """Text for a YAML comment: a line break would end the comment."""
-    return " ".join(str(text).split())
-
-
-def _sha256(path):
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return "unavailable"
 
 
 # --------------------------------------------------------------------------- least squares
@@ -445,7 +325,7 @@ def _fit_tests(measured, names, overrides, result):
         _judge(params, np.full(len(params), np.nan), [], n, bounds)
         x = x0
     else:
-        from scipy.optimize import least_squares
+        from scipy.optimize import least_squares  # scipy.optimize only when a fit runs
 
         fit = least_squares(residuals, x0, bounds=(lo, hi), x_scale=np.maximum(abs(x0), 1e-3),
                             diff_step=1e-4, method="trf")
@@ -506,84 +386,6 @@ def _fit_eq31(measured, overrides):
 
 # --------------------------------------------------------------------------- hard ground
 
-DEFLECTION_QUANTITIES = ("load", "inflation_pressure", "deflection", "carcass_pressure")
-
-
-def read_deflection(path):
-    """Read a load–deflection file (tire on rigid ground; CSV, XLSX or YAML) into SI.
-
-    Columns (:data:`terra.io.schema.TABLES` ``["deflection"]``): ``tire`` (a bundled id,
-    or any label if ``carcass_pressure`` is given), ``load``, ``inflation_pressure``,
-    ``deflection``, ``source``; optional ``carcass_pressure`` (else the tire id's value),
-    ``test_id``, ``notes``.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per point: ``tire``, ``source``, ``test_id``, ``notes``, ``row`` and the
-        quantities in SI (``carcass_pressure`` NaN where blank); ``attrs["path"]``.
-
-    Raises
-    ------
-    TableError
-        For a file that cannot be read at all.
-    validation.MeasuredDataError
-        Listing every bad row, one line each: a blank tire, source or value, a value that
-        is not a finite number, a load ≤ 0, a negative pressure, a deflection ≤ 0, or a
-        tire that is not a bundled id without ``carcass_pressure``.
-    """
-    raw = read_table(path, "deflection")
-    rows = raw.rows
-    problems = dict(raw.errors)
-
-    def refuse(positions, error):
-        for i in np.atleast_1d(positions):
-            problems.setdefault(int(rows[i]), error(int(i)).at(row=int(rows[i]),
-                                                               path=raw.path))
-
-    def cells(name):
-        column = raw.column(name)
-        return None if column is None else raw.frame.iloc[:, raw.columns.index(column)]
-
-    out = {"row": rows}
-    for name in ("tire", "source", "test_id", "notes"):
-        text = cells(name)
-        out[name] = (np.full(len(rows), "", dtype=object) if text is None else
-                     text.map(lambda v: "" if v is None or v != v else str(v).strip())
-                     .to_numpy(dtype=object))
-        if name in ("tire", "source"):
-            refuse(np.flatnonzero(out[name] == ""), lambda i, name=name: InputError(
-                "a bundled tire id, or a label with carcass_pressure" if name == "tire"
-                else "who measured it", column=raw.column(name).header))
-    for name in DEFLECTION_QUANTITIES:
-        column, text = raw.column(name), cells(name)
-        if column is None:
-            out[name] = np.full(len(rows), np.nan)
-            continue
-        values, given, errors = column_to_si(text, name, column.unit, column=column.header)
-        for i, err in sorted(errors.items()):
-            refuse(i, lambda _, err=err: err)
-        if name != "carcass_pressure":
-            refuse(np.flatnonzero(~given), lambda i, column=column: InputError(
-                "a number with a unit in every row", column=column.header))
-        with np.errstate(invalid="ignore"):
-            low = given & ~(values > 0 if name in ("load", "deflection") else values >= 0)
-        refuse(np.flatnonzero(low), lambda i, name=name, column=column: InputError(
-            ("> 0 " + (column.unit or FIELDS[name].si)) if name in ("load", "deflection")
-            else describe_domain(name, column.unit), column=column.header,
-            value=text.iloc[i]))
-        out[name] = values
-    unknown = ~np.isin(out["tire"], paper.tire_ids()) & (out["tire"] != "")
-    refuse(np.flatnonzero(unknown & np.isnan(out["carcass_pressure"])), lambda i: InputError(
-        "a bundled tire id, or a carcass_pressure column value for this tire",
-        column=raw.column("tire").header, value=out["tire"][i]))
-    if problems:
-        raise validation.MeasuredDataError([problems[r] for r in sorted(problems)], raw.path)
-    frame = pd.DataFrame(out)
-    frame.attrs["path"] = raw.path
-    return frame
-
-
 def _a1_unit(alpha):
     return CONSTANTS["deflection_coefficient"].unit.replace("alpha", f"{alpha:.6g}")
 
@@ -609,7 +411,7 @@ def _tire_start(tire, overrides):
 
 
 def _fit_deflection(data, names, overrides):
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # scipy.optimize only when a fit runs
 
     order = ("deflection_offset", "deflection_coefficient", "deflection_exponent")
     names = [n for n in order if n in names]
@@ -704,14 +506,14 @@ def calibrate(measured=None, fit=(), overrides=None, deflection=None):
     Parameters
     ----------
     measured : MeasuredData or path, optional
-        Measured tests (:func:`terra.analysis.validation.read_measured`); needed for every
+        Measured tests (:func:`terra.io.measured.read_measured`); needed for every
         constant but the hard-ground law.
     fit : sequence of str or comma-separated str
-        Constants to fit, names of :data:`CONSTANTS` (see the module docstring).
+        Constants to fit, names of :data:`CONSTANTS` (see docs/measured-data.md).
     overrides : mapping or path, optional
         Starting values (a previous calibration); the fit starts from these.
     deflection : DataFrame or path, optional
-        Load–deflection data (:func:`read_deflection`) for δ0, a1, α.
+        Load–deflection data (:func:`terra.io.measured.read_deflection`) for δ0, a1, α.
 
     Returns
     -------
@@ -723,6 +525,27 @@ def calibrate(measured=None, fit=(), overrides=None, deflection=None):
         For an unknown or repeated constant name, or data missing for a constant asked for.
     InputError
         For a measured-data, load–deflection or overrides file that cannot be used.
+
+    Examples
+    --------
+    The hard-ground law, on SYNTHETIC load–deflection points made from eq. 14 with
+    δ0 = 0.3 cm, a1 = 0.006 cm·(kgf/cm²)^0.9/kgf, α = 0.9 and p0 = 0.5 kgf/cm² (no noise):
+
+    >>> from terra.units import KGF, KGF_CM2, convert
+    >>> w, pi = (a.ravel() for a in np.meshgrid([1000.0, 3000.0, 5000.0], [1.0, 2.0, 3.0]))
+    >>> delta = convert(0.3 + 0.006 * w / (0.5 + pi) ** 0.9, "cm", "m")
+    >>> data = pd.DataFrame({"tire": "10.00-20-10PR-FG", "load": w * KGF,
+    ...                      "inflation_pressure": pi * KGF_CM2, "deflection": delta,
+    ...                      "carcass_pressure": 0.5 * KGF_CM2, "source": "SYNTHETIC"})
+    >>> result = calibrate(fit="deflection_offset,deflection_coefficient,deflection_exponent",
+    ...                    deflection=data)
+    >>> for p in result.parameters:
+    ...     print(p.constant, round(p.value, 4), p.status)
+    deflection_offset 0.3 determined
+    deflection_coefficient 0.006 determined
+    deflection_exponent 0.9 determined
+    >>> result.overrides()["tire"]["10.00-20-10PR-FG"]["deflection_coefficient"]
+    '0.006 cm*(kgf/cm**2)**0.9/kgf'
     """
     names = parse_fit(fit)
     if isinstance(overrides, (str, Path)):
@@ -730,7 +553,7 @@ def calibrate(measured=None, fit=(), overrides=None, deflection=None):
     elif overrides:
         check_overrides(overrides)
     if isinstance(measured, (str, Path)):
-        measured = validation.read_measured(measured)
+        measured = read_measured(measured)
     if isinstance(deflection, (str, Path)):
         deflection = read_deflection(deflection)
     result = CalibrationResult(parameters=[],
@@ -758,41 +581,3 @@ def calibrate(measured=None, fit=(), overrides=None, deflection=None):
         result.sources = sorted(set(result.sources) | set(deflection["source"]))
         result.parameters += _fit_deflection(deflection, by_data["deflection"], overrides)
     return result
-
-
-# --------------------------------------------------------------------------- CLI
-
-def main(args):
-    """``terra calibrate MEASURED --fit a,b -o overrides.yaml``; returns the exit code."""
-    try:
-        check_output(args.output)
-        parse_fit(args.fit)
-        result = calibrate(getattr(args, "measured", None), args.fit,
-                           overrides=getattr(args, "overrides", None),
-                           deflection=getattr(args, "deflection", None))
-        write_overrides(result, args.output)
-    except (ValueError, OSError) as err:
-        print(f"terra calibrate: error: {err}", file=sys.stderr)
-        return 2
-    pd.set_option("display.width", 160)
-    table = result.table()[["constant", "key", "unit", "initial", "value", "stderr",
-                            "status", "reason"]]
-    print("Fitted constants (value blank where not determined):")
-    print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    if np.isfinite(result.condition_number):
-        print(f"condition number of scaled JᵀJ: {result.condition_number:.3g}")
-    for d in result.flat_directions:
-        print("flat direction: " + ", ".join(f"{k} {v:+.2f}" for k, v in d.items()))
-    comparison = result.before_after()
-    if comparison is not None:
-        print(f"\nStatistics before and after ({result.n_data} measured values; "
-              "paper units):")
-        print(comparison.to_string(float_format=lambda v: f"{v:.4g}"))
-    for note in result.notes:
-        print(f"note: {note}")
-    undetermined = [p for p in result.parameters if not p.determined]
-    if undetermined:
-        print(f"{len(undetermined)} constant(s) not determined by these data; not written.",
-              file=sys.stderr)
-    print(f"overrides written to {args.output}", file=sys.stderr)
-    return 0

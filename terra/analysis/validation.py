@@ -2,26 +2,9 @@
 
 The paper's own measured points (Figs. 25–32) were lost from the available scan. This
 module never supplies measured values: they come only from a file the user gives, read
-by :func:`read_measured`. Without one, :func:`predict_paper_combinations` gives the
-predicted values for every Table 1 × Table 2 combination, to be shown as predictions
-only.
-
-Measured-data file
-------------------
-CSV, XLSX (sheet ``measured``) or YAML, read by :func:`terra.io.tables.read_table`; one
-row per test; headers ``name [unit]`` as for ``terra predict``; blank cells mean "not
-given". The columns are :data:`terra.io.schema.TABLES` ``["measured"]``: ``test_id`` and
-``source`` (required, never blank, ``test_id`` unique), the case inputs (a bundled
-``tire`` and/or ``soil`` id and/or their values, ``load``, ``inflation_pressure``,
-``k``, ``law``), the measured quantities ``sinkage``, ``rolling_resistance`` (towed
-wheel), ``max_drawbar_pull`` and ``max_torque`` (100 % slip), at least one per row, and
-``notes``. ``slip`` is not a column: terra predicts s = 0 and s = 1 itself. The full
-schema is in docs/measured-data.md.
-
-A file with bad rows is refused as a whole: :class:`MeasuredDataError` lists every bad
-row, one line each (row, column, the value as written, what is allowed). No row is
-dropped quietly, because statistics over a silently shortened set of tests would
-mislead.
+by :func:`terra.io.measured.read_measured`. Without one,
+:func:`predict_paper_combinations` gives the predicted values for every Table 1 ×
+Table 2 combination, to be shown as predictions only.
 
 Predictions run column-wise: one resolved :class:`~terra.io.cases.CaseTable` of the
 tests, predicted towed (s = 0) and at 100 % slip (s = 1) in two vectorised calls.
@@ -38,16 +21,14 @@ import numpy as np
 import pandas as pd
 
 from ..io import paper
-from ..io.cases import CaseTable, predict_table, resolve
-from ..io.errors import InputError, TableError
+from ..io.cases import predict_table, resolve
+from ..io.measured import MeasuredData
 from ..io.overrides import load_overrides
-from ..io.schema import NON_NEGATIVE
-from ..io.tables import Column, RawTable, read_table
+from ..io.tables import Column, RawTable
 from ..fig20 import fig20_fit
 from ..uncertainty import DEFAULT_SEED
-from ..io.values import column_to_si
 from ..model import STATES
-from ..units import convert, paper_unit
+from ..units import convert
 
 #: Measured quantities: name → (SI unit, the paper's unit in Figs. 25–32, Result field, slip).
 QUANTITIES = {
@@ -70,144 +51,6 @@ NO_DATA_SENTENCE = ("No measured data were supplied, so the figures below show t
                     "predictions only, for every Table 1 tire on every Table 2 soil; "
                     "they are not a validation.")
 PAPER_SOURCE = "prediction only: Table 1 tire on Table 2 soil, no measurement"
-
-
-class MeasuredDataError(InputError):
-    """Measured data with rows that cannot be used; one line per bad row.
-
-    ``errors`` holds one :class:`~terra.io.errors.InputError` per bad row (its first
-    problem), in row order; ``row``, ``column``, ``value`` and ``allowed`` are the first's.
-    """
-
-    def __init__(self, errors, path=None):
-        self.errors = [e.at(path=path) if path and not e.path else e for e in errors]
-        first = self.errors[0]
-        super().__init__(first.allowed, column=first.column, value=first.value,
-                         row=first.row, path=first.path, problem=first.problem)
-
-    def _text(self):
-        return "\n".join(str(e) for e in self.errors)
-
-    def at(self, *, row=None, path=None):
-        return type(self)(self.errors, path)
-
-
-@dataclass
-class MeasuredData:
-    """Measured tests: their inputs as one resolved case table, the measurements in SI.
-
-    ``columns`` maps each of :data:`QUANTITIES` to an SI array (m, N, N·m; NaN where not
-    measured), one value per test in file order. ``raw`` is the file as read, kept so the
-    tests can be resolved again with overrides (:meth:`resolved`).
-    """
-
-    raw: RawTable
-    table: CaseTable
-    columns: dict
-    path: str = ""
-
-    def __len__(self):
-        return self.table.n
-
-    def text(self, name):
-        """A label column (test_id, source, notes, tire, soil) as an object array."""
-        return self.table.text.get(name, np.full(self.table.n, "", dtype=object))
-
-    @property
-    def test_id(self):
-        return self.text("test_id")
-
-    @property
-    def source(self):
-        return self.text("source")
-
-    def matrix(self):
-        """(tests × quantities) measured values in SI, in the order of :data:`QUANTITIES`."""
-        return np.column_stack([self.columns[q] for q in QUANTITIES])
-
-    def resolved(self, overrides=None):
-        """The tests as a fresh :class:`~terra.io.cases.CaseTable`, with ``overrides``."""
-        return resolve(self.raw, overrides)
-
-    def frame(self):
-        """One row per test: row, labels and the measured values in SI, for display."""
-        data = {"row": self.table.rows}
-        data.update({n: self.text(n) for n in ("test_id", "source", "tire", "soil", "notes")})
-        data.update({f"{q} [{QUANTITIES[q][0]}]": v for q, v in self.columns.items()})
-        return pd.DataFrame(data)
-
-
-def read_measured(path):
-    """Read a measured-data file (CSV, XLSX or YAML; see the module docstring).
-
-    Returns
-    -------
-    MeasuredData
-        The tests' inputs resolved as cases (``table``) and the measured quantities in
-        SI (``columns``), in file order.
-
-    Raises
-    ------
-    TableError
-        For a file that cannot be read at all: no such file, unknown or duplicated
-        column, a unit of the wrong kind, no ``test_id``/``source`` column, no measured
-        column, no data rows.
-    MeasuredDataError
-        Listing every bad row, one line each: blank ``test_id`` or ``source``, duplicate
-        ``test_id``, a value that is not a finite number, a negative sinkage, rolling
-        resistance or torque, a row with no measured value, or inputs the model cannot
-        run (the first problem of each row).
-    """
-    raw = read_table(path, "measured")
-    if not any(raw.column(q) for q in QUANTITIES):
-        raise TableError("at least one of " + ", ".join(
-            f"'{q} [{paper_unit(QUANTITIES[q][0])}]'" for q in QUANTITIES),
-            path=raw.path, problem="no measured column")
-    table = resolve(raw)
-    rows = table.rows
-    problems = {}                                # row number → first InputError
-
-    def refuse(positions, error):
-        for i in np.atleast_1d(positions):
-            problems.setdefault(int(rows[i]), error(int(i)).at(row=int(rows[i]),
-                                                               path=raw.path))
-
-    for name, allowed in (("test_id", "a label unique to the test"),
-                          ("source", "who measured it, or the figure it was digitised from")):
-        refuse(np.flatnonzero(table.text[name] == ""),
-               lambda i, name=name, allowed=allowed: InputError(
-                   allowed, column=table.column_name(name)))
-    ids = pd.Series(table.text["test_id"])
-    first = pd.Series(np.arange(table.n)).groupby(ids.to_numpy()).transform("first")
-    duplicate = ids.duplicated().to_numpy() & (ids != "").to_numpy()
-    refuse(np.flatnonzero(duplicate), lambda i: InputError(
-        f"a test_id not used before (it is in row {rows[first[i]]})",
-        column=table.column_name("test_id"), value=ids[i]))
-    columns, measured_any = {}, np.zeros(table.n, dtype=bool)
-    for q, (si, *_) in QUANTITIES.items():
-        column = raw.column(q)
-        if column is None:
-            columns[q] = np.full(table.n, np.nan)
-            continue
-        cells = raw.frame.iloc[:, raw.columns.index(column)]
-        values, given, errors = column_to_si(cells, q, column.unit, column=column.header)
-        for i, err in sorted(errors.items()):
-            refuse(i, lambda _, err=err: err)
-        if q in NON_NEGATIVE:
-            refuse(np.flatnonzero(given & (values < 0)), lambda i, column=column: InputError(
-                f"≥ 0 {column.unit or si} (a measured {q.replace('_', ' ')} is not negative)",
-                column=column.header, value=cells.iloc[i]))
-        measured_any |= given
-        columns[q] = values
-    refuse(np.flatnonzero(~measured_any), lambda i: InputError(
-        "at least one of " + ", ".join(raw.column(q).header for q in QUANTITIES
-                                       if raw.column(q)),
-        problem="no measured value"))
-    for i, err in table.errors.items():        # inputs the model cannot run
-        refuse(i, lambda _, err=err: err)
-    if problems:
-        raise MeasuredDataError([problems[r] for r in sorted(problems)], raw.path)
-    return MeasuredData(raw, table, columns, raw.path)
 
 
 # --------------------------------------------------------------------------- predictions
@@ -233,7 +76,7 @@ def predict_for_tests(measured, overrides=None):
     Parameters
     ----------
     measured : MeasuredData
-        From :func:`read_measured` (or :func:`paper_combinations`).
+        From :func:`terra.io.measured.read_measured` (or :func:`paper_combinations`).
     overrides : mapping or path, optional
         Overrides (:mod:`terra.io.overrides`), applied when the tests are resolved.
 
@@ -464,7 +307,7 @@ def band_coverage(measured, overrides=None, n=BAND_SAMPLES, seed=BAND_SEED):
     Parameters
     ----------
     measured : MeasuredData
-        From :func:`read_measured`.
+        From :func:`terra.io.measured.read_measured`.
     overrides : mapping or path, optional
         As for :func:`predict_for_tests`; ranges given there (``<name>_low`` and
         ``<name>_high``) replace the declared ones.

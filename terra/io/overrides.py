@@ -1,24 +1,8 @@
-"""Overrides files: values that replace bundled estimates, per tire, per soil or for all.
+"""Read and write overrides files: values that replace bundled estimates, per tire or soil.
 
-Written by ``terra calibrate`` and read by ``terra reports --overrides``::
-
-    # terra calibration overrides
-    all:
-      k: 1.42
-    soil:
-      volcanic-clay-w75.5:
-        shear_modulus: 1.8 cm
-    tire:
-      10.00-20-10PR-FG:
-        carcass_pressure: 0.62 kgf/cm**2
-        deflection_exponent: 0.93
-        deflection_coefficient: 0.0061 cm*(kgf/cm**2)**0.93/kgf
-    eq31:
-      slope: 0.708
-      intercept: -0.635 kgf/cm**2
-
-A case's own value wins over an override for its tire or soil, which wins over ``all``,
-which wins over the bundled data. ``eq31`` replaces eq. 31 where q comes from CI.
+Written by ``terra calibrate`` (:func:`write_overrides`), read by ``terra reports
+--overrides`` (:func:`load_overrides`); the format and its precedence are in
+docs/measured-data.md.
 
 >>> data = {"all": {"k": 1.4}, "soil": {"sandy-loam-w6.9": {"shear_modulus": "2 cm"}}}
 >>> check_overrides(data)
@@ -27,17 +11,22 @@ which wins over the bundled data. ``eq31`` replaces eq. 31 where q comes from CI
 [('all', '', {'k': 1.4}), ('soil', 'sandy-loam-w6.9', {'shear_modulus': 0.02})]
 """
 
+import hashlib
 from pathlib import Path
 
 import yaml
 
+from .. import __version__
 from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
+from ..files import atomic_write
 from . import paper
 from .errors import InputError
 from .schema import INPUTS
 from .values import to_si
 
 SECTIONS = ("all", "soil", "tire", "eq31")
+#: The suffixes of an overrides file (it is YAML).
+SUFFIXES = (".yaml", ".yml")
 #: Inputs an overrides file may set (not the operating point of a case).
 OVERRIDABLE = tuple(n for n in INPUTS if n not in ("slip", "load", "inflation_pressure"))
 
@@ -49,7 +38,7 @@ class OverridesError(InputError):
 def load_overrides(path):
     """Read and check an overrides YAML file; returns the mapping."""
     path = Path(path)
-    if path.suffix.lower() not in (".yaml", ".yml"):
+    if path.suffix.lower() not in SUFFIXES:
         raise OverridesError(".yaml or .yml", path=str(path),
                              problem=f"an overrides file is YAML, not {path.suffix or 'no suffix'}")
     if not path.is_file():
@@ -140,3 +129,63 @@ def flat_overrides(data, tire=None, soil=None):
     if soil:
         out.update((data.get("soil") or {}).get(soil) or {})
     return {n: (v if isinstance(v, str) else float(v)) for n, v in out.items()}
+
+
+def describe_overrides(path):
+    """One line naming an overrides file and its header comments, for reports."""
+    path = Path(path)
+    header = [line[1:].strip() for line in path.read_text(encoding="utf-8").splitlines()
+              if line.startswith("#")]
+    return f"{path.name}: " + "; ".join(header[1:]) if header else path.name
+
+
+def check_output(path):
+    """``path`` as a Path; raises :class:`OverridesError` unless it ends .yaml or .yml."""
+    path = Path(path)
+    if path.suffix.lower() not in SUFFIXES:
+        raise OverridesError(".yaml or .yml", column="output", path=str(path),
+                             problem=f"an overrides file is YAML, not "
+                                     f"{path.suffix or 'a file without suffix'}")
+    return path
+
+
+def write_overrides(result, path):
+    """Write the determined constants of a calibration as an overrides YAML file.
+
+    ``result`` is a :class:`terra.analysis.calibration.CalibrationResult`. The header
+    comments name the measured data (path and sha256), the date and the terra version;
+    constants that were not determined are listed as comments, not written.
+    """
+    path = check_output(path)
+    lines = ["# terra calibration overrides"]
+    for label, data_path in (("measured data", result.measured_path),
+                             ("load-deflection data", result.deflection_path)):
+        if data_path:
+            lines.append(f"# {label}: {data_path} (sha256 {_sha256(data_path)[:16]})")
+    for source in result.sources:
+        lines.append(f"# source: {_one_line(source)}")
+    lines.append(f"# written: {result.date} by terra {__version__}")
+    for p in result.parameters:
+        if not p.determined:
+            lines.append(f"# not determined, not written: {p.constant} ({_one_line(p.key)}): "
+                         f"{p.reason}")
+        elif not p.by_id:
+            lines.append(f"# not written (given by values, no id): {p.constant} "
+                         f"({_one_line(p.key)}) = {p.value:.6g} {p.unit}")
+    body = yaml.safe_dump(result.overrides(), sort_keys=False, allow_unicode=True)
+    text = "\n".join(lines) + "\n" + (body if body.strip() != "{}" else "{}\n")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, text)
+    return path
+
+
+def _one_line(text):
+    """Text for a YAML comment: a line break would end the comment."""
+    return " ".join(str(text).split())
+
+
+def _sha256(path):
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return "unavailable"
