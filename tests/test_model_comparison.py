@@ -21,8 +21,10 @@ from numpy.testing import assert_allclose
 
 from terra.analysis import model_comparison as mc
 from terra.analysis import validation
+from terra.crosscheck import SHORT
 from terra.io import paper
 from terra.io.cases import predict_case
+from terra.reports import model_comparison as report
 
 from conftest import KGF
 
@@ -166,7 +168,7 @@ def test_immobilised_cases_are_left_out_and_counted(comparison):
     for pair in mc.PAIRS:
         n = len(pair_rows(comparison, *pair.key))
         assert n == 104 - (n_towed if pair.slip == 0 else n_driven)
-    text = mc.excluded_sentence(comparison)
+    text = report.excluded_sentence(comparison)
     assert "12 of the 104" in text and "2 at 100 % slip" in text
 
 
@@ -188,14 +190,14 @@ def test_statistics_are_validations_with_fujimoto_in_place_of_measured(compariso
     # Fujimoto's P′ is in the table beside P′ − f′W
     assert {("pull", "drawbar_pull"), ("pull", "net_drawbar_pull")} <= {
         k[:2] for k in stats.index}
-    shown = mc.for_display(stats)
+    shown = report.for_display(stats)
     assert "mean bias F − m" in shown.columns and "P′, eq. 21 (s = 1)" in set(shown["Fujimoto"])
 
 
 def test_the_figure_says_prediction_against_prediction(comparison):
     import matplotlib.pyplot as plt
 
-    figs = mc.model_comparison_figures(comparison)
+    figs = report.model_comparison_figures(comparison)
     try:
         assert len(figs) == 2
         panels = {}
@@ -229,11 +231,11 @@ def test_the_figure_says_prediction_against_prediction(comparison):
     finally:
         for fig in figs:
             plt.close(fig)
-    text = mc.caption(comparison)
+    text = report.caption(comparison)
     assert "prediction against prediction, not measurement" in text
     assert "no point is a measurement" in text
     for slip in (0.0, 1.0):
-        assert "no point is a measurement" in mc.caption(comparison, slip)
+        assert "no point is a measurement" in report.caption(comparison, slip)
 
 
 def test_the_pages_are_two_by_two_grids_in_the_layout_of_figs_25_32(comparison):
@@ -242,8 +244,8 @@ def test_the_pages_are_two_by_two_grids_in_the_layout_of_figs_25_32(comparison):
     from matplotlib.text import Text
 
     stats = mc.comparison_statistics(comparison)
-    for slip, cells in mc.GRIDS.items():
-        fig = mc.plot_model_comparison(comparison, stats, slip=slip)
+    for slip, cells in report.GRIDS.items():
+        fig = report.plot_model_comparison(comparison, stats, slip=slip)
         try:
             fig.canvas.draw()
             renderer = fig.canvas.get_renderer()
@@ -261,20 +263,20 @@ def test_the_pages_are_two_by_two_grids_in_the_layout_of_figs_25_32(comparison):
                 if pair is None:                  # the key's cell
                     assert not ax.axison
                     continue
-                assert mc.SHORT[pair.model] in ax.get_title()
+                assert SHORT[pair.model] in ax.get_title()
                 assert pair.label in ax.get_xlabel()
                 (box,) = [t for t in ax.texts if t.get_text().startswith("n = ")]
                 assert box.get_fontsize() >= 8
                 s = stats.loc[(*pair.key, "all")]
-                assert box.get_text() == mc._stats_text(s)
-            alt = mc.figure_alt(comparison, slip)
+                assert box.get_text() == report._stats_text(s)
+            alt = report.figure_alt(comparison, slip)
             assert alt.endswith(".") and "\n" not in alt
             assert "Prediction against prediction, not measurement" in alt
             assert all(p.label in alt for p in cells if p is not None)
         finally:
             plt.close(fig)
-    assert [p.quantity for p in mc.GRIDS[0.0] if p] == ["rolling_resistance"] * 3
-    assert [p.quantity for p in mc.GRIDS[1.0]] == ["pull", "pull", "pull", "torque"]
+    assert [p.quantity for p in report.GRIDS[0.0] if p] == ["rolling_resistance"] * 3
+    assert [p.quantity for p in report.GRIDS[1.0]] == ["pull", "pull", "pull", "torque"]
 
 
 def test_a_table_of_cases_can_be_given(comparison):

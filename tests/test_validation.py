@@ -22,6 +22,7 @@ from terra.io import cases, paper
 from terra.io.errors import InputError, TableError
 from terra.io.measured import MeasuredDataError, read_measured
 from terra.io.schema import MEASURED
+from terra.reports import validation as report
 from terra.units import KGF
 
 TIRE, SOIL = "10.00-20-10PR-FG", "volcanic-clay-w75.5"
@@ -280,17 +281,17 @@ def test_figures_draw(tmp_path):
     m = read_measured(write(tmp_path, "\n".join(good_rows())))
     comp = validation.predict_for_tests(m)
     for state in ("rigid", "elastic"):
-        plt.close(validation.plot_measured_vs_predicted(comp, state))
+        plt.close(report.plot_measured_vs_predicted(comp, state))
     preds = validation.predict_paper_combinations()
-    fig = validation.plot_predictions_by_state(preds, "rigid")
+    fig = report.plot_predictions_by_state(preds, "rigid")
     assert "PREDICTIONS ONLY" in fig._suptitle.get_text()
     plt.close(fig)
-    plt.close(validation.plot_fig20())
+    plt.close(report.plot_fig20())
 
 
 def test_axis_widens_only_when_data_need():
-    assert validation.axis_limit("sinkage", [5.0, 12.0]) == 30.0
-    assert validation.axis_limit("max_torque", [3500.0]) > 3500.0
+    assert report.axis_limit("sinkage", [5.0, 12.0]) == 30.0
+    assert report.axis_limit("max_torque", [3500.0]) > 3500.0
 
 
 # ---------------------------------------------------------------- layout of Figs. 25–32
@@ -342,9 +343,9 @@ def check_titles_apart(fig, axes):
 def test_measured_grid_is_two_by_two_in_the_papers_order(paper_comparison, state):
     import matplotlib.pyplot as plt
 
-    fig = validation.plot_measured_vs_predicted(paper_comparison, state)
+    fig = report.plot_measured_vs_predicted(paper_comparison, state)
     try:
-        numbers = list(validation.FIGURES[state].values())
+        numbers = list(report.FIGURES[state].values())
         assert numbers == ([25, 26, 27, 28] if state == "rigid" else [29, 30, 31, 32])
         axes = fig.axes
         assert len(axes) == 4
@@ -356,9 +357,9 @@ def test_measured_grid_is_two_by_two_in_the_papers_order(paper_comparison, state
         for ax, q, unit in zip(axes, validation.QUANTITIES, units):
             assert ax.get_xlabel().startswith("predicted ") and ax.get_xlabel().endswith(unit)
             assert ax.get_ylabel().startswith("measured ") and ax.get_ylabel().endswith(unit)
-            assert validation.LABELS[q] in ax.get_title()
+            assert report.LABELS[q] in ax.get_title()
         title = fig._suptitle.get_text()
-        assert validation.figure_numbers(state) in title and "measured against predicted" in title
+        assert report.figure_numbers(state) in title and "measured against predicted" in title
         check_text_width_figure(fig)
         check_titles_apart(fig, axes)
     finally:
@@ -368,23 +369,23 @@ def test_measured_grid_is_two_by_two_in_the_papers_order(paper_comparison, state
 def test_stats_box_is_legible_inside_its_panel_and_numbers_unchanged(paper_comparison):
     import matplotlib.pyplot as plt
 
-    fig = validation.plot_measured_vs_predicted(paper_comparison, "rigid")
+    fig = report.plot_measured_vs_predicted(paper_comparison, "rigid")
     try:
         stats = validation.statistics_table(paper_comparison)
         renderer = fig.canvas.get_renderer()
         for ax, q in zip(fig.axes, validation.QUANTITIES):
             (box,) = [t for t in ax.texts if t.get_text().startswith("n = ")]
             assert box.get_fontsize() >= MIN_FONT_PT
-            assert box.get_fontsize() == validation.STATS_FONTSIZE
+            assert box.get_fontsize() == report.STATS_FONTSIZE
             inner = box.get_window_extent(renderer)
             outer = ax.get_window_extent(renderer)
             assert outer.x0 <= inner.x0 and inner.x1 <= outer.x1
             assert outer.y0 <= inner.y0 and inner.y1 <= outer.y1
             s = stats.loc[("rigid", q)]
-            assert box.get_text() == validation._stats_text(s, validation._unit(q))
+            assert box.get_text() == report._stats_text(s, report._unit(q))
             assert f"R² = {s['r2']:.3g}" in box.get_text()
             assert f"n = {int(s['n'])}" in box.get_text()
-            assert ax.get_xlim()[1] == validation.axis_limit(
+            assert ax.get_xlim()[1] == report.axis_limit(
                 q, paper_comparison.loc[paper_comparison["state"] == "rigid",
                                         [f"measured_{q}", f"predicted_{q}"]].to_numpy().ravel())
     finally:
@@ -395,7 +396,7 @@ def test_measured_grid_with_bands_fits_the_text_width(coverage_case):
     import matplotlib.pyplot as plt
 
     m, cov = coverage_case
-    fig = validation.plot_measured_vs_predicted(validation.predict_for_tests(m), "elastic",
+    fig = report.plot_measured_vs_predicted(validation.predict_for_tests(m), "elastic",
                                                 coverage=cov)
     try:
         check_text_width_figure(fig)
@@ -409,10 +410,10 @@ def test_predictions_grid_is_two_by_two_in_the_papers_order(state):
     import matplotlib.pyplot as plt
 
     preds = validation.predict_paper_combinations()
-    fig = validation.plot_predictions_by_state(preds, state)
+    fig = report.plot_predictions_by_state(preds, state)
     try:
         axes = fig.axes
-        numbers = list(validation.FIGURES[state].values())
+        numbers = list(report.FIGURES[state].values())
         assert len(axes) == 4
         assert [ax.get_title().splitlines()[0] for ax in axes] == [
             f"(Fig. {n} layout)" for n in numbers]
@@ -428,7 +429,7 @@ def test_predictions_grid_is_two_by_two_in_the_papers_order(state):
 def test_fig20_fits_the_text_width():
     import matplotlib.pyplot as plt
 
-    fig = validation.plot_fig20()
+    fig = report.plot_fig20()
     try:
         check_text_width_figure(fig)
     finally:
@@ -438,10 +439,10 @@ def test_fig20_fits_the_text_width():
 def test_alt_texts_are_one_sentence_naming_the_figures(paper_comparison, coverage_case):
     _, cov = coverage_case
     preds = validation.predict_paper_combinations()
-    texts = {"fig20": validation.fig20_alt(),
-             "rigid": validation.measured_vs_predicted_alt(paper_comparison, "rigid"),
-             "elastic": validation.measured_vs_predicted_alt(paper_comparison, "elastic", cov),
-             "pred": validation.predictions_by_state_alt(preds, "rigid")}
+    texts = {"fig20": report.fig20_alt(),
+             "rigid": report.measured_vs_predicted_alt(paper_comparison, "rigid"),
+             "elastic": report.measured_vs_predicted_alt(paper_comparison, "elastic", cov),
+             "pred": report.predictions_by_state_alt(preds, "rigid")}
     for text in texts.values():
         assert text.endswith(".") and "\n" not in text
         assert len(re.findall(r"[a-z)\]]\. [A-Z]", text)) == 0      # one sentence
@@ -520,7 +521,7 @@ def test_tests_in_neither_figure_are_two_tables_that_fit_the_page(coverage_case)
     from terra.batch.notebook import table_bundle
     (old,) = html_tables(table_bundle(wide, "old", index=False)["text/html"])
     assert natural_width(old) > PAGE_PX               # the one table as it was: too wide
-    conditions, values = validation.neither_figure_tables(comp)
+    conditions, values = report.neither_figure_tables(comp)
     assert list(conditions["test"]) == ["stuck"]
     assert list(conditions.columns) == ["test", "tire", "soil", "state, towed (s = 0)",
                                         "state at s = 1"]
@@ -528,7 +529,7 @@ def test_tests_in_neither_figure_are_two_tables_that_fit_the_page(coverage_case)
     assert values.columns.nlevels == 2 and len(values.columns) == 9
     row = comp[comp["test_id"] == "stuck"].iloc[0]
     for q in validation.QUANTITIES:
-        top = f"{validation.AXIS_NAMES[q]} [{validation._unit(q)}]"
+        top = f"{report.AXIS_NAMES[q]} [{report._unit(q)}]"
         for kind in ("measured", "predicted"):
             assert values.loc[0, (top, kind)] == pytest.approx(row[f"{kind}_{q}"], nan_ok=True)
     assert_fits_page(conditions)
@@ -540,21 +541,21 @@ def test_report_tables_fit_the_page_with_the_same_numbers(coverage_case):
     m, cov = coverage_case
     comp = validation.predict_for_tests(m)
     stats = validation.statistics_table(comp, total=True)
-    shown = validation.statistics_for_display(stats)
+    shown = report.statistics_for_display(stats)
     assert_allclose(shown["mean bias m − p"], stats["mean_bias"])
     assert_allclose(shown["R²"], stats["r2"])
     assert list(shown["n"]) == list(stats["n"])
     assert_fits_page(shown)
 
-    summary = validation.coverage_summary_for_display(cov.summary)
+    summary = report.coverage_summary_for_display(cov.summary)
     assert list(summary.columns) == ["measurements", "sinkage", "rolling resistance",
                                      "max. drawbar pull", "max. torque", "all"]
     rows = summary.set_index("measurements")
-    for key, label in validation.COVERAGE_ROWS.items():
+    for key, label in report.COVERAGE_ROWS.items():
         assert_allclose(rows.loc[label].to_numpy(float), cov.summary[key].to_numpy(float))
     assert_fits_page(summary)
 
-    tests = validation.band_tests_for_display(cov.tests)
+    tests = report.band_tests_for_display(cov.tests)
     assert_allclose(tests["p05"], cov.tests["p05"])
     assert_allclose(tests["P(immobilised)"], cov.tests["probability_immobilised"])
     assert list(tests["status"]) == list(cov.tests["status"])
@@ -747,7 +748,7 @@ def test_coverage_counts_add_up(coverage_case):
     assert (s.loc["all", "n_measured"], s.loc["all", "n_inside"],
             s.loc["all", "n_immobilised"]) == (18, 12, 1)
     assert len(cov.tests) == 18 and cov.n == BAND_N and cov.seed == BAND_SEED
-    sentence = cov.sentence()
+    sentence = report.coverage_sentence(cov)
     assert sentence.startswith("12 of 17 measurements fall inside the predicted 5–95 % band")
     assert "1 without a band: immobilised in every sample" in sentence
     assert f"{BAND_N} points, seed {BAND_SEED}" in sentence
@@ -820,7 +821,7 @@ def test_figure_draws_bands(coverage_case):
 
     m, cov = coverage_case
     comp = validation.predict_for_tests(m)
-    fig = validation.plot_measured_vs_predicted(comp, "elastic", coverage=cov)
+    fig = report.plot_measured_vs_predicted(comp, "elastic", coverage=cov)
     ax = fig.axes[0]
     bars = [c for c in ax.collections if isinstance(c, LineCollection)]
     assert len(bars) == 1 and len(bars[0].get_segments()) == 5
@@ -830,4 +831,4 @@ def test_figure_draws_bands(coverage_case):
     assert "in band 3/5" in ax.texts[0].get_text()
     assert "5–95 % band" in fig._suptitle.get_text()
     plt.close(fig)
-    plt.close(validation.plot_measured_vs_predicted(comp, "elastic"))   # without bands
+    plt.close(report.plot_measured_vs_predicted(comp, "elastic"))   # without bands

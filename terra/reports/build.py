@@ -21,8 +21,8 @@ from ..resources import notebook
 DESIGN_NOTEBOOK = notebook("design_report.ipynb")
 #: What the notebooks import, loaded once per batch worker (see terra.batch.forked).
 PRELOAD = ("scipy.optimize", "scipy.stats", "terra.reports.design", "terra.reports.plots",
-           "terra.reports.sheet", "terra.reports.text", "terra.analysis.validation",
-           "terra.analysis.model_comparison", "latex2mathml.converter",
+           "terra.reports.sheet", "terra.reports.text", "terra.reports.validation",
+           "terra.reports.model_comparison", "latex2mathml.converter",
            "terra.reports.build:warm_up")
 
 
