@@ -8,12 +8,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import __version__
+from . import __version__, partitioned
+from .crosscheck import parse_models
+from .io import cases, tables
+from .output import predict_output
+from .uncertainty import fresh_seed
 
 
 def _predict(args):
-    from .io import cases, tables
-
     if tables.same_file(args.cases, args.output):
         raise tables.TableError("an output file other than the cases file",
                                 path=args.output, problem="would overwrite the cases file")
@@ -23,8 +25,6 @@ def _predict(args):
                                 problem=f"unknown output type {suffix or '(none)'!r}")
     models = ()
     if args.models is not None:
-        from .crosscheck import parse_models
-
         models = parse_models(args.models)
     if args.uncertainty is not None and args.uncertainty < 1:
         raise ValueError(f"--uncertainty = {args.uncertainty} is not allowed; allowed: a "
@@ -41,7 +41,7 @@ def _predict(args):
     if bar is not None:
         progress = bar.update
     try:
-        frame, propagation = cases.predict_output(
+        frame, propagation = predict_output(
             table, args.units, models, args.uncertainty,
             args.seed if args.uncertainty else None, progress=progress)
     finally:
@@ -76,8 +76,6 @@ def _bar(args, **options):
 
 def _predict_in_parts(args, models, suffix):
     """``terra predict`` part by part: here with --partition-rows, or on Dask."""
-    from .io import partitioned
-
     rows = partitioned.PART_ROWS if args.partition_rows is None else args.partition_rows
     if rows < 1:
         raise ValueError(f"--partition-rows = {rows} is not allowed; allowed: a number of "
@@ -85,8 +83,6 @@ def _predict_in_parts(args, models, suffix):
     partitioned.check(args.cases, rows)             # a bad header: refused before any work
     seed = None
     if args.uncertainty:
-        from .uncertainty import fresh_seed
-
         seed = fresh_seed() if args.seed is None else args.seed
         print(f"uncertainty: {args.uncertainty} samples per case, seed {seed}",
               file=sys.stderr)
@@ -108,10 +104,8 @@ def _predict_in_parts(args, models, suffix):
 
     try:
         if args.scheduler:
-            from . import cluster
-
-            summary = cluster.predict(args.scheduler, args.cases, args.output, options, rows,
-                                      progress, say)
+            summary = partitioned.predict_on_dask(args.scheduler, args.cases, args.output,
+                                                  options, rows, progress, say)
         else:
             summary = partitioned.predict_file(args.cases, args.output, options, rows=rows,
                                                progress=progress, say=say)
@@ -122,13 +116,13 @@ def _predict_in_parts(args, models, suffix):
 
 
 def _reports(args):
-    from .reports import build
+    from .reports import build      # lazy: the report machinery stays out of `terra predict`
 
     return build.main(args)
 
 
 def _calibrate(args):
-    from .analysis import calibration
+    from .analysis import calibration   # lazy: as for reports, off the predict path
 
     return calibration.main(args)
 

@@ -94,31 +94,3 @@ def worker_threads(dask_client):
 
 def note(text):
     print(f"terra: {text}", file=sys.stderr, flush=True)
-
-
-def predict(address, cases, output, options, rows, progress=None, say=None):
-    """``terra predict --scheduler``: :func:`terra.io.partitioned.predict_file` on Dask.
-
-    Each part is a task; twice as many parts as the cluster has threads are in flight,
-    so the workers never wait for the client, and the client holds at most that many
-    parts' results. A part whose worker dies is computed again elsewhere by Dask.
-    """
-    from .io.partitioned import predict_file
-
-    with client(address) as dask_client:
-        workers = wait_for_workers(dask_client, address)
-        threads = worker_threads(dask_client)
-        note(f"predicting on {describe(address)}: {workers} worker{'s' * (workers != 1)}, "
-             f"{threads} thread{'s' * (threads != 1)}, {rows:,} rows a part")
-
-        def submit(fn, *args):
-            return dask_client.submit(fn, *args, pure=False, retries=RETRIES)
-
-        try:
-            return predict_file(cases, output, options, submit, in_flight=2 * threads,
-                                rows=rows, progress=progress, say=say)
-        except (ValueError, OSError):       # the input's own errors, raised on a worker
-            raise
-        except Exception as err:            # noqa: BLE001 - e.g. KilledWorker, no terra there
-            raise ValueError(f"--scheduler {address}: the cluster could not compute a part "
-                             f"({type(err).__name__}: {err}); nothing was written") from None

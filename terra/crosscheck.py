@@ -20,11 +20,13 @@ The 14.00-24 10PR tire under 2600 kgf on CI = 4.0 kgf/cm², δ = 7 cm, at 20 % s
 ''
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .equations import cone_index as eq31
 from .equations import cone_index_models as cim
+from .units import KGF_CM2
 
 #: Model keys in the order outputs list them (``--models all``).
 MODEL_KEYS = tuple(cim.MODELS)
@@ -174,3 +176,51 @@ def cross_check(cone_index, width, diameter, load, slip, deflection, section_hei
         if "turnage" in models:
             values["turnage_numeric"] = cim.turnage_numeric(ci, b, d, w, delta, h)
     return CrossCheck(values, notes)
+
+
+# --------------------------------------------------------------------------- case tables
+
+#: The note on a cone index that was not given but inverted from q for the models.
+CI_FROM_Q = "cross-check: CI = (q + 0.6)/0.7 kgf/cm² from eq. 31 inverted (an estimate)"
+CI_OUTSIDE_FIT = "that CI lies outside 2.5–4.7 kgf/cm², the range eq. 31 was fitted on"
+#: What every cross-check value assumes, for the ``cross_check_assumptions`` column.
+CROSS_CHECK_ASSUMPTIONS = ("RCI = CI (the models take the rating cone index); Wismer–Luth "
+                           "torque with r = D/2 − δ")
+
+
+def cross_check_cone_index(table):
+    """The CI the cone-index models use [Pa] and where it was inverted from q (eq. 31).
+
+    The row's own CI where given (the row, an override or Table 2); else eq. 31
+    inverted from its q, an estimate. NaN for rows with an error.
+    """
+    v = table.values
+    inverted = np.isnan(v["cone_index"]) & table.ok
+    ci = np.where(inverted, eq31.cone_index_from_radial_stress(v["q"]), v["cone_index"])
+    ci[~table.ok] = np.nan
+    return ci, inverted
+
+
+def cross_check_table(table, result, models, slip=None):
+    """The cone-index models (:func:`cross_check`) for every row.
+
+    CI from :func:`cross_check_cone_index`; δ from ``result`` (eq. 14 at this load and
+    pressure); ``slip`` [-], if given, replaces the rows' slip (an array broadcasting
+    against them, e.g. a sweep for a one-row table).
+    Returns ``(check, cone_index)``: the :class:`CrossCheck` with
+    :data:`CI_FROM_Q` among the notes where CI was inverted (and a note where that CI
+    lies outside the range eq. 31 was fitted on), and the CI used [Pa]. Rows with an
+    error give NaN.
+    """
+    v = table.values
+    ci, inverted = cross_check_cone_index(table)
+    check = cross_check(ci, v["width"], v["diameter"], v["load"],
+                        v["slip"] if slip is None else slip,
+                        np.asarray(result.deflection, dtype=float), v["section_height"], models)
+    notes = check.notes.copy()
+    lo, hi = (c * KGF_CM2 for c in eq31.FIT_RANGE_KGF_CM2)
+    for mask, text in ((inverted & ((ci < lo) | (ci > hi)), CI_OUTSIDE_FIT), (inverted, CI_FROM_Q)):
+        mask = np.broadcast_to(mask, notes.shape)
+        notes[mask] = np.where(notes[mask] == "", text, text + "; " + notes[mask])
+    notes[np.broadcast_to(~table.ok, notes.shape)] = ""
+    return replace(check, notes=notes), ci

@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 
 from terra.cli import main
-from terra.io import partitioned, tables
+from terra import partitioned
+from terra.io import tables
 from terra.io.errors import TableError
 
 from conftest import random_cases_file

@@ -446,7 +446,7 @@ def test_vti_has_no_net_pull_at_zero_slip(tmp_path):
 
 
 def test_q_only_row_gets_the_cone_index_from_eq31_inverted(tmp_path):
-    from terra.io.cases import CI_FROM_Q
+    from terra.crosscheck import CI_FROM_Q
 
     code, out = _run(tmp_path, _explicit_frame({}), extra=("--models", "wismer-luth"))
     assert code == 0

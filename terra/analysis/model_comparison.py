@@ -43,8 +43,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..crosscheck import COLUMNS, COMPARABLE, SHORT
-from ..io.cases import cross_check_table
+from ..crosscheck import COLUMNS, COMPARABLE, SHORT, cross_check_table
 from ..io.overrides import load_overrides
 from ..model import STATES, Result
 from ..units import convert, paper_unit, pretty

@@ -468,11 +468,11 @@ def write_table(frame, path):
         if suffix == ".csv":
             frame.to_csv(tmp, index=False)
         else:
-            _write_xlsx(frame, tmp)
+            write_xlsx(frame, tmp)
     return path
 
 
-def _write_xlsx(frame, path):
+def write_xlsx(frame, path):
     from openpyxl import Workbook
     from openpyxl.cell import WriteOnlyCell
 

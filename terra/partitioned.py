@@ -2,14 +2,14 @@
 
 The cases file is cut into parts of whole rows (:func:`partitions`); each part goes
 through the same input layer, model and output as a whole file (:func:`predict_part`),
-wherever it runs: in this process, or as a task on a Dask worker (``terra.cluster``).
+wherever it runs: in this process, or as a task on a Dask worker (:func:`predict_on_dask`).
 :func:`predict_file` writes the parts' rows in file order as they come back, so memory
 holds a few parts at a time, never the file. The output is the one a single pass over
 the whole file writes, byte for byte:
 
 - rows are numbered as in the whole file, so messages name the same rows;
 - the input columns of an output depend on its rows (an input no row has is left out;
-  a1 has a column per α, see :class:`~terra.io.cases.Layout`). A part whose own layout
+  a1 has a column per α, see :class:`~terra.output.Layout`). A part whose own layout
   is not the file's is computed again with the file's layout before it is written; the
   parts of ordinary files share one layout, and nothing is computed twice;
 - the uncertainty sample is drawn from one seed for all parts, and every case's sample
@@ -26,7 +26,7 @@ A file of 5 rows in parts of 2 gives the same bytes as one pass:
 >>> summary.cases, summary.parts, summary.recomputed
 (5, 3, 0)
 >>> from terra.io import cases as c, tables
->>> frame, _ = c.predict_output(c.read_cases(cases))
+>>> frame, _ = predict_output(c.read_cases(cases))
 >>> _ = tables.write_table(frame, folder / "whole.csv")
 >>> (folder / "parts.csv").read_bytes() == (folder / "whole.csv").read_bytes()
 True
@@ -38,10 +38,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..files import atomic_file, temp_sibling
-from . import cases as _cases
-from .tables import (XLSX_MAX_ROWS, CsvPart, RawTable, TableError, csv_partitions, no_data,
-                     read_table)
+from . import cluster
+from .files import atomic_file, temp_sibling
+from .io import cases as _cases
+from .io.tables import (XLSX_MAX_ROWS, CsvPart, RawTable, TableError, csv_partitions, no_data,
+                        read_table, write_xlsx)
+from .output import output_layout, predict_output
 
 #: Rows per part unless told otherwise: about 5 MB of cases and 30 MB of results.
 PART_ROWS = 50_000
@@ -65,7 +67,7 @@ class PartResult:
 
     first_row: int
     cases: int
-    layout: object = None      #: :class:`~terra.io.cases.Layout`; None for no rows
+    layout: object = None      #: :class:`~terra.output.Layout`; None for no rows
     header: bytes = b""
     body: bytes = b""
     frame: object = None
@@ -117,9 +119,9 @@ def predict_part(part, options, layout=None):
     if not len(raw.frame):
         return PartResult(first, 0)
     table = _cases.resolve(raw)
-    frame, _ = _cases.predict_output(table, options.system, options.models, options.samples,
+    frame, _ = predict_output(table, options.system, options.models, options.samples,
                                      options.seed, layout)
-    out = PartResult(first, table.n, layout or _cases.output_layout(table, options.models),
+    out = PartResult(first, table.n, layout or output_layout(table, options.models),
                      messages=_cases.messages(table),
                      warned=int((frame["warnings [-]"] != "").sum()))
     if options.csv:
@@ -212,7 +214,7 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
         else:
             frames = [redone[i].frame if i in redone else k[1] for i, k in enumerate(kept)
                       if k[0] is not None]
-            _write_frame(pd.concat(frames, ignore_index=True), tmp)
+            write_xlsx(pd.concat(frames, ignore_index=True), tmp)
     return summary
 
 
@@ -236,7 +238,28 @@ def _rewrite(tmp, kept, redone):
         fresh.unlink(missing_ok=True)
 
 
-def _write_frame(frame, tmp):
-    from .tables import _write_xlsx
+def predict_on_dask(address, cases, output, options, rows, progress=None, say=None):
+    """``terra predict --scheduler``: :func:`predict_file` on Dask.
 
-    _write_xlsx(frame, tmp)
+    Each part is a task; twice as many parts as the cluster has threads are in flight,
+    so the workers never wait for the client, and the client holds at most that many
+    parts' results. A part whose worker dies is computed again elsewhere by Dask.
+    """
+    with cluster.client(address) as dask_client:
+        workers = cluster.wait_for_workers(dask_client, address)
+        threads = cluster.worker_threads(dask_client)
+        cluster.note(f"predicting on {cluster.describe(address)}: {workers} "
+                     f"worker{'s' * (workers != 1)}, {threads} thread{'s' * (threads != 1)}, "
+                     f"{rows:,} rows a part")
+
+        def submit(fn, *args):
+            return dask_client.submit(fn, *args, pure=False, retries=cluster.RETRIES)
+
+        try:
+            return predict_file(cases, output, options, submit, in_flight=2 * threads,
+                                rows=rows, progress=progress, say=say)
+        except (ValueError, OSError):       # the input's own errors, raised on a worker
+            raise
+        except Exception as err:            # noqa: BLE001 - e.g. KilledWorker, no terra there
+            raise ValueError(f"--scheduler {address}: the cluster could not compute a part "
+                             f"({type(err).__name__}: {err}); nothing was written") from None

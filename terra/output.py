@@ -1,0 +1,175 @@
+"""``terra predict``'s output: the inputs used and the results of a case table, as columns.
+
+One row per case, ``name [unit]`` headers, in SI or the paper's units; with ``--models``
+the cone-index models' columns, with ``--uncertainty`` the percentiles and state
+probabilities. :class:`Layout` fixes the input columns, so that the parts of a file
+predicted apart agree on them.
+
+>>> from terra.io.cases import resolve_case
+>>> table = resolve_case({"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2",
+...                       "inflation_pressure": "1.2 kgf/cm**2"})
+>>> frame, _ = predict_output(table, system="paper")
+>>> str(frame["state [-]"][0]), round(float(frame["sinkage [cm]"][0]), 2)
+('elastic', 4.54)
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .crosscheck import CROSS_CHECK_ASSUMPTIONS, cross_check_cone_index, cross_check_table
+from .io.cases import derived, estimated_inputs, predict_table
+from .io.errors import InputError
+from .io.schema import FIELDS, INPUTS, unit_for
+from .io.values import factor
+from .model import Result
+from .uncertainty import PERCENTILES, propagate
+from .units import convert, paper_unit
+
+
+def predict_output(table, system="si", models=(), samples=None, seed=None, layout=None,
+                   progress=None):
+    """``terra predict`` for a resolved table: its output frame and the propagation.
+
+    ``samples`` (with ``seed``) adds the uncertainty columns (:func:`~terra.uncertainty.propagate`,
+    which calls ``progress``); the other arguments are those of :func:`output_frame`.
+    """
+    result = predict_table(table)
+    propagation = None
+    if samples:
+        propagation = propagate(table, samples, seed, progress=progress)
+    return output_frame(table, result, system, models, propagation, layout), propagation
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Which input columns an output has, so that partitions of a file can agree on them.
+
+    ``inputs``: the inputs with a value in some row, in :data:`INPUTS` order. ``alphas``:
+    per input whose unit carries α (a1), the α of its rows, sorted; each gets a column.
+    """
+
+    inputs: tuple = ()
+    alphas: tuple = ()         #: ((name, (α, ...)), ...)
+
+    def union(self, other):
+        """The layout of two tables' rows together: what one output of both shows."""
+        names = set(self.inputs) | set(other.inputs)
+        alphas = {}
+        for name, values in (*self.alphas, *other.alphas):
+            alphas[name] = alphas.get(name, set()) | set(values)
+        return Layout(tuple(n for n in INPUTS if n in names),
+                      tuple((n, tuple(sorted(alphas[n]))) for n in INPUTS if n in alphas))
+
+
+def _shown_inputs(table, models):
+    """The inputs as the output shows them: with models, the CI they used in good rows."""
+    values = dict(table.values)
+    if models:
+        values["cone_index"] = np.where(table.ok, cross_check_cone_index(table)[0],
+                                        values["cone_index"])
+    return values
+
+
+def output_layout(table, models=()):
+    """The :class:`Layout` of :func:`output_frame` for ``table`` on its own."""
+    values, alpha = _shown_inputs(table, models), table.alpha()
+    inputs = tuple(n for n in INPUTS if not np.isnan(values[n]).all()
+                   or (models and n == "section_height"))
+    alphas = tuple((n, tuple(float(a) for a in np.unique(alpha[~np.isnan(values[n])])))
+                   for n in inputs if "alpha" in FIELDS[n].si)
+    return Layout(inputs, alphas)
+
+
+def output_frame(table, result, system="si", models=(), propagation=None, layout=None):
+    """The inputs used and the results, one row per case, ``name [unit]`` headers.
+
+    ``system`` is ``"si"`` or ``"paper"`` (kgf, cm, kgf/cm², kgf·m, degrees). Rows with an
+    error keep their labels and inputs, with the error in ``error [-]``. ``models`` (keys
+    of :data:`terra.crosscheck.MODEL_KEYS`) adds each model's columns after Fujimoto's,
+    with the cone index they used in ``cone_index`` and why a model's cells are empty in
+    ``warnings``. ``propagation`` (a :class:`terra.uncertainty.Propagation` of the rows)
+    adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``,
+    the sample count, the share of samples left out as outside the model, and the seed.
+    ``layout`` (default: :func:`output_layout` of ``table``) chooses the input columns.
+    """
+    check = cross_check_table(table, result, models) if models else None
+    layout = output_layout(table, models) if layout is None else layout
+    data = {}
+    for name in ("case", "tire", "soil"):
+        if name in table.columns:
+            data[table.columns[name].header] = table.text[name]
+    alpha = table.alpha()
+    values = _shown_inputs(table, models)
+    alphas = dict(layout.alphas)
+    for name in layout.inputs:
+        data.update(_input_columns(name, values[name], alpha, system, alphas.get(name, ())))
+    data["law [-]"] = table.law
+    data["estimated_inputs [-]"] = estimated_inputs(table)
+    for name, unit in Result.units().items():
+        if name == "law":
+            continue
+        value = getattr(result, name)
+        if name == "state":
+            data["state [-]"] = value
+            continue
+        target = paper_unit(unit) if system == "paper" else unit
+        data[f"{name} [{target or '-'}]"] = convert(value, unit, target)
+    if propagation is not None:
+        units = Result.units()
+        for name, values in propagation.percentiles.items():
+            unit = units[name]
+            target = paper_unit(unit) if system == "paper" else unit
+            for j, p in enumerate(PERCENTILES):
+                data[f"{name} p{p:02.0f} [{target or '-'}]"] = convert(values[:, j], unit, target)
+        for state, values in propagation.probabilities.items():
+            data[f"probability_{state} [-]"] = values
+        data["uncertainty_samples [-]"] = np.where(table.ok, propagation.n, 0)
+        data["uncertainty_excluded [-]"] = propagation.excluded
+        data["uncertainty_seed [-]"] = propagation.seed
+    warnings = _joined(table.warnings, table.n)
+    if check:
+        for name, unit in check[0].units(models).items():
+            target = paper_unit(unit) if system == "paper" else unit
+            data[f"{name} [{target or '-'}]"] = convert(check[0].values[name], unit, target)
+        notes = check[0].notes
+        warnings = np.where((warnings != "") & (notes != ""), warnings + "; " + notes,
+                            warnings + notes)
+        from_rim = derived(table, "section_height")
+        data["cross_check_assumptions [-]"] = np.where(
+            ~table.ok, "", np.where(from_rim, CROSS_CHECK_ASSUMPTIONS + "; h = (D − rim "
+                                    "diameter)/2 from the tire designation",
+                                    CROSS_CHECK_ASSUMPTIONS))
+    data["warnings [-]"] = warnings
+    data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
+                                table.n)
+    return pd.DataFrame(data)
+
+
+def _joined(per_row, n):
+    out = np.full(n, "", dtype=object)
+    for i, texts in per_row.items():
+        out[i] = "; ".join(texts)
+    return out
+
+
+def _row_message(err):
+    """An error without its file and row (the output row says which)."""
+    return str(InputError(err.allowed, column=err.column, value=err.value, problem=err.problem))
+
+
+def _input_columns(name, values, alpha, system, alphas=()):
+    """An input column in the chosen system; a1's unit depends on α: a column per α."""
+    if "alpha" not in FIELDS[name].si:
+        unit = unit_for(name, system=system)
+        return {f"{name} [{unit or '-'}]": convert(values, unit_for(name), unit)}
+    out = {}
+    given = ~np.isnan(values)
+    for a in alphas:
+        unit = unit_for(name, a, system)
+        column = np.where(given & (alpha == a), values, np.nan)
+        out[f"{name} [{unit}]"] = column / factor(unit.replace("alpha", f"{a:g}"),
+                                                  unit_for(name, a)) \
+            if unit != unit_for(name, a) else column
+    return out
