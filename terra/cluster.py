@@ -1,10 +1,8 @@
-"""Running on Dask: connect to a scheduler, or start a cluster on this machine.
+"""A Dask client for ``--scheduler``: connect to a scheduler, or start one on this machine.
 
-Only the ``--scheduler`` options of ``terra predict`` and ``terra reports`` import this
-module, and only this module imports Dask; without them nothing of Dask is loaded.
-terra has no cluster code of its own: any Dask scheduler will do (``dask scheduler``,
-dask-jobqueue on an HPC queue, a Kubernetes operator), provided every worker runs the
-same Python environment as the client, terra included (see the README).
+Generic: it knows nothing of what the tasks compute. Dask is imported only when a client
+is made, so nothing of Dask is loaded without ``--scheduler``. Any scheduler will do,
+provided every worker runs the client's Python environment, terra included (README).
 
 >>> describe("tcp://10.0.0.5:8786"), describe(LOCAL)
 ('tcp://10.0.0.5:8786', 'a local cluster')

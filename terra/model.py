@@ -293,7 +293,7 @@ def predict(tire, soil, load, slip=0.0, law=DEFAULT_LAW, k=DEFAULT_EXPONENT, eng
     >>> reference.state, round(reference.drawbar_pull / KGF, 1), round(reference.torque / KGF, 1)
     ('elastic', 1049.7, 883.9)
     """
-    compiled = _engine(engine)
+    compiled = compiled_engine(engine)
     tire = Tire(*(np.asarray(getattr(tire, f.name), dtype=float) for f in fields(Tire)))
     soil = Soil(*(np.asarray(getattr(soil, f.name), dtype=float) for f in fields(Soil)))
     load, slip, k = (np.asarray(v, dtype=float) for v in (load, slip, k))
@@ -366,7 +366,7 @@ AUTO_MIN_CASES = 1_000_000
 _compiled_module = []           # [module] once imported, [None] once found missing
 
 
-def _engine(engine):
+def compiled_engine(engine):
     """The compiled module for ``engine``, or None for the numpy path."""
     if engine not in ENGINES:
         raise ValueError(f"engine = {engine!r} is not known; allowed: "
@@ -374,7 +374,7 @@ def _engine(engine):
     if engine == "numpy":
         return None
     if not _compiled_module:
-        try:
+        try:                    # lazy: numba's import costs about 0.4 s, and it is optional
             from .equations import _compiled
         except ImportError:
             _compiled = None

@@ -29,6 +29,7 @@ pressure: K, p0, k, the law, R0/W and δ are uncertain; q is Table 2's.
 (True, 1.0)
 """
 
+import warnings
 from dataclasses import dataclass, fields, replace
 from functools import lru_cache
 from importlib import resources
@@ -37,7 +38,11 @@ import numpy as np
 import pandas as pd
 
 from .equations.elastic_tire import LAWS
-from .model import STATES, predict, rigid_ground
+from .fig20 import fig20_fit
+from .io.cases import ESTIMATED, SOURCE_DEFAULT, SOURCE_EQ31, model_arguments, replaced
+from .io.schema import RANGE_BOUNDS, unit_for
+from .io.values import factor
+from .model import STATES, compiled_engine, predict, rigid_ground
 from .units import KGF_CM2
 
 RANGES_FILE = "uncertainty.csv"
@@ -71,9 +76,6 @@ class Range:
 @lru_cache(maxsize=None)
 def declared_ranges():
     """{quantity: :class:`Range`} from ``terra/data/uncertainty.csv``, bounds in SI."""
-    from .io.schema import unit_for
-    from .io.values import factor
-
     with resources.files("terra.data").joinpath(RANGES_FILE).open(encoding="utf-8") as f:
         frame = pd.read_csv(f, dtype=str, keep_default_na=False)
     out = {}
@@ -124,9 +126,6 @@ class CaseRanges:
 
 def case_ranges(table, ranges=None):
     """The :class:`CaseRanges` of a :class:`terra.io.cases.CaseTable`."""
-    from .io.cases import ESTIMATED, SOURCE_DEFAULT, SOURCE_EQ31
-    from .io.schema import RANGE_BOUNDS
-
     ranges = declared_ranges() if ranges is None else ranges
     n, v = table.n, table.values
 
@@ -151,8 +150,6 @@ def case_ranges(table, ranges=None):
         nominal = v[name] if name in v else np.full(n, np.nan)
         low, mode, high = (np.full(n, np.nan) for _ in range(3))
         if spec.distribution == "student-t":         # q from eq. 31: the fit's scatter
-            from .fig20 import fig20_fit
-
             fit = fig20_fit()
             ci = v["cone_index"] / KGF_CM2
             scale = fit.prediction_stderr(np.nan_to_num(ci)) * KGF_CM2
@@ -191,8 +188,6 @@ def case_ranges(table, ranges=None):
 
 def _rigid_ground_values(table):
     """The case's own δ and R0/W on hard ground (given, or eqs. 14 and 16)."""
-    from .io.cases import model_arguments
-
     tire, _, load, *_ = model_arguments(table)
     deflection, coefficient = rigid_ground(tire, load)
     return {"deflection": deflection, "rigid_rolling_resistance_coefficient": coefficient}
@@ -200,7 +195,7 @@ def _rigid_ground_values(table):
 
 def _quantile(name, u, dist, low, mode, high):
     """Inverse CDF of each row's distribution at the uniforms ``u`` (rows × samples)."""
-    from scipy import stats
+    from scipy import stats         # lazy, as qmc and SALib below: off terra predict's path
 
     low, mode, high = (np.asarray(a, dtype=float)[:, None] for a in (low, mode, high))
     dist = np.asarray(dist)
@@ -309,8 +304,6 @@ def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
     Rows are run in chunks of at most :data:`CHUNK` case × sample pairs; ``progress``,
     if given, is called with the number of rows done after each chunk.
     """
-    from .io.cases import model_arguments, replaced
-
     seed = fresh_seed() if seed is None else int(seed)
     ranges = case_ranges(table)
     ok = table.ok if mask is None else table.ok & mask
@@ -346,8 +339,6 @@ def propagate_arguments(arguments, ranges, n, seed):
 
     u = qmc.LatinHypercube(d=max(len(ranges.names), 1), seed=int(seed)).random(n)
     result, bad = _run(sample_arguments(arguments, ranges, u))
-    import warnings
-
     percentiles = {}
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)      # cases immobilised throughout
@@ -418,8 +409,6 @@ def sensitivity(arguments, ranges, outputs=("sinkage", "rolling_resistance"), n=
 def _total_order(analyze, problem, y, seed):
     if np.ptp(y) <= 1e-12 * max(np.abs(y).max(), 1e-300):
         return np.full(problem["num_vars"], np.nan)
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         si = analyze.analyze(problem, y, calc_second_order=False, seed=seed)
@@ -434,11 +423,9 @@ COMPILED_FROM = 100_000
 
 def _run(arguments):
     """predict on sampled arguments: (Result, mask of samples outside the model)."""
-    from .model import _engine
-
     tire, soil, load, slip, law, k = arguments
     tire, bad = _outside(tire, load)
-    engine = "numba" if load.size >= COMPILED_FROM and _engine("auto") is not None else "auto"
+    engine = "numba" if load.size >= COMPILED_FROM and compiled_engine("auto") is not None else "auto"
     first = law.flat[0]
     law = first if (law == first).all() else law.astype(str)   # one law: no string array
     with np.errstate(all="ignore"):

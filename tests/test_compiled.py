@@ -321,11 +321,12 @@ def test_engine_choice(monkeypatch):
     tire, soil = _paper_case()
     with pytest.raises(ValueError, match="engine"):
         terra.predict(tire, soil, 2600 * KGF, engine="fortran")
-    assert model._engine("auto") is _compiled and model._engine("numba") is _compiled
-    assert model._engine("numpy") is None
+    assert model.compiled_engine("auto") is _compiled
+    assert model.compiled_engine("numba") is _compiled
+    assert model.compiled_engine("numpy") is None
     # without numba: auto falls back to numpy, numba is an error
     monkeypatch.setattr(model, "_compiled_module", [None])
-    assert model._engine("auto") is None
+    assert model.compiled_engine("auto") is None
     with pytest.raises(ImportError, match="numba"):
         terra.predict(tire, soil, 2600 * KGF, engine="numba")
     fallback = terra.predict(tire, soil, 2600 * KGF)

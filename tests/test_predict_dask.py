@@ -78,13 +78,14 @@ def test_a_scheduler_that_does_not_answer_is_one_line(capsys, tmp_path, monkeypa
 
 def test_predict_without_a_scheduler_starts_no_dask(tmp_path):
     # pint imports dask.base when Dask is installed (its array support); terra itself
-    # imports neither dask's schedulers nor distributed without --scheduler
+    # imports neither dask's schedulers nor distributed without --scheduler (terra.cluster
+    # may be loaded: it imports distributed only when a client is made)
     cases = _cases(tmp_path / "cases.csv", 5)
     code = ("import sys; from terra.cli import main; "
             f"main(['predict', {str(cases)!r}, '-o', {str(tmp_path / 'o.csv')!r}, "
             "'--partition-rows', '2']); "
             "print(sorted(m for m in sys.modules if m.split('.')[0] == 'distributed' or "
-            "m in ('dask.dataframe', 'dask.distributed', 'terra.cluster')))")
+            "m in ('dask.dataframe', 'dask.distributed')))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert done.stdout.strip() == "[]", done.stderr
