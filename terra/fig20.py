@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
 from .io import paper
 
 
@@ -46,7 +47,6 @@ class LineFit:
 
     def table(self):
         """Coefficients with standard errors, beside the paper's eq. (31)."""
-        from .equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
         return pd.DataFrame(
             {"terra fit": [self.slope, self.intercept],
              "standard error": [self.slope_stderr, self.intercept_stderr],
@@ -56,7 +56,7 @@ class LineFit:
 
 def line_fit(x, y, labels=None):
     """OLS fit of y on x (:func:`scipy.stats.linregress`); NaN errors if n < 3."""
-    from scipy import stats as sps
+    from scipy import stats as sps      # lazy: scipy.stats is off terra predict's path
 
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -77,8 +77,6 @@ def fig20_fit():
     The residuals frame has columns ``cone_index``, ``q``, ``fitted``, ``residual``,
     ``paper_line`` (0.7 CI − 0.6) and ``paper_residual``, indexed by soil id.
     """
-    from .equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
-
     t = paper.table2()
     fit = line_fit(t["cone_index"], t["q"], labels=t.index)
     res = fit.residuals.rename(columns={"x": "cone_index", "y": "q"})

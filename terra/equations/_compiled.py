@@ -1,54 +1,10 @@
 """Compiled engine of :func:`terra.predict`: one fused numba kernel per case.
 
-The numpy path (``predict(..., engine="numpy")``) is the reference; this module
-reproduces, case by case, what it computes for every :class:`terra.Result` field, both
-laws g(x), every state. It holds no equation of its own: each line below is the scalar
-form of a function in ``hard_ground``, ``soil``, ``rigid_wheel``, ``elastic_tire`` and
-``_tools``, with the same order of operations, and eq. 19 (eq. 7 when θ2 = 0) is solved
-by the same safeguarded Newton iteration as ``_solve.increasing_root``: the same start
-(the towed tire's exact root sin θ1 = W/(b q r) − sin θ2, an upper bound when slipping),
-the same bracket (θ2, π/2], the analytic slope of ``elastic_tire._residual`` and the
-same stop at |W(θ1)/W − 1| ≤ 1e-12: one evaluation when towed, three or four for most
-slipping cases (at most 8 in 2·10⁵ random cases). So the two engines agree to rounding:
-they differ only where numpy's SIMD exponential, arcsine, arccosine, tangent and power
-and the C library's (which numba calls) differ by an ulp, which is below 1e-10 of every
-output except where the output itself is ill-conditioned (tests/test_compiled.py says
-where). The speed comes from evaluating each case once,
-all of its outputs in one pass with nothing stored between the steps, every sine and
-exponential computed once and shared, and no work on the cases already settled.
-
-Threads. Below :data:`PARALLEL_MIN_CASES` cases the serial kernel runs in the calling
-thread; from there on the ``prange`` kernel runs on numba's threads (all cores, unless
-``NUMBA_NUM_THREADS`` or ``numba.set_num_threads`` say fewer). The threshold keeps what
-a report's notebook asks for on one core, design curves and a Monte Carlo batch of
-4,000 samples × 50 slips alike, so that the report builder's two notebook kernels side
-by side take a core each rather than starting two threads each on a 2-core machine;
-above it a call takes over ~80 ms on one core and the second core halves that. (Measured
-here: two processes each making ten 10⁶-case calls on two threads each took 3.3–3.5 s,
-as with one thread each; the CPU time is the same either way.) A program that runs
-several such processes on large batches can still set ``NUMBA_NUM_THREADS=1`` in their
-environment. The threading layer is numba's fork-safe choice (its own workqueue here:
-GNU OpenMP's, numba's default, kills a child forked after it ran) unless
-``NUMBA_THREADING_LAYER`` says otherwise. One Python thread at a time enters the parallel
-kernel (a lock; another thread meanwhile runs the serial kernel), so concurrent callers
-never share numba's thread pool.
-
-Cache. The kernels are compiled with numba's on-disk cache (``cache=True``). The first
-call in a fresh environment compiles the serial kernel (about 3 s here) and the first
-call with :data:`PARALLEL_MIN_CASES` cases or more the parallel one (about 6 s); the
-machine code goes to ``__pycache__`` beside this file, and every later process loads it
-(the first ``predict`` of a process then takes about 0.4 s, importing numba included).
-Where this package's directory is not writable (a read-only or system-wide install),
-numba writes the cache to its user-wide directory instead,
-``~/.cache/numba/equations_<sha1 of this directory's path>/`` (``$XDG_CACHE_HOME/numba``
-where that is set); ``NUMBA_CACHE_DIR`` overrides both. Where no directory is writable
-at all, the kernels are compiled in each process, with a warning. The cache is keyed on
-this file's modification time and size, the CPU and the numba version, so an edit or an
-upgrade renews it; constants taken from other modules are copied here as literals (and
-tested equal), since a change elsewhere would not renew it.
-
-No fast-math: every operation is IEEE, as in numpy; division by zero gives inf or NaN
-as in numpy (``error_model="numpy"``), never an exception.
+It holds no equation of its own: each line is the scalar form of a function of the
+equation modules, in the same order of operations, so that the two engines agree to
+rounding (tests/test_compiled.py). Serial below :data:`PARALLEL_MIN_CASES` cases,
+``prange`` over numba's threads above; compiled once into numba's on-disk cache; no
+fast-math. How and why, with measurements: docs/model.md, "The compiled engine".
 """
 
 import math

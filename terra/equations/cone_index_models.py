@@ -223,14 +223,8 @@ def brixius_numeric(cone_index, width, diameter, load, deflection, section_heigh
 
     Parameters
     ----------
-    cone_index : array_like
-        Cone index, CI [Pa].
-    width : array_like
-        Section width, b [m].
-    diameter : array_like
-        Unloaded overall diameter, d [m].
-    load : array_like
-        Wheel load, W [N].
+    cone_index, width, diameter, load : array_like
+        CI [Pa], b [m], d [m] and W [N], as in :func:`wismer_luth_numeric`.
     deflection : array_like
         Tire deflection on hard ground at this load and pressure, δ [m].
     section_height : array_like
@@ -337,16 +331,8 @@ def vti_numeric_zero_slip(cone_index, width, diameter, load, deflection, section
     ----------
     cone_index : array_like
         Rating cone index, RCI [Pa] (CI when no remolding index is known).
-    width : array_like
-        Section width, b [m].
-    diameter : array_like
-        Unloaded overall diameter, d [m].
-    load : array_like
-        Wheel load, W [N].
-    deflection : array_like
-        Tire deflection on hard ground, δ [m].
-    section_height : array_like
-        Section height, h [m].
+    width, diameter, load, deflection, section_height : array_like
+        b, d, W, δ and h, as in :func:`brixius_numeric`.
 
     Returns
     -------
@@ -520,18 +506,8 @@ def turnage_numeric(cone_index, width, diameter, load, deflection, section_heigh
 
     Parameters
     ----------
-    cone_index : array_like
-        Cone index, CI [Pa].
-    width : array_like
-        Section width, b [m].
-    diameter : array_like
-        Unloaded overall diameter, d [m].
-    load : array_like
-        Wheel load, W [N].
-    deflection : array_like
-        Tire deflection on hard ground, δ [m] (δ ≥ 0).
-    section_height : array_like
-        Section height, h [m].
+    cone_index, width, diameter, load, deflection, section_height : array_like
+        CI, b, d, W, δ (≥ 0) and h, as in :func:`brixius_numeric`.
 
     Returns
     -------

@@ -27,9 +27,10 @@ from ..model import Result, Soil, Tire, predict, rigid_ground
 from ..units import KGF_CM2, paper_unit
 from . import paper
 from .errors import InputError
+from .overrides import eq31_coefficients, override_values
 from .paper import Value
 from .schema import FIELDS, INPUTS, RANGE_BOUNDS, TEXT_INPUTS, unit_for
-from .tables import RawTable, read_table
+from .tables import RawTable, parse_headers, read_table
 from .values import blank, cell_unit, column_to_si, describe_domain, factor, shown
 
 SOURCE_USER = "user"
@@ -130,8 +131,6 @@ def resolve_case(case, overrides=None):
     """
     if not isinstance(case, dict):
         raise InputError("a mapping of input names to values", column="case", value=case)
-    from .tables import parse_headers
-
     items = {str(k): v for k, v in case.items() if not blank(v)}
     columns = parse_headers(list(items), "cases") if items else []
     frame = pd.DataFrame([[items[c.header] for c in columns]], dtype=object)
@@ -240,8 +239,6 @@ def _override_layers(table, overrides, ids):
     """{input: [(row mask, SI value, source)]}, lowest precedence first."""
     if not overrides:
         return {}
-    from .overrides import override_values
-
     layers = {}
     known = {kind: paper.bundled(kind)[0].index for kind in ("tire", "soil")}
     for scope, ident, values in override_values(overrides):
@@ -288,8 +285,6 @@ def _radial_stress(table, overrides):
     slope, intercept = eq31.PAPER_SLOPE, eq31.PAPER_INTERCEPT_KGF_CM2 * KGF_CM2
     method = "q = 0.7 CI − 0.6 kgf/cm²"
     if overrides and overrides.get("eq31"):
-        from .overrides import eq31_coefficients
-
         slope, intercept = eq31_coefficients(overrides["eq31"])
         method = f"q = {slope:.4g} CI {intercept / KGF_CM2:+.4g} kgf/cm² (overridden eq. 31)"
     with np.errstate(invalid="ignore"):
