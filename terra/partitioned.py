@@ -1,19 +1,10 @@
 """``terra predict`` in partitions: a file read, computed and written part by part, in order.
 
-The cases file is cut into parts of whole rows (:func:`partitions`); each part goes
-through the same input layer, model and output as a whole file (:func:`predict_part`),
-wherever it runs: in this process, or as a task on a Dask worker (:func:`predict_on_dask`).
-:func:`predict_file` writes the parts' rows in file order as they come back, so memory
-holds a few parts at a time, never the file. The output is the one a single pass over
-the whole file writes, byte for byte:
-
-- rows are numbered as in the whole file, so messages name the same rows;
-- the input columns of an output depend on its rows (an input no row has is left out;
-  a1 has a column per α, see :class:`~terra.output.Layout`). A part whose own layout
-  is not the file's is computed again with the file's layout before it is written; the
-  parts of ordinary files share one layout, and nothing is computed twice;
-- the uncertainty sample is drawn from one seed for all parts, and every case's sample
-  is the same whatever part it is in.
+Each part of whole rows (:func:`partitions`) goes through the same input layer, model
+and output as a whole file (:func:`predict_part`), in this process or as a Dask task
+(:func:`predict_on_dask`); :func:`predict_file` writes them in file order, holding a few
+parts, never the file, and writes the bytes of one pass (rows numbered as in the file,
+one input layout, one uncertainty seed: docs/dask.md).
 
 A file of 5 rows in parts of 2 gives the same bytes as one pass:
 

@@ -1,19 +1,11 @@
 """How far to trust each number: the declared ranges of what the paper does not give, propagated.
 
-Every estimate and assumption terra uses has a declared distribution and range, with its
-source, in ``terra/data/uncertainty.csv`` (:func:`declared_ranges`): K, p0, k, the law
-g(x) (a choice of the two readings), R0/W, δ from the torus estimate, and q where it comes
-from the cone index (eq. 31). A value given by the user is taken as given, unless the
-case gives its own range (``<name>_low`` and ``<name>_high``, uniform between them).
-
-:func:`propagate` draws a Latin hypercube sample of the uncertain inputs
-(:mod:`scipy.stats.qmc`), runs the model once on every case × sample, and returns the
-5th, 50th and 95th percentiles of each result over the samples that are not
-immobilised, and the probability of each state. :func:`sensitivity` gives Sobol
-total-order indices (SALib) of a case's results to each uncertain input. The same seed
-gives the same numbers.
-
-A band from assumed ranges covers the assumptions, not the model's own form error.
+:func:`declared_ranges` reads each estimate's and assumption's range from
+``terra/data/uncertainty.csv`` (a case may give its own, ``<name>_low``/``_high``);
+:func:`propagate` runs a Latin hypercube of them through the model (percentiles over the
+samples not immobilised, and each state's probability); :func:`sensitivity` gives Sobol
+total-order indices. The bands cover the assumptions, not the model's own form error
+(docs/uncertainty.md).
 
 The 14.00-24 10PR tire on the volcanic clay of w = 98.2 % at its Table 1 load and
 pressure: K, p0, k, the law, R0/W and δ are uncertain; q is Table 2's.
