@@ -1,10 +1,8 @@
-"""Running on Dask: connect to a scheduler, or start a cluster on this machine.
+"""A Dask client for ``--scheduler``: connect to a scheduler, or start one on this machine.
 
-Only the ``--scheduler`` options of ``terra predict`` and ``terra reports`` import this
-module, and only this module imports Dask; without them nothing of Dask is loaded.
-terra has no cluster code of its own: any Dask scheduler will do (``dask scheduler``,
-dask-jobqueue on an HPC queue, a Kubernetes operator), provided every worker runs the
-same Python environment as the client, terra included (see the README).
+Generic: it knows nothing of what the tasks compute. Dask is imported only when a client
+is made, so nothing of Dask is loaded without ``--scheduler``. Any scheduler will do,
+provided every worker runs the client's Python environment, terra included (README).
 
 >>> describe("tcp://10.0.0.5:8786"), describe(LOCAL)
 ('tcp://10.0.0.5:8786', 'a local cluster')
@@ -94,31 +92,3 @@ def worker_threads(dask_client):
 
 def note(text):
     print(f"terra: {text}", file=sys.stderr, flush=True)
-
-
-def predict(address, cases, output, options, rows, progress=None, say=None):
-    """``terra predict --scheduler``: :func:`terra.io.partitioned.predict_file` on Dask.
-
-    Each part is a task; twice as many parts as the cluster has threads are in flight,
-    so the workers never wait for the client, and the client holds at most that many
-    parts' results. A part whose worker dies is computed again elsewhere by Dask.
-    """
-    from .io.partitioned import predict_file
-
-    with client(address) as dask_client:
-        workers = wait_for_workers(dask_client, address)
-        threads = worker_threads(dask_client)
-        note(f"predicting on {describe(address)}: {workers} worker{'s' * (workers != 1)}, "
-             f"{threads} thread{'s' * (threads != 1)}, {rows:,} rows a part")
-
-        def submit(fn, *args):
-            return dask_client.submit(fn, *args, pure=False, retries=RETRIES)
-
-        try:
-            return predict_file(cases, output, options, submit, in_flight=2 * threads,
-                                rows=rows, progress=progress, say=say)
-        except (ValueError, OSError):       # the input's own errors, raised on a worker
-            raise
-        except Exception as err:            # noqa: BLE001 - e.g. KilledWorker, no terra there
-            raise ValueError(f"--scheduler {address}: the cluster could not compute a part "
-                             f"({type(err).__name__}: {err}); nothing was written") from None
