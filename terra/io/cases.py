@@ -24,12 +24,13 @@ import pandas as pd
 from ..equations import cone_index as eq31
 from ..equations.elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
 from ..model import Result, Soil, Tire, predict, rigid_ground
-from ..units import KGF_CM2, convert, paper_unit
+from ..units import KGF_CM2, paper_unit
 from . import paper
 from .errors import InputError
+from .overrides import eq31_coefficients, override_values
 from .paper import Value
 from .schema import FIELDS, INPUTS, RANGE_BOUNDS, TEXT_INPUTS, unit_for
-from .tables import Column, RawTable, read_table
+from .tables import RawTable, parse_headers, read_table
 from .values import blank, cell_unit, column_to_si, describe_domain, factor, shown
 
 SOURCE_USER = "user"
@@ -130,8 +131,6 @@ def resolve_case(case, overrides=None):
     """
     if not isinstance(case, dict):
         raise InputError("a mapping of input names to values", column="case", value=case)
-    from .tables import parse_headers
-
     items = {str(k): v for k, v in case.items() if not blank(v)}
     columns = parse_headers(list(items), "cases") if items else []
     frame = pd.DataFrame([[items[c.header] for c in columns]], dtype=object)
@@ -240,8 +239,6 @@ def _override_layers(table, overrides, ids):
     """{input: [(row mask, SI value, source)]}, lowest precedence first."""
     if not overrides:
         return {}
-    from .overrides import override_values
-
     layers = {}
     known = {kind: paper.bundled(kind)[0].index for kind in ("tire", "soil")}
     for scope, ident, values in override_values(overrides):
@@ -288,8 +285,6 @@ def _radial_stress(table, overrides):
     slope, intercept = eq31.PAPER_SLOPE, eq31.PAPER_INTERCEPT_KGF_CM2 * KGF_CM2
     method = "q = 0.7 CI − 0.6 kgf/cm²"
     if overrides and overrides.get("eq31"):
-        from .overrides import eq31_coefficients
-
         slope, intercept = eq31_coefficients(overrides["eq31"])
         method = f"q = {slope:.4g} CI {intercept / KGF_CM2:+.4g} kgf/cm² (overridden eq. 31)"
     with np.errstate(invalid="ignore"):
@@ -515,205 +510,6 @@ def estimated_inputs(table):
     words = {int(m): " ".join(n for b, n in enumerate(names) if m >> b & 1)
              for m in np.unique(bits)}
     return pd.Series(bits).map(words).to_numpy(dtype=object)
-
-
-#: The note on a cone index that was not given but inverted from q for the models.
-CI_FROM_Q = "cross-check: CI = (q + 0.6)/0.7 kgf/cm² from eq. 31 inverted (an estimate)"
-CI_OUTSIDE_FIT = "that CI lies outside 2.5–4.7 kgf/cm², the range eq. 31 was fitted on"
-#: What every cross-check value assumes, for the ``cross_check_assumptions`` column.
-CROSS_CHECK_ASSUMPTIONS = ("RCI = CI (the models take the rating cone index); Wismer–Luth "
-                           "torque with r = D/2 − δ")
-
-
-def cross_check_cone_index(table):
-    """The CI the cone-index models use [Pa] and where it was inverted from q (eq. 31).
-
-    The row's own CI where given (the row, an override or Table 2); else eq. 31
-    inverted from its q, an estimate. NaN for rows with an error.
-    """
-    v = table.values
-    inverted = np.isnan(v["cone_index"]) & table.ok
-    ci = np.where(inverted, eq31.cone_index_from_radial_stress(v["q"]), v["cone_index"])
-    ci[~table.ok] = np.nan
-    return ci, inverted
-
-
-def cross_check_table(table, result, models, slip=None):
-    """The cone-index models (:func:`terra.crosscheck.cross_check`) for every row.
-
-    CI from :func:`cross_check_cone_index`; δ from ``result`` (eq. 14 at this load and
-    pressure); ``slip`` [-], if given, replaces the rows' slip (an array broadcasting
-    against them, e.g. a sweep for a one-row table).
-    Returns ``(check, cone_index)``: the :class:`~terra.crosscheck.CrossCheck` with
-    :data:`CI_FROM_Q` among the notes where CI was inverted (and a note where that CI
-    lies outside the range eq. 31 was fitted on), and the CI used [Pa]. Rows with an
-    error give NaN.
-    """
-    from ..crosscheck import cross_check
-
-    v = table.values
-    ci, inverted = cross_check_cone_index(table)
-    check = cross_check(ci, v["width"], v["diameter"], v["load"],
-                        v["slip"] if slip is None else slip,
-                        np.asarray(result.deflection, dtype=float), v["section_height"], models)
-    notes = check.notes.copy()
-    lo, hi = (c * KGF_CM2 for c in eq31.FIT_RANGE_KGF_CM2)
-    for mask, text in ((inverted & ((ci < lo) | (ci > hi)), CI_OUTSIDE_FIT), (inverted, CI_FROM_Q)):
-        mask = np.broadcast_to(mask, notes.shape)
-        notes[mask] = np.where(notes[mask] == "", text, text + "; " + notes[mask])
-    notes[np.broadcast_to(~table.ok, notes.shape)] = ""
-    return replace(check, notes=notes), ci
-
-
-def predict_output(table, system="si", models=(), samples=None, seed=None, layout=None,
-                   progress=None):
-    """``terra predict`` for a resolved table: its output frame and the propagation.
-
-    ``samples`` (with ``seed``) adds the uncertainty columns (:func:`terra.uncertainty.propagate`,
-    which calls ``progress``); the other arguments are those of :func:`output_frame`.
-    """
-    result = predict_table(table)
-    propagation = None
-    if samples:
-        from ..uncertainty import propagate
-
-        propagation = propagate(table, samples, seed, progress=progress)
-    return output_frame(table, result, system, models, propagation, layout), propagation
-
-
-@dataclass(frozen=True)
-class Layout:
-    """Which input columns an output has, so that partitions of a file can agree on them.
-
-    ``inputs``: the inputs with a value in some row, in :data:`INPUTS` order. ``alphas``:
-    per input whose unit carries α (a1), the α of its rows, sorted; each gets a column.
-    """
-
-    inputs: tuple = ()
-    alphas: tuple = ()         #: ((name, (α, ...)), ...)
-
-    def union(self, other):
-        """The layout of two tables' rows together: what one output of both shows."""
-        names = set(self.inputs) | set(other.inputs)
-        alphas = {}
-        for name, values in (*self.alphas, *other.alphas):
-            alphas[name] = alphas.get(name, set()) | set(values)
-        return Layout(tuple(n for n in INPUTS if n in names),
-                      tuple((n, tuple(sorted(alphas[n]))) for n in INPUTS if n in alphas))
-
-
-def _shown_inputs(table, models):
-    """The inputs as the output shows them: with models, the CI they used in good rows."""
-    values = dict(table.values)
-    if models:
-        values["cone_index"] = np.where(table.ok, cross_check_cone_index(table)[0],
-                                        values["cone_index"])
-    return values
-
-
-def output_layout(table, models=()):
-    """The :class:`Layout` of :func:`output_frame` for ``table`` on its own."""
-    values, alpha = _shown_inputs(table, models), table.alpha()
-    inputs = tuple(n for n in INPUTS if not np.isnan(values[n]).all()
-                   or (models and n == "section_height"))
-    alphas = tuple((n, tuple(float(a) for a in np.unique(alpha[~np.isnan(values[n])])))
-                   for n in inputs if "alpha" in FIELDS[n].si)
-    return Layout(inputs, alphas)
-
-
-def output_frame(table, result, system="si", models=(), propagation=None, layout=None):
-    """The inputs used and the results, one row per case, ``name [unit]`` headers.
-
-    ``system`` is ``"si"`` or ``"paper"`` (kgf, cm, kgf/cm², kgf·m, degrees). Rows with an
-    error keep their labels and inputs, with the error in ``error [-]``. ``models`` (keys
-    of :data:`terra.crosscheck.MODEL_KEYS`) adds each model's columns after Fujimoto's,
-    with the cone index they used in ``cone_index`` and why a model's cells are empty in
-    ``warnings``. ``propagation`` (a :class:`terra.uncertainty.Propagation` of the rows)
-    adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``,
-    the sample count, the share of samples left out as outside the model, and the seed.
-    ``layout`` (default: :func:`output_layout` of ``table``) chooses the input columns.
-    """
-    check = cross_check_table(table, result, models) if models else None
-    layout = output_layout(table, models) if layout is None else layout
-    data = {}
-    for name in ("case", "tire", "soil"):
-        if name in table.columns:
-            data[table.columns[name].header] = table.text[name]
-    alpha = table.alpha()
-    values = _shown_inputs(table, models)
-    alphas = dict(layout.alphas)
-    for name in layout.inputs:
-        data.update(_input_columns(name, values[name], alpha, system, alphas.get(name, ())))
-    data["law [-]"] = table.law
-    data["estimated_inputs [-]"] = estimated_inputs(table)
-    for name, unit in Result.units().items():
-        if name == "law":
-            continue
-        value = getattr(result, name)
-        if name == "state":
-            data["state [-]"] = value
-            continue
-        target = paper_unit(unit) if system == "paper" else unit
-        data[f"{name} [{target or '-'}]"] = convert(value, unit, target)
-    if propagation is not None:
-        from ..uncertainty import PERCENTILES
-
-        units = Result.units()
-        for name, values in propagation.percentiles.items():
-            unit = units[name]
-            target = paper_unit(unit) if system == "paper" else unit
-            for j, p in enumerate(PERCENTILES):
-                data[f"{name} p{p:02.0f} [{target or '-'}]"] = convert(values[:, j], unit, target)
-        for state, values in propagation.probabilities.items():
-            data[f"probability_{state} [-]"] = values
-        data["uncertainty_samples [-]"] = np.where(table.ok, propagation.n, 0)
-        data["uncertainty_excluded [-]"] = propagation.excluded
-        data["uncertainty_seed [-]"] = propagation.seed
-    warnings = _joined(table.warnings, table.n)
-    if check:
-        for name, unit in check[0].units(models).items():
-            target = paper_unit(unit) if system == "paper" else unit
-            data[f"{name} [{target or '-'}]"] = convert(check[0].values[name], unit, target)
-        notes = check[0].notes
-        warnings = np.where((warnings != "") & (notes != ""), warnings + "; " + notes,
-                            warnings + notes)
-        from_rim = derived(table, "section_height")
-        data["cross_check_assumptions [-]"] = np.where(
-            ~table.ok, "", np.where(from_rim, CROSS_CHECK_ASSUMPTIONS + "; h = (D − rim "
-                                    "diameter)/2 from the tire designation",
-                                    CROSS_CHECK_ASSUMPTIONS))
-    data["warnings [-]"] = warnings
-    data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
-                                table.n)
-    return pd.DataFrame(data)
-
-
-def _joined(per_row, n):
-    out = np.full(n, "", dtype=object)
-    for i, texts in per_row.items():
-        out[i] = "; ".join(texts)
-    return out
-
-
-def _row_message(err):
-    """An error without its file and row (the output row says which)."""
-    return str(InputError(err.allowed, column=err.column, value=err.value, problem=err.problem))
-
-
-def _input_columns(name, values, alpha, system, alphas=()):
-    """An input column in the chosen system; a1's unit depends on α: a column per α."""
-    if "alpha" not in FIELDS[name].si:
-        unit = unit_for(name, system=system)
-        return {f"{name} [{unit or '-'}]": convert(values, unit_for(name), unit)}
-    out = {}
-    given = ~np.isnan(values)
-    for a in alphas:
-        unit = unit_for(name, a, system)
-        column = np.where(given & (alpha == a), values, np.nan)
-        out[f"{name} [{unit}]"] = column / factor(unit.replace("alpha", f"{a:g}"),
-                                                  unit_for(name, a)) \
-            if unit != unit_for(name, a) else column
-    return out
 
 
 def messages(table):
