@@ -84,3 +84,40 @@ def random_cases_file(path, n, seed, bad_every=0):
 @pytest.fixture
 def rng():
     return np.random.default_rng(19770191)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_collection_modifyitems(config, items):
+    """``--dist loadgroup`` under pytest 9: name each test's xdist group in its node id.
+
+    pytest-xdist 3.8 marks a test of ``xdist_group("g")`` by appending "@g" to
+    ``item._nodeid``, which pytest 9 no longer reads (a node's id is ``item._id``): every
+    test would be scheduled alone, and a module's costly fixtures built in both workers.
+    This does it the new way, once (not where xdist already did).
+    """
+    if not (hasattr(config, "workerinput") and config.getvalue("loadgroup")):
+        return
+    from _pytest.nodeid import NodeId
+
+    for item in items:
+        groups = sorted({str(m.args[0] if m.args else m.kwargs.get("name", "default"))
+                         for m in item.iter_markers("xdist_group")})
+        if groups and "@" not in item.nodeid:
+            item._id = NodeId.parse(f"{item.nodeid}@{'_'.join(groups)}")
+
+
+@pytest.fixture(scope="session")
+def dask_cluster(tmp_path_factory):
+    """One Dask scheduler and two single-threaded worker processes for the session, with
+    a $TMPDIR of their own (``.tmpdir``), where their staging folders can be watched.
+
+    Every module that uses it is in ``xdist_group("dask")``: one xdist worker runs them
+    all, and so starts one cluster, not one per module or per worker.
+    """
+    pytest.importorskip("distributed", reason="Dask's distributed scheduler is not "
+                        "installed: pip install 'dask[distributed]' (pinned in environment.txt)")
+    from dask_cluster import dask_cluster as start_cluster
+
+    folder = tmp_path_factory.mktemp("dask")
+    with start_cluster(folder, n_workers=2, tmpdir=folder / "tmpdir") as cluster:
+        yield cluster

@@ -4,6 +4,10 @@ Everything listens on 127.0.0.1 on ports the system picks. Each process runs in 
 session so that stopping it stops what it started (a worker's report processes and
 kernels); the scheduler exits by itself after ``IDLE`` seconds without clients and the
 workers when their scheduler is gone, so nothing outlives a test run that is killed.
+With *tmpdir*, the cluster's processes (not the tests') have their $TMPDIR there.
+
+The tests share one cluster (conftest's session fixture ``dask_cluster``): their
+modules are in one xdist group, so that a single xdist worker starts it.
 """
 
 import contextlib
@@ -11,8 +15,9 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
+
+from support import wait_until
 
 DASK = str(Path(sys.executable).with_name("dask"))
 START_TIMEOUT = 60.0       # [s] for the scheduler and workers to come up
@@ -20,12 +25,17 @@ IDLE = "300s"              # the scheduler's --idle-timeout
 
 
 class Cluster:
-    def __init__(self, folder):
+    def __init__(self, folder, tmpdir=None):
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.scheduler_file = self.folder / "scheduler.json"
         self.scheduler = None
         self.workers = []
+        self.tmpdir = None if tmpdir is None else Path(tmpdir)
+        self.env = dict(os.environ)
+        if self.tmpdir is not None:
+            self.tmpdir.mkdir(parents=True, exist_ok=True)
+            self.env["TMPDIR"] = str(self.tmpdir)
 
     @property
     def address(self):
@@ -36,7 +46,7 @@ class Cluster:
     def _start(self, args, name):
         log = open(self.folder / f"{name}.log", "wb")
         return subprocess.Popen([DASK, *args], stdout=log, stderr=subprocess.STDOUT,
-                                start_new_session=True, cwd=self.folder)
+                                start_new_session=True, cwd=self.folder, env=self.env)
 
     def start_worker(self, name, nthreads=1):
         folder = self.folder / name
@@ -79,20 +89,17 @@ class Cluster:
 
 
 @contextlib.contextmanager
-def dask_cluster(folder, n_workers=2, nthreads=1):
+def dask_cluster(folder, n_workers=2, nthreads=1, tmpdir=None):
     """Start a scheduler and *n_workers* workers; yield the :class:`Cluster`; stop them."""
-    cluster = Cluster(folder)
+    cluster = Cluster(folder, tmpdir)
     try:
         cluster.scheduler = cluster._start(
             ["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
              "--scheduler-file", str(cluster.scheduler_file), "--idle-timeout", IDLE],
             "scheduler")
-        deadline = time.monotonic() + START_TIMEOUT
-        while not cluster.scheduler_file.exists():
-            if cluster.scheduler.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError("the Dask scheduler did not start: "
-                                   + (cluster.folder / "scheduler.log").read_text()[-2000:])
-            time.sleep(0.1)
+        wait_until(cluster.scheduler_file.exists, START_TIMEOUT,
+                   "the Dask scheduler to write its address (see scheduler.log in "
+                   f"{cluster.folder})", cluster.scheduler)
         for i in range(n_workers):
             cluster.start_worker(f"worker{i}", nthreads)
         cluster.wait_for(n_workers)

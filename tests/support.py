@@ -155,3 +155,11 @@ class FakeClock:
 
     def __getattr__(self, name):
         return getattr(time, name)
+
+
+def file_identities(folder: Path, pattern: str = "*") -> dict[Path, tuple[int, int]]:
+    """{path: (inode, mtime in ns)} of the files under *folder* matching *pattern*: equal
+    before and after, a file was neither rewritten nor replaced (an atomic write is a
+    new inode)."""
+    return {p: (p.stat().st_ino, p.stat().st_mtime_ns)
+            for p in sorted(Path(folder).rglob(pattern)) if p.is_file()}

@@ -81,6 +81,10 @@ def summary_table(out: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+# One xdist worker runs these builds that kill, hold and race one another, in turn.
+pytestmark = pytest.mark.xdist_group("processes")
+
+
 # --- (a) two concurrent builds ----------------------------------------------------------
 
 

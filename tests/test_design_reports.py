@@ -11,6 +11,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from support import file_identities
 
 from terra.reports import build as reports
 from terra.io import paper
@@ -27,6 +28,11 @@ broken,10.00-20-10PR-FG,sandy-loam-w6.9,,-1
 """
 ELASTIC = {"tire": "64x31-25-12PR-G29", "soil": "volcanic-clay-w115.5",
            "inflation_pressure": "0.3 kgf/cm**2"}
+
+
+# One xdist worker builds this module's reports and test_reporting.py's, one after the
+# other (each build runs two report processes, each with a Chromium), once.
+pytestmark = [pytest.mark.slow, pytest.mark.browser, pytest.mark.xdist_group("reports")]
 
 
 @pytest.fixture(scope="module")
@@ -113,10 +119,18 @@ def test_pdf_shows_terras_numbers_and_figures(built):
 
 def test_rerun_with_nothing_changed_executes_nothing(built):
     result, jobs, spec, cases = built
+    before = {j.key: file_identities(result.out_dir / j.key) for j in result.jobs}
     again = build(jobs, result.out_dir, n_jobs=2, pdf=result.pdf, progress=False,
                   extra_fingerprint=reports.fingerprint_extra(cases), index=spec)
     assert [j.status for j in again.jobs] == ["cached", "cached", "failed"]
-    assert again.seconds < 30    # only the failed one ran again
+    # only the failed one ran again: the others' files are untouched, its own rewritten
+    cached, failed = again.jobs[:2], again.jobs[2]
+    assert [j.timings for j in cached] == [{}, {}] and failed.timings["execute"] > 0
+    for job in cached:
+        assert len(before[job.key]) >= 3
+        assert file_identities(result.out_dir / job.key) == before[job.key], job.key
+    assert file_identities(result.out_dir / failed.key)[failed.ipynb] != \
+        before[failed.key][failed.ipynb]
 
 
 def _wismer_luth_by_hand():

@@ -104,6 +104,9 @@ def venv(tmp_path):
     shutil.rmtree(path, ignore_errors=True)
 
 
+@pytest.mark.install
+@pytest.mark.slow
+@pytest.mark.timeout(1200)  # the venv's install alone may take 900 s (its own limit)
 @pytest.mark.skipif(importlib.util.find_spec("setuptools") is None,
                     reason="building with --no-build-isolation needs setuptools "
                            "(pinned in environment.txt)")

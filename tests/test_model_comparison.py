@@ -38,6 +38,10 @@ STUCK = ("10.00-20-10PR-FG", "volcanic-clay-w115.5")
 STUCK_TOWED = ("10.00-20-10PR-FG", "volcanic-clay-w75.5")
 
 
+# One xdist worker: the module's fixtures computed once.
+pytestmark = pytest.mark.xdist_group("model-comparison")
+
+
 @pytest.fixture(scope="module")
 def comparison():
     return mc.compare_models()

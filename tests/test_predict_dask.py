@@ -1,7 +1,7 @@
 """``terra predict --scheduler``: real ``dask scheduler`` and ``dask worker`` processes.
 
-The cluster (a scheduler and two single-threaded workers on 127.0.0.1) is started once
-for the module and always stopped. Each result is compared with the local one-pass run
+The cluster (a scheduler and two single-threaded workers on 127.0.0.1) is the session's
+(conftest's ``dask_cluster``), shared with test_reports_dask.py, and always stopped. Each result is compared with the local one-pass run
 of the same synthetic cases file, byte for byte.
 """
 
@@ -14,16 +14,16 @@ import pytest
 pytest.importorskip("distributed", reason="terra predict --scheduler needs dask[distributed]")
 
 from conftest import random_cases_file  # noqa: E402
-from dask_cluster import dask_cluster  # noqa: E402
 from terra.cli import main  # noqa: E402
 
 TERRA = [sys.executable, "-m", "terra.cli"]
 
+pytestmark = [pytest.mark.cluster, pytest.mark.slow, pytest.mark.xdist_group("dask")]
+
 
 @pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
-    with dask_cluster(tmp_path_factory.mktemp("dask"), n_workers=2) as c:
-        yield c
+def cluster(dask_cluster):
+    return dask_cluster
 
 
 def _cases(path, n, seed=7, bad_every=0):

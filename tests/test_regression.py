@@ -50,6 +50,10 @@ def _read_pins():
     return pd.read_csv(PINS, dtype={"tire": str, "soil": str, "state": str, "law": str})
 
 
+# One xdist worker: the module's fixtures computed once.
+pytestmark = pytest.mark.xdist_group("regression")
+
+
 @pytest.fixture(scope="module")
 def frames():
     return _read_pins(), current()

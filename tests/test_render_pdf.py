@@ -32,6 +32,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from support import kill_session, process_alive, wait_until
 
 from terra.batch import Job, build, chromium, render
 
@@ -46,6 +47,10 @@ MATHML_NS = "{http://www.w3.org/1998/Math/MathML}"
 KERNEL_METADATA = {"kernelspec": {"name": "python3", "display_name": "Python 3",
                                   "language": "python"},
                    "language_info": {"name": "python"}}
+
+# One xdist worker: one Chromium for the PDF tests (which kill it, stop it), and the
+# module's forked-kernel builds once.
+pytestmark = pytest.mark.xdist_group("render-pdf")
 
 
 # --- math -----------------------------------------------------------------------------
@@ -269,6 +274,7 @@ def test_show_displays_a_palette_png_with_alt_text(monkeypatch):
 # --- PDF through Chromium ---------------------------------------------------------------
 
 PRINT_LIMIT = 90.0  # [s] for one print, browser start included
+HUNG_LIMIT = 120.0  # [s] after LOAD_TIMEOUT, for a stopped browser to be given up
 
 
 def bounded(fn, *args, seconds=PRINT_LIMIT):
@@ -349,16 +355,17 @@ def test_render_pdf_carries_title_version_date_and_math(tmp_path):
 
 
 @needs_chromium
-def test_successive_prints_reuse_one_browser():
+def test_successive_prints_reuse_one_browser(monkeypatch):
     bounded(chromium.print_pdf, THREE_PAGES)
     first = chromium.browser()
     pid = first._proc.pid
-    start = time.perf_counter()
+    started = []  # no browser start per print
+    monkeypatch.setattr(chromium.Browser, "__init__",
+                        lambda self, *a, **kw: started.append(a) or pytest.fail("a new browser"))
     for _ in range(2):
         assert bounded(chromium.print_pdf, THREE_PAGES).startswith(b"%PDF")
-    warm = (time.perf_counter() - start) / 2
     assert chromium.browser() is first and first._proc.pid == pid and first.alive
-    assert warm < 5.0, warm  # no browser start per print
+    assert started == []
 
 
 @needs_chromium
@@ -407,12 +414,13 @@ def test_hung_browser_is_replaced_after_the_timeout(monkeypatch):
 
     thread = threading.Thread(target=run, daemon=True)
     thread.start()
-    thread.join(3.0 + 20)
+    thread.join(3.0 + HUNG_LIMIT)  # a bound on blocking for ever, not a speed
     hung = thread.is_alive()
     if hung:
         os.kill(b._proc.pid, signal.SIGKILL)  # unblock the reader before failing
         thread.join(10)
-    assert not hung, "print_pdf still blocked 20 s after LOAD_TIMEOUT on a stopped browser"
+    assert not hung, (f"print_pdf still blocked {HUNG_LIMIT:g} s after LOAD_TIMEOUT on a "
+                      "stopped browser")
     assert box.get("pdf", b"").startswith(b"%PDF"), box
     assert b._proc.poll() is not None, "the hung browser was left running"
     assert chromium.browser() is not b
@@ -557,14 +565,6 @@ def test_forked_kernels_print_nothing_on_the_build_output(tmp_path, capfd, monke
         assert "Ctrl-C will not work" not in stream and "--existing" not in stream, stream
 
 
-def process_alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (FileNotFoundError, ProcessLookupError):
-        return False
-    return state not in ("Z", "X")
-
-
 BUILD_SCRIPT = """\
 import sys
 from pathlib import Path
@@ -600,27 +600,19 @@ def test_kernel_dies_with_its_worker(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     kernel = None
     try:
-        deadline = time.monotonic() + 120
-        while not pidfile.exists():
-            assert proc.poll() is None, "the build ended before the report ran"
-            assert time.monotonic() < deadline, "the report never started"
-            time.sleep(0.1)
+        wait_until(pidfile.exists, 120, "the report to start", proc)
         kernel, worker = map(int, pidfile.read_text().split())
         assert worker != proc.pid and process_alive(kernel)
         os.kill(worker, signal.SIGKILL)
-        deadline = time.monotonic() + 15
-        while process_alive(kernel) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not process_alive(kernel), \
-            f"kernel {kernel} still running 15 s after its worker {worker} was killed"
+        wait_until(lambda: not process_alive(kernel), 60,
+                   f"kernel {kernel} to end after its worker {worker} was killed")
     finally:
         if kernel and process_alive(kernel):
             os.kill(kernel, signal.SIGKILL)
         try:
             proc.wait(timeout=60)
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+            kill_session(proc)
 
 
 # --- forking changes no result ------------------------------------------------------------

@@ -8,6 +8,7 @@ printed by headless Chromium).
 
 from __future__ import annotations
 
+import concurrent.futures
 import json
 import math
 import os
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from support import file_identities
 
 from terra.batch import Job, build, pdf_available, render, write_index
 from terra.batch.kernel import INLINE_BACKEND, IsolatedKernelManager, kernel_env
@@ -48,6 +50,11 @@ def make_jobs(alpha_load=2.5):
 
 
 COLUMNS = [("peak_kN", "Peak [kN]", ".3f"), ("load", "Load [-]"), ("label", "Label")]
+
+
+# One xdist worker builds this module's reports and test_design_reports.py's, one after
+# the other (each build runs two report processes, each with a Chromium), once.
+pytestmark = pytest.mark.xdist_group("reports")
 
 
 @pytest.fixture(scope="module")
@@ -242,17 +249,20 @@ def copy_reports(result, tmp_path) -> Path:
     return out
 
 
-def test_no_change_rebuild_is_cached_and_fast(reporting_built, tmp_path):
+def test_no_change_rebuild_is_cached_and_runs_nothing(reporting_built, tmp_path,
+                                                      monkeypatch):
     out = copy_reports(reporting_built, tmp_path)
-    mtimes = {p: p.stat().st_mtime_ns for p in out.rglob("*.html")}
-    start = time.perf_counter()
+    reports = {key: file_identities(out / key) for key in ("alpha", "beta")}
+    started = []  # no worker pool, so no kernel, for cached jobs
+    monkeypatch.setattr(concurrent.futures.ProcessPoolExecutor, "__init__",
+                        lambda self, *a, **kw: started.append(a) or pytest.fail("a pool"))
     result = build(make_jobs()[:2], out, n_jobs=2, progress=False, version=VERSION,
                    extra_fingerprint="data-v1")
-    elapsed = time.perf_counter() - start
     assert [j.status for j in result.jobs] == ["cached", "cached"]
     assert by_key(result)["alpha"].summary["peak_kN"] == 2.5  # summary from the manifest
-    assert elapsed < 1.5
-    assert all(p.stat().st_mtime_ns == t for p, t in mtimes.items() if "index" not in p.name)
+    assert started == [] and [j.timings for j in result.jobs] == [{}, {}]
+    for key, files in reports.items():  # every file of both reports as it was
+        assert len(files) >= 3 and file_identities(out / key) == files, key
 
 
 def test_failed_job_reruns(reporting_built, tmp_path):

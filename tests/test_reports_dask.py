@@ -1,8 +1,9 @@
 """``build(..., scheduler=...)`` and ``terra reports --scheduler``, against real processes.
 
-One ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1 (tests/dask_cluster.py)
-serve the whole module; their $TMPDIR is a folder of the test's own, where their staging
-folders can be watched. The same design reports (six, and one that fails) are built
+One ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1 (tests/dask_cluster.py),
+the session's (conftest's ``dask_cluster``, shared with test_predict_dask.py), serve the
+whole module; their $TMPDIR is a folder of the test's own, where their staging folders
+can be watched. The same design reports (six, and one that fails) are built
 locally and through the cluster, and compared; one worker is killed while it runs a
 report; a client is killed while its report runs; the CLI builds a small cases file.
 Every wait is bounded; the cluster is always stopped.
@@ -29,8 +30,7 @@ distributed = pytest.importorskip(
     "distributed", reason="Dask's distributed scheduler is not installed: "
                           "pip install 'dask[distributed]' (pinned in environment.txt)")
 
-from dask_cluster import dask_cluster  # noqa: E402
-from test_build_concurrency import gated_notebook, wait_until  # noqa: E402
+from support import file_identities, gated_notebook, wait_until  # noqa: E402
 
 from terra.batch import Job, build, pdf_available  # noqa: E402
 from terra.batch import remote  # noqa: E402
@@ -47,18 +47,13 @@ BAD = dataclasses.replace(DESIGN[0], key="bad-tire",
                           parameters={**DESIGN[0].parameters, "tire": "no-such-tire"})
 JOBS = [*DESIGN, BAD]
 
+pytestmark = [pytest.mark.cluster, pytest.mark.slow, pytest.mark.xdist_group("dask")]
+
 
 @pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
+def cluster(dask_cluster):
     """The scheduler and two single-threaded workers, with their own $TMPDIR."""
-    folder = tmp_path_factory.mktemp("dask")
-    tmpdir = folder / "tmpdir"
-    tmpdir.mkdir()
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("TMPDIR", str(tmpdir))  # inherited by the cluster and the CLI's processes
-        with dask_cluster(folder, n_workers=2) as c:
-            c.tmpdir = tmpdir
-            yield c
+    return dask_cluster
 
 
 @pytest.fixture(scope="module")
@@ -213,12 +208,23 @@ def test_no_temporary_or_staging_file_is_left(on_dask, cluster):
     assert not live_staging(cluster.tmpdir)
 
 
+def scheduler_transitions(cluster) -> int:
+    """How many task transitions the scheduler has made so far (any task submitted
+    makes some)."""
+    with distributed.Client(cluster.address, timeout=30) as client:
+        return client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.transition_counter)
+
+
 def test_a_rebuild_through_dask_is_all_cached(on_dask, cluster):
-    start = time.perf_counter()
+    reports = {key: file_identities(on_dask.out_dir / key) for key in
+               (j.key for j in DESIGN)}
+    transitions = scheduler_transitions(cluster)
     again = build(DESIGN, on_dask.out_dir, pdf=PDF, preload=PRELOAD, progress=False,
                   scheduler=cluster.address)
     assert [j.status for j in again.jobs] == ["cached"] * 6
-    assert time.perf_counter() - start < 30
+    assert scheduler_transitions(cluster) == transitions  # not one task sent
+    for key, files in reports.items():  # nor one file rewritten
+        assert file_identities(on_dask.out_dir / key) == files, key
     assert [j.summary for j in again.jobs] == [j.summary for j in on_dask.jobs[:6]]
 
 
@@ -234,24 +240,23 @@ def test_a_worker_killed_mid_report_has_its_report_rerun(cluster, local, tmp_pat
     victim = None
     try:
         with distributed.Client(cluster.address, timeout=30) as client:
-            deadline = time.monotonic() + TIMEOUT
-            while victim is None:
+            def busy_worker():
+                """The address of a worker running a report (its kernel up), or None."""
                 assert thread.is_alive(), f"the build ended before a worker was killed: {holder}"
-                assert time.monotonic() < deadline, "no worker ever ran a report"
                 processing = client.processing()
                 for address, pid in pids.items():
                     keys = processing.get(address, ())
                     if any(str(k).startswith("terra-report-") for k in keys) and \
                             running_kernels(pid):
-                        victim = address
-                        break
-                else:
-                    time.sleep(0.05)
+                        return address
+                return None
+
+            victim = wait_until(busy_worker, TIMEOUT, "a worker to run a report")
             cluster.kill(popens[pids[victim]])
         result = joined(thread, holder)
     finally:
         if victim is not None:  # later tests want two workers again
-            cluster.start_worker(f"fresh-{int(time.time())}")
+            cluster.start_worker(f"fresh-{len(cluster.workers)}")
             cluster.wait_for(2)
     assert [j.status for j in result.jobs] == ["built"] * 6, [j.reason for j in result.jobs]
     assert_same_reports(result, local, [j.key for j in DESIGN])
@@ -290,7 +295,6 @@ def test_an_abandoned_build_commits_nothing_and_leaves_no_staging(cluster, tmp_p
         gate.write_text("open")  # the worker's report now completes, for nobody
         wait_until(lambda: not live_staging(cluster.tmpdir), 60,
                    "the worker to remove its staging folder")
-        time.sleep(1.0)
         assert not (out / "w").exists()  # only a client writes there, and it is gone
     finally:
         gate.write_text("open")
@@ -351,9 +355,9 @@ RUN = """
 import json, sys
 from pathlib import Path
 import pint  # imports dask.base when Dask is installed (pint's array support)
-def dask_modules():
+def dask_modules():  # not terra.cluster: it imports distributed only to make a client
     return {m for m in sys.modules if m.split(".")[0] in ("dask", "distributed")
-            or m in ("terra.cluster", "terra.batch.remote")}
+            or m == "terra.batch.remote"}
 before = dask_modules()
 import terra.cli, terra.reports.build
 from terra.batch import Job, build
@@ -388,7 +392,7 @@ def test_scheduler_local_starts_a_cluster_of_daemonic_workers(tmp_path):
     # processes are started all the same.
     done = run_build(tmp_path, "local")
     assert done["status"] == ["built", "built"]
-    assert {"distributed", "terra.cluster", "terra.batch.remote"} <= set(done["dask"])
+    assert {"distributed", "terra.batch.remote"} <= set(done["dask"])
 
 
 # --- pieces ---------------------------------------------------------------------------

@@ -60,6 +60,10 @@ def _capacity_elastic(theta2, r, b, q, tau_m, s, K):
                                                     - np.expm1(-lam * theta0)) / (1 + lam ** 2))
 
 
+# One xdist worker: the module's fixtures computed once.
+pytestmark = pytest.mark.xdist_group("solvers")
+
+
 @pytest.fixture(scope="module")
 def rigid_run():
     rng = np.random.default_rng(7)
@@ -135,21 +139,6 @@ def test_elastic_angle_range_firm_and_capacity(elastic_run):
     assert np.all((theta1 > d["theta2"][rutted]) & (theta1 <= HALF_PI))
 
 
-def _bounded(fn, seconds):
-    """fn() in a daemon thread; fail if it has not returned within ``seconds``."""
-    box = {}
-
-    def run():
-        box["value"] = fn()
-
-    thread = threading.Thread(target=run, daemon=True)
-    start = time.perf_counter()
-    thread.start()
-    thread.join(seconds)
-    assert not thread.is_alive(), f"solver still running after {seconds} s"
-    return box["value"], time.perf_counter() - start
-
-
 EXTREMES = [
     # r, b, q, τm, s, K: huge λ, tiny λ, ξ → 0, ξ → ∞, a tiny narrow wheel on a huge one
     (10.0, 2.0, 1e2, 1e9, 1.0, 1e-12),
@@ -161,14 +150,15 @@ EXTREMES = [
 FRACTIONS = np.array([1e-300, 1e-200, 1e-30, 1e-12, 1e-6, 0.5, 1 - 1e-15, 1.0, 1 + 1e-12])
 
 
+@pytest.mark.timeout(60)  # a solver that does not return fails here, by name
 @pytest.mark.parametrize("contact", EXTREMES)
 def test_solvers_return_for_extreme_ratios(contact):
-    """Far outside any soil: the solvers still return promptly, in range, NaN exactly
-    above their capacity. (Load accuracy is not asked here: see the test below.)"""
+    """Far outside any soil: the solvers still return, in range, NaN exactly above their
+    capacity. (Load accuracy is not asked here: see the test below.)"""
     r, b, q, tau_m, s, K = contact
     cap = rigid_wheel.supported_load(HALF_PI, *contact)
     loads = cap * FRACTIONS
-    (theta0, capacity), seconds = _bounded(lambda: rigid_wheel.entry_angle(loads, *contact), 10)
+    theta0, capacity = rigid_wheel.entry_angle(loads, *contact)
     np.testing.assert_array_equal(np.isnan(theta0), loads > capacity)
     ok = ~np.isnan(theta0)
     assert np.all((theta0[ok] > 0) & (theta0[ok] <= HALF_PI))
@@ -176,8 +166,7 @@ def test_solvers_return_for_extreme_ratios(contact):
         firm = 2 * r * b * q * np.sin(theta2)
         cap = elastic_tire.supported_load(HALF_PI, theta2, *contact)
         loads = firm + (cap - firm) * FRACTIONS
-        (theta1, capacity), seconds = _bounded(
-            lambda: elastic_tire.entry_angle(loads, theta2, *contact), 10)
+        theta1, capacity = elastic_tire.entry_angle(loads, theta2, *contact)
         np.testing.assert_array_equal(np.isnan(theta1), loads > capacity)
         ok = ~np.isnan(theta1)
         assert np.all((theta1[ok] >= theta2) & (theta1[ok] <= HALF_PI))

@@ -33,6 +33,10 @@ def _first(state):
     raise AssertionError(f"no {state} case in the 13 × 8 matrix")
 
 
+# One xdist worker: the module's fixtures computed once.
+pytestmark = pytest.mark.xdist_group("summary-box")
+
+
 @pytest.fixture(scope="module")
 def elastic():
     case, d = _case(**ELASTIC, inflation_pressure="1.2 kgf/cm**2")

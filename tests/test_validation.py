@@ -302,6 +302,10 @@ MAX_WIDTH_IN, PAGE_PX, CHAR_PX, CELL_PAD_PX = 7.0, 930, 7.7, 17
 MIN_FONT_PT = 8.0
 
 
+# One xdist worker: the module's fixtures computed once.
+pytestmark = pytest.mark.xdist_group("validation")
+
+
 @pytest.fixture(scope="module")
 def paper_comparison():
     """Every Table 1 × Table 2 combination with SYNTHETIC 'measured' values: 1.1 × predicted."""

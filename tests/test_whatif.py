@@ -42,6 +42,10 @@ def close_to_shown(shown, value):
     return abs(number - value) <= 0.5 * 10.0 ** -digits * (1 + 1e-9)
 
 
+# One xdist worker: the module's fixtures computed once.
+pytestmark = pytest.mark.xdist_group("whatif")
+
+
 @pytest.fixture(scope="module")
 def report():
     return design.design(design.build_case(tire=TIRE, soil=SOIL))
