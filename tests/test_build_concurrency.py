@@ -88,6 +88,7 @@ pytestmark = pytest.mark.xdist_group("processes")
 # --- (a) two concurrent builds ----------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_concurrent_builds_wait_and_the_index_lists_both(tmp_path):
     nb, out = gated_notebook(tmp_path), tmp_path / "reports"
     marker, gate = tmp_path / "a1.started", tmp_path / "gate"
@@ -138,6 +139,7 @@ def test_concurrent_builds_wait_and_the_index_lists_both(tmp_path):
     assert (out / LOCK_FILE).exists() and not (out / HOLDER_FILE).exists()
 
 
+@pytest.mark.slow
 def test_other_reports_with_old_manifests_and_broken_folders(tmp_path):
     out = tmp_path / "reports"
     build([Job("old", EMPTY, {}, "Old title")], out, pdf=False, progress=False, version="t")
@@ -167,6 +169,7 @@ def test_other_reports_with_old_manifests_and_broken_folders(tmp_path):
     assert [(j.key, j.title) for j in result.others] == [("new", "New")]
 
 
+@pytest.mark.slow
 def test_a_failed_other_report_does_not_fail_this_build(tmp_path):
     out = tmp_path / "reports"
     broken = tmp_path / "broken.ipynb"
@@ -181,6 +184,7 @@ def test_a_failed_other_report_does_not_fail_this_build(tmp_path):
 # --- (b) refusing, timing out, and a dead holder ----------------------------------------
 
 
+@pytest.mark.slow
 def test_no_wait_refuses_while_another_process_holds_the_folder(tmp_path, capsys,
                                                               monkeypatch):
     out = tmp_path / "reports"
@@ -270,6 +274,7 @@ def test_remove_stale_temps_keeps_live_owners(tmp_path, live_pid):
         files[k] for k in ("live", "mine", "foreign_new", "unrelated"))
 
 
+@pytest.mark.slow
 def test_a_build_removes_only_temps_of_dead_processes(tmp_path, live_pid):
     out = tmp_path / "reports"
     (out / "c").mkdir(parents=True)
@@ -315,6 +320,7 @@ def test_remove_stale_kernel_dirs(tmp_path, live_pid):
         f"terra-kernel-{dead}-file"])
 
 
+@pytest.mark.slow
 def test_a_build_removes_kernel_dirs_of_dead_processes(tmp_path, live_pid):
     tmpdir = Path(python_env(tmp_path)["TMPDIR"])
     dead = tmpdir / f"terra-kernel-{dead_pid()}-x"
@@ -335,6 +341,7 @@ def test_a_build_removes_kernel_dirs_of_dead_processes(tmp_path, live_pid):
 # --- the workers of a killed build -------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_workers_of_a_killed_build_move_nothing_into_place(tmp_path):
     """SIGKILL a build while its worker runs a report: the worker, its kernel and all
     the build's processes end, and nothing is moved into the reports folder.

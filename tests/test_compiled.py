@@ -154,6 +154,7 @@ def test_wide_cases_agree_with_a_law_and_k_per_case(rng):
     assert_same(got, ref, load=load, radius=0.5 * tire.diameter)
 
 
+@pytest.mark.slow
 def test_both_kernels_and_any_batch_give_the_same_bits(rng):
     tire, soil, load, slip, law, k = wide_cases(rng, 20_000)
     given = dict({f.name: getattr(tire, f.name) for f in fields(Tire)},
@@ -333,6 +334,7 @@ def test_engine_choice(monkeypatch):
     assert_same(fallback, terra.predict(tire, soil, 2600 * KGF, engine="numpy"), rtol=0.0)
 
 
+@pytest.mark.slow
 def test_concurrent_callers_each_get_their_own_answer(rng, monkeypatch):
     monkeypatch.setattr(_compiled, "PARALLEL_MIN_CASES", 1000)
     batches = [random_cases(np.random.default_rng(seed), 30_000) for seed in range(4)]
@@ -372,6 +374,7 @@ def extreme_cases(draw):
             draw(st.floats(0.2, 4.0)))
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(extreme_cases())
 def test_extreme_scalar_cases_agree(case):

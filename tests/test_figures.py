@@ -37,6 +37,7 @@ def report_style():
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c['tire']}/{c['soil']}")
+@pytest.mark.slow
 def test_no_text_is_cut_off(case):
     d = design.design(design.build_case(**case))
     drawn = 0

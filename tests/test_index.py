@@ -255,6 +255,8 @@ window.addEventListener("load", function () {
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium missing (apt-get install chromium)")
+@pytest.mark.slow
+@pytest.mark.browser
 def test_index_fits_a_1366px_window(tmp_path):
     """105 reports (SYNTHETIC summaries, one failed) lay out without horizontal scrolling."""
     out = tmp_path / "reports"

@@ -555,6 +555,7 @@ def test_catalogue_is_large_enough():
 
 # --------------------------------------------------------------------------- warnings as errors
 
+@pytest.mark.slow
 def test_no_runtime_warning_in_a_subprocess(tmp_path):
     """The installed entry point with RuntimeWarnings as errors: clean messages only."""
     rows = [GOOD, bad({"load [kgf]": "50000"}, label="huge"),

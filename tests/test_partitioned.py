@@ -166,13 +166,19 @@ def _peak(fn):
         tracemalloc.stop()
 
 
+@pytest.mark.slow
 def test_memory_is_bounded_by_the_part_not_the_file(tmp_path):
-    cases = _random_cases(tmp_path / "cases.csv", 60_000)
+    # 12,000 rows (tracemalloc slows every allocation: 60,000 took 60-80 s), both runs
+    # warm: a first call's one-off allocations would count in the whole file's peak only
+    small = _random_cases(tmp_path / "small.csv", 50)
+    partitioned.predict_file(small, tmp_path / "small-out.csv", partitioned.Options(str(small)),
+                             rows=50)
+    cases = _random_cases(tmp_path / "cases.csv", 12_000)
     options = partitioned.Options(str(cases))
     whole = _peak(lambda: partitioned.predict_file(cases, tmp_path / "a.csv", options,
-                                                   rows=60_000))
+                                                   rows=12_000))
     parts = _peak(lambda: partitioned.predict_file(cases, tmp_path / "b.csv", options,
-                                                   rows=3_000))
+                                                   rows=600))
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
     # allocations scale with the part: 20 times fewer rows at a time, well under a third
     assert parts < whole / 3, (parts, whole)

@@ -223,6 +223,7 @@ def test_unknown_column_and_missing_file_fail_cleanly(tmp_path, capsys):
     assert "nope.csv" in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_installed_script_end_to_end(tmp_path):
     terra_script = Path(sys.executable).with_name("terra")
     assert terra_script.exists(), terra_script

@@ -68,6 +68,7 @@ def _deflection(tire, load):
         / (tire.carcass_pressure + tire.inflation_pressure) ** tire.deflection_exponent
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(cases())
 def test_predict_gives_a_named_state_with_finite_values(case):
@@ -98,6 +99,7 @@ def test_predict_gives_a_named_state_with_finite_values(case):
         assert res.deformed_radius == pytest.approx(0.5 * tire.diameter, rel=1e-14)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(cases())
 def test_predict_more_slip_never_less_torque(case):

@@ -322,6 +322,8 @@ def pdf_pages(pdf: bytes, tmp_path: Path) -> tuple[int, list[str]]:
 
 @needs_chromium
 @needs_poppler
+@pytest.mark.slow
+@pytest.mark.browser
 def test_print_pdf_pages_header_and_page_numbers(tmp_path):
     pdf = bounded(chromium.print_pdf, THREE_PAGES, HEADER, FOOTER)
     assert pdf.startswith(b"%PDF-") and pdf.rstrip().endswith(b"%%EOF")
@@ -335,6 +337,8 @@ def test_print_pdf_pages_header_and_page_numbers(tmp_path):
 
 @needs_chromium
 @needs_poppler
+@pytest.mark.slow
+@pytest.mark.browser
 def test_render_pdf_carries_title_version_date_and_math(tmp_path):
     pdf = bounded(render.render_pdf, small_notebook(), "small")
     n, pages = pdf_pages(pdf, tmp_path)
@@ -355,6 +359,8 @@ def test_render_pdf_carries_title_version_date_and_math(tmp_path):
 
 
 @needs_chromium
+@pytest.mark.slow
+@pytest.mark.browser
 def test_successive_prints_reuse_one_browser(monkeypatch):
     bounded(chromium.print_pdf, THREE_PAGES)
     first = chromium.browser()
@@ -369,6 +375,8 @@ def test_successive_prints_reuse_one_browser(monkeypatch):
 
 
 @needs_chromium
+@pytest.mark.slow
+@pytest.mark.browser
 def test_dead_browser_is_replaced(tmp_path):
     bounded(chromium.print_pdf, THREE_PAGES)
     old = chromium.browser()
@@ -380,6 +388,8 @@ def test_dead_browser_is_replaced(tmp_path):
 
 
 @needs_chromium
+@pytest.mark.slow
+@pytest.mark.browser
 def test_print_right_after_the_browser_was_killed_succeeds():
     """A Chromium killed between two prints: the next print_pdf starts a new one.
 
@@ -397,6 +407,8 @@ def test_print_right_after_the_browser_was_killed_succeeds():
 
 
 @needs_chromium
+@pytest.mark.slow
+@pytest.mark.browser
 def test_hung_browser_is_replaced_after_the_timeout(monkeypatch):
     """A browser that stops answering is given up after LOAD_TIMEOUT, killed, and the
     print is done by a new one: not blocked for ever."""
@@ -507,6 +519,7 @@ def probe(text: str) -> tuple[str, int, int]:
     return state, int(pid), int(ppid)
 
 
+@pytest.mark.slow
 def test_preloaded_modules_reach_the_forked_kernel(forked):
     (s1, pid1, worker1), (s2, pid2, worker2) = map(probe, forked["preload"])
     assert s1 == s2 == "preloaded"
@@ -515,11 +528,13 @@ def test_preloaded_modules_reach_the_forked_kernel(forked):
     assert pid1 != worker1 and pid2 != worker2
 
 
+@pytest.mark.slow
 def test_without_preload_the_module_is_imported_fresh(forked):
     (s1, pid1, _), (s2, pid2, _) = map(probe, forked["plain"])
     assert s1 == s2 == "fresh" and pid1 != pid2
 
 
+@pytest.mark.slow
 def test_module_state_does_not_leak_to_the_next_report(forked):
     for name in ("preload", "plain"):
         first, second = forked[name]
@@ -527,11 +542,13 @@ def test_module_state_does_not_leak_to_the_next_report(forked):
         assert "marker False" in first and "marker False" in second, name
 
 
+@pytest.mark.slow
 def test_forked_kernel_environment(forked):
     for text in forked["preload"] + forked["plain"]:
         assert f"env 1 {forked['notebook'].parent}" in text
 
 
+@pytest.mark.slow
 def test_forked_kernel_shows_pyplot_figures(forked):
     """plt.show() in a kernel gives a PNG (a launched kernel does, inline backend)."""
     for name in ("preload", "plain"):
@@ -542,6 +559,7 @@ def test_forked_kernel_shows_pyplot_figures(forked):
             assert ["image/png", "text/plain"] in kinds, (name, kinds)
 
 
+@pytest.mark.slow
 def test_kernels_leave_no_folder_in_tmpdir(forked):
     tmp = forked["tmp"]
     for text in forked["preload"] + forked["plain"]:
@@ -551,6 +569,7 @@ def test_kernels_leave_no_folder_in_tmpdir(forked):
     assert kernel_dirs(tmp) == []
 
 
+@pytest.mark.slow
 def test_forked_kernels_print_nothing_on_the_build_output(tmp_path, capfd, monkeypatch):
     """A launched kernel is silent; a forked one must not print ipykernel's console banner
     ("NOTE: When using the `ipython kernel` entry point, Ctrl-C will not work ...")."""
@@ -578,6 +597,7 @@ if __name__ == "__main__":
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+@pytest.mark.slow
 def test_kernel_dies_with_its_worker(tmp_path):
     """A worker killed mid-report (OOM, kill -9) must not leave its kernel running.
 
@@ -643,6 +663,7 @@ def assert_same_outputs(a, b, what: str) -> None:
     assert {"text/plain", "text/markdown", "text/html", "image/png"} <= kinds, kinds
 
 
+@pytest.mark.slow
 def test_forking_changes_no_result(tmp_path, monkeypatch):
     """One real design report: forked with PRELOAD, forked bare, and launched (no fork)."""
     import papermill

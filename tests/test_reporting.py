@@ -103,6 +103,8 @@ def pdf_text(path: Path) -> str:
 # --- the build ------------------------------------------------------------------------
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_statuses_and_failure_isolated(reporting_built):
     jobs = by_key(reporting_built)
     assert jobs["alpha"].status == jobs["beta"].status == "built"
@@ -112,12 +114,16 @@ def test_statuses_and_failure_isolated(reporting_built):
     assert reporting_built.summary_line().startswith("3 reports: 2 built, 0 cached, 1 failed")
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_parameters_appear_in_html(reporting_built):
     text = html_text(by_key(reporting_built)["alpha"].html)
     assert "peak value 2.5000 for alpha" in text
     assert "Tire Alpha" in text and "on soil A" in text and f"terra {VERSION}" in text
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_code_and_removed_cells_hidden_in_html(reporting_built):
     html = by_key(reporting_built)["alpha"].html.read_text()
     for marker in ("CODE_MARKER_SHOULD_NOT_APPEAR", "REMOVED_MARKER_SHOULD_NOT_APPEAR",
@@ -125,11 +131,15 @@ def test_code_and_removed_cells_hidden_in_html(reporting_built):
         assert marker not in html
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_figure_embedded_in_html_despite_agg(reporting_built):
     html = by_key(reporting_built)["alpha"].html.read_text()
     assert re.search(r'<img [^>]*src="data:image/png;base64,', html)
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_table_in_html(reporting_built):
     html = by_key(reporting_built)["alpha"].html.read_text()
     assert 'class="dataframe"' in html and "<caption>Sampled points &amp; values</caption>" in html
@@ -137,6 +147,8 @@ def test_table_in_html(reporting_built):
 
 @needs_pdf
 @needs_pdftools
+@pytest.mark.slow
+@pytest.mark.browser
 def test_pdf_text_figure_table(reporting_built):
     job = by_key(reporting_built)["beta"]
     assert job.pdf and job.pdf.exists()
@@ -153,6 +165,8 @@ def test_pdf_text_figure_table(reporting_built):
     assert any(" image " in line for line in images)
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_summary_read_back(reporting_built):
     alpha = by_key(reporting_built)["alpha"]
     assert alpha.summary == {"label": "alpha", "load": 2.5, "peak_kN": 2.5, "n_points": 50,
@@ -160,6 +174,8 @@ def test_summary_read_back(reporting_built):
     assert read_summary(nbformat.read(alpha.ipynb, as_version=4)) == alpha.summary
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_summary_tables(reporting_built):
     import csv
 
@@ -177,6 +193,8 @@ def test_summary_tables(reporting_built):
     assert values[1][0] == "alpha" and values[1][values[0].index("peak_kN")] == 2.5
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_failed_job_keeps_readable_outputs(reporting_built):
     job = by_key(reporting_built)["broken"]
     nb = nbformat.read(job.ipynb, as_version=4)
@@ -186,6 +204,8 @@ def test_failed_job_keeps_readable_outputs(reporting_built):
     assert not (job.ipynb.parent / "fingerprint.json").exists()  # never cached
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_index_marks_failure(reporting_built):
     page = (reporting_built.out_dir / "index.html").read_text()
     assert '<tr class="failed" id="broken">' in page
@@ -195,6 +215,8 @@ def test_index_marks_failure(reporting_built):
         assert 'href="alpha/alpha.pdf"' in page
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_no_temp_files_left(reporting_built):
     leftovers = [p for p in reporting_built.out_dir.rglob("*") if ".tmp" in p.name]
     assert leftovers == []
@@ -228,6 +250,8 @@ def external_refs(path: Path) -> list:
     return bad
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_html_self_contained(reporting_built):
     for job in reporting_built.jobs:
         assert external_refs(job.html) == []
@@ -249,6 +273,8 @@ def copy_reports(result, tmp_path) -> Path:
     return out
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_no_change_rebuild_is_cached_and_runs_nothing(reporting_built, tmp_path,
                                                       monkeypatch):
     out = copy_reports(reporting_built, tmp_path)
@@ -265,6 +291,8 @@ def test_no_change_rebuild_is_cached_and_runs_nothing(reporting_built, tmp_path,
         assert len(files) >= 3 and file_identities(out / key) == files, key
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_failed_job_reruns(reporting_built, tmp_path):
     out = copy_reports(reporting_built, tmp_path)
     result = build(make_jobs()[2:], out, n_jobs=1, pdf=False, progress=False, version=VERSION,
@@ -272,6 +300,8 @@ def test_failed_job_reruns(reporting_built, tmp_path):
     assert result.jobs[0].status == "failed" and result.jobs[0].timings["execute"] > 0
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_one_parameter_change_reruns_one_job(reporting_built, tmp_path):
     out = copy_reports(reporting_built, tmp_path)
     result = build(make_jobs(alpha_load=3.0)[:2], out, n_jobs=2, progress=False,
@@ -280,6 +310,8 @@ def test_one_parameter_change_reruns_one_job(reporting_built, tmp_path):
     assert "peak value 3.0000 for alpha" in html_text(result.jobs[0].html)
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_extra_fingerprint_change_reruns(reporting_built, tmp_path):
     out = copy_reports(reporting_built, tmp_path)
     jobs = make_jobs()[:1]
@@ -288,6 +320,8 @@ def test_extra_fingerprint_change_reruns(reporting_built, tmp_path):
     assert result.jobs[0].status == "built"
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_interrupted_job_is_rebuilt(reporting_built, tmp_path):
     """A kill between the outputs and the manifest leaves no manifest: the job reruns."""
     out = copy_reports(reporting_built, tmp_path)
@@ -302,6 +336,8 @@ def test_interrupted_job_is_rebuilt(reporting_built, tmp_path):
     assert all((out / "beta" / name).exists() for name in manifest["outputs"].values())
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_missing_output_invalidates_cache(reporting_built, tmp_path):
     out = copy_reports(reporting_built, tmp_path)
     (out / "alpha" / "alpha.html").unlink()
@@ -310,6 +346,7 @@ def test_missing_output_invalidates_cache(reporting_built, tmp_path):
     assert result.jobs[0].status == "built" and result.jobs[0].html.exists()
 
 
+@pytest.mark.slow
 def test_pdf_unavailable_builds_html_only(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(render, "pdf_available", lambda: False)
     monkeypatch.setattr(render, "pdf_missing_packages", lambda: ("chromium",))
@@ -334,6 +371,8 @@ def chromium(args, tmp_path, url) -> subprocess.CompletedProcess:
 
 @needs_chromium
 @pytest.mark.parametrize("page", ["index.html", "alpha/alpha.html"])
+@pytest.mark.slow
+@pytest.mark.browser
 def test_page_renders_in_browser(reporting_built, tmp_path, page):
     import matplotlib.image
 
@@ -358,6 +397,7 @@ def test_page_renders_in_browser(reporting_built, tmp_path, page):
 # --- units ----------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_kernel_manager_uses_private_ipc_dir():
     import asyncio
 
@@ -412,6 +452,8 @@ def test_job_validation(tmp_path):
         build([Job("a", tmp_path / "missing.ipynb", {}, "A")], tmp_path, progress=False)
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_write_index_columns_and_links(reporting_built, tmp_path):
     path = write_index(reporting_built, reporting_built.out_dir, COLUMNS, title="Fleet",
                        extra_links=[("Validation report", "validation/validation.html")])

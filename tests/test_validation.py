@@ -568,6 +568,7 @@ def test_report_tables_fit_the_page_with_the_same_numbers(coverage_case):
 
 # ---------------------------------------------------------------- notebook
 
+@pytest.mark.slow
 def test_validation_notebook_runs_with_synthetic_measured_data(tmp_path):
     """Execute notebooks/validation.ipynb on a SYNTHETIC measured file (made here)."""
     papermill = pytest.importorskip("papermill")
@@ -636,6 +637,7 @@ def markdown_outputs(notebook):
                      for o in c.get("outputs", []) if "text/markdown" in o.get("data", {}))
 
 
+@pytest.mark.slow
 def test_validation_notebook_without_measured_data_has_no_band(tmp_path):
     """The default build: no measured data, so nothing to compare with a band."""
     papermill = pytest.importorskip("papermill")

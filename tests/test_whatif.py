@@ -190,6 +190,7 @@ def test_show_builds_nothing_in_a_batch_kernel(report, monkeypatch):
     assert whatif.show(report, CASE) is None                # no kernel here either
 
 
+@pytest.mark.slow
 def test_show_in_batch_imports_neither_ipywidgets_nor_matplotlib():
     code = ("import sys\n"
             "from terra.reports import design, whatif\n"
@@ -202,6 +203,7 @@ def test_show_in_batch_imports_neither_ipywidgets_nor_matplotlib():
     assert out.stdout.strip() == "[]"
 
 
+@pytest.mark.slow
 def test_redraw_time_is_measured_and_reported(w):
     """Median over 20 changes of each kind (printed; wall time is not asserted)."""
     times, cpu, full = {}, {}, {}
@@ -253,6 +255,7 @@ def run_cell(env):
     return nb
 
 
+@pytest.mark.slow
 def test_notebook_cell_shows_the_panel_live_and_nothing_in_batch_kernels():
     from terra.batch.kernel import kernel_env
 
