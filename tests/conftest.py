@@ -86,6 +86,12 @@ def rng():
     return np.random.default_rng(19770191)
 
 
+def pytest_sessionfinish(session):
+    from support import remove_short_tmpdirs
+
+    remove_short_tmpdirs()
+
+
 @pytest.hookimpl(trylast=True)
 def pytest_collection_modifyitems(config, items):
     """``--dist loadgroup`` under pytest 9: name each test's xdist group in its node id.
@@ -118,6 +124,8 @@ def dask_cluster(tmp_path_factory):
                         "installed: pip install 'dask[distributed]' (pinned in environment.txt)")
     from dask_cluster import dask_cluster as start_cluster
 
+    from support import short_tmpdir
+
     folder = tmp_path_factory.mktemp("dask")
-    with start_cluster(folder, n_workers=2, tmpdir=folder / "tmpdir") as cluster:
+    with start_cluster(folder, n_workers=2, tmpdir=short_tmpdir(folder)) as cluster:
         yield cluster

@@ -13,10 +13,13 @@ sleeps for a fixed time where a condition can be watched instead.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -46,14 +49,37 @@ def wait_until(condition, timeout: float, what: str, proc=None, interval: float 
         time.sleep(interval)
 
 
+_SHORT_ROOT = Path(tempfile.gettempdir()) / f"terra-tests-{os.getuid()}"
+_SHORT_MADE: set[Path] = set()
+
+
+def short_tmpdir(tmp_path: Path) -> Path:
+    """A ``$TMPDIR`` of the test whose folder is *tmp_path*, short enough for kernels.
+
+    A report kernel's IPC sockets are ``$TMPDIR/terra-kernel-<pid>-<8>/kernel-<n>``, and
+    a Unix socket's path has at most 107 bytes: under pytest-xdist's
+    ``/tmp/pytest-of-<user>/pytest-<n>/popen-gw<i>/<test name>/``, nothing is left for
+    more ("ZMQError: File name too long", and the report fails). The same folder for
+    the same *tmp_path*; removed at the end of the session (``remove_short_tmpdirs``).
+    """
+    folder = _SHORT_ROOT / hashlib.sha1(str(tmp_path).encode()).hexdigest()[:10]
+    folder.mkdir(parents=True, exist_ok=True)
+    _SHORT_MADE.add(folder)
+    return folder
+
+
+def remove_short_tmpdirs() -> None:
+    """Remove the folders ``short_tmpdir`` made in this process."""
+    while _SHORT_MADE:
+        shutil.rmtree(_SHORT_MADE.pop(), ignore_errors=True)
+
+
 def python_env(tmp_path: Path | None = None, **extra) -> dict[str, str]:
     """The environment of a Python subprocess of the tests: this checkout first on its
-    path and, given *tmp_path*, ``$TMPDIR`` in ``tmp_path/tmpdir`` (created)."""
+    path and, given *tmp_path*, ``$TMPDIR`` the test's own (``short_tmpdir``)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT), **extra}
     if tmp_path is not None:
-        tmpdir = Path(tmp_path) / "tmpdir"
-        tmpdir.mkdir(exist_ok=True)
-        env["TMPDIR"] = str(tmpdir)
+        env["TMPDIR"] = str(short_tmpdir(tmp_path))
     return env
 
 

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from support import kill_session, process_alive, wait_until
+from support import kill_session, process_alive, short_tmpdir, wait_until
 
 from terra.batch import Job, build, chromium, render
 
@@ -493,8 +493,7 @@ def forked(tmp_path_factory):
     the builds of other test runs on this machine do not interfere.
     """
     base = tmp_path_factory.mktemp("forked")
-    tmp = base / "tmp"
-    tmp.mkdir()
+    tmp = short_tmpdir(base)
     notebook = write_notebook(base / "probe.ipynb", "label = 'x'", *PROBE_CELLS)
     jobs = [Job(f"r{i}", notebook, {"label": f"r{i}"}, f"Report {i}") for i in range(2)]
     out = {}
@@ -573,7 +572,7 @@ def test_kernels_leave_no_folder_in_tmpdir(forked):
 def test_forked_kernels_print_nothing_on_the_build_output(tmp_path, capfd, monkeypatch):
     """A launched kernel is silent; a forked one must not print ipykernel's console banner
     ("NOTE: When using the `ipython kernel` entry point, Ctrl-C will not work ...")."""
-    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    monkeypatch.setenv("TMPDIR", str(short_tmpdir(tmp_path)))
     notebook = write_notebook(tmp_path / "quiet.ipynb", "label = 'x'", "print('in the report')")
     capfd.readouterr()
     result = build([Job("quiet", notebook, {}, "Quiet")], tmp_path / "out", n_jobs=1,
@@ -614,7 +613,7 @@ def test_kernel_dies_with_its_worker(tmp_path):
         """)
     script = tmp_path / "run_build.py"
     script.write_text(BUILD_SCRIPT.format(preload=("json",)))
-    env = dict(os.environ, TMPDIR=str(tmp_path))
+    env = dict(os.environ, TMPDIR=str(short_tmpdir(tmp_path)))
     proc = subprocess.Popen([sys.executable, str(script), str(notebook), str(tmp_path / "out"),
                              str(pidfile)], env=env, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -671,7 +670,7 @@ def test_forking_changes_no_result(tmp_path, monkeypatch):
     from terra.batch.kernel import IsolatedKernelManager
     from terra.reports.build import PRELOAD, default_jobs
 
-    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    monkeypatch.setenv("TMPDIR", str(short_tmpdir(tmp_path)))
     monkeypatch.setattr(tempfile, "tempdir", None)
     job = default_jobs()[0]
     executed = {}
@@ -694,4 +693,4 @@ def test_forking_changes_no_result(tmp_path, monkeypatch):
     pngs = [o for c in code_outputs(executed["preload"]) for o in c
             if "image/png" in o.get("data", {})]
     assert len(pngs) >= 6
-    assert kernel_dirs(tmp_path) == []
+    assert kernel_dirs(short_tmpdir(tmp_path)) == []
