@@ -26,7 +26,7 @@ import pytest
 
 from terra.batch import Job, build
 from terra.files import UNVERIFIABLE_AGE, host_tag, remove_stale_temps, temp_sibling
-from terra.batch.batch import HOLDER_FILE, LOCK_FILE, FolderBusy, folder_lock
+from terra.batch.lock import HOLDER_FILE, LOCK_FILE, FolderBusy, folder_lock
 from terra.batch.kernel import IsolatedKernelManager, remove_stale_kernel_dirs
 
 ROOT = Path(__file__).parents[1]
@@ -50,7 +50,7 @@ sys.exit(0 if result.ok else 1)
 HOLD = """
 import sys
 from pathlib import Path
-from terra.batch.batch import folder_lock
+from terra.batch.lock import folder_lock
 with folder_lock(Path(sys.argv[1])):
     print("locked", flush=True)
     sys.stdin.readline()

@@ -36,7 +36,7 @@ def built(tmp_path_factory):
     cases.write_text(CASES)
     jobs, refused = reports.case_jobs(cases)
     assert refused == ["row 3: shear_modulus [cm]: '-1' is not allowed; allowed: > 0 cm"]
-    spec = IndexSpec(title="test", columns=reports.INDEX_COLUMNS)
+    spec = IndexSpec(title="test", columns=reports.INDEX_COLUMNS, matrix=reports.INDEX_MATRIX)
     result = build(jobs, root / "reports", n_jobs=2, pdf=pdf_available(), progress=False,
                    extra_fingerprint=reports.fingerprint_extra(cases), index=spec)
     return result, jobs, spec, cases

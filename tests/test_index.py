@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pytest
 
-from terra.batch import BuildResult, JobResult, write_index
+from terra.batch import BuildResult, JobResult
 from terra.batch.index import split_case
 from terra.io import paper
-from terra.reports.build import INDEX_COLUMNS, case_jobs, default_jobs, validation_job
+from terra.reports.build import INDEX_COLUMNS, case_jobs, default_jobs, validation_job, write_index
 
 CHROMIUM = shutil.which("chromium")
 STATES = ("rigid", "elastic", "firm", "immobilised")

@@ -1,25 +1,18 @@
-"""``index.html``: a tire × soil picture of a build, then a sortable table of all reports.
+"""``index.html``: an overview matrix of a build, then a sortable table of all reports.
 
-The page is self-contained (inline CSS; one small inline script sorts the table) and the
-overview needs no script at all: the figure shown in its cells is chosen with radio
-buttons and CSS.
-
-**Overview matrix.** Reports whose summary has the ``MatrixSpec.row`` or ``.column``
-field (``tire``/``soil`` for terra's design reports) are placed in a grid: one row per
-job ``title``, one column per job ``subtitle``, both in order of first appearance. A cell
-is coloured by the summary's state, shows a figure and links to its report; a cell with
-several reports (a cases file) lists each by its case label. A subtitle made by
-``case_subtitle`` carries a case label, shown in the cells and in the table:
+The page is self-contained (the CSS and the one script that sorts the table are inlined
+from ``templates/terra_index``); the overview needs no script at all: the figure shown
+in its cells is chosen with radio buttons and CSS. What the overview shows (its row and
+column fields, figures and categories) is the caller's ``MatrixSpec``; without one the
+page is the table alone. A subtitle made by ``case_subtitle`` carries a case label,
+shown in the cells and in the table:
 
 >>> case_subtitle("sandy loam, w = 6.9 %", "wet run")
 'sandy loam, w = 6.9 % · case wet run'
 >>> split_case(_), split_case("sandy loam, w = 6.9 %")
 (('sandy loam, w = 6.9 %', 'wet run'), ('sandy loam, w = 6.9 %', ''))
 
-A failed job has no summary; it goes into the matrix, marked as failed, when its title
-or subtitle names a row or column of the grid, or its subtitle carries a case label.
-
-**Table.** One row per report; ``columns`` choose the summary fields shown:
+The table has one row per report; ``columns`` choose the summary fields shown:
 
 >>> import tempfile
 >>> from terra.batch import BuildResult, JobResult
@@ -32,12 +25,13 @@ or subtitle names a row or column of the grid, or its subtitle carries a case la
 ('index.html', True)
 >>> '<td class="num" data-sort="10.34">10.3</td>' in text
 True
->>> 'class="matrix' in text      # no tire/soil in the summary: no overview
+>>> 'class="matrix' in text      # no MatrixSpec: no overview
 False
 """
 
 from __future__ import annotations
 
+import functools
 import html
 import numbers
 from collections.abc import Mapping, Sequence
@@ -47,6 +41,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from ..files import atomic_write
+from ..resources import templates_dir
 from .summary import summary_fields
 
 #: Between a subtitle's column part and its case label (see ``case_subtitle``).
@@ -68,8 +63,8 @@ class Column(NamedTuple):
     """A table column: a summary field, a compact header and how to show its values.
 
     ``title`` is the full description (on hover). ``regime`` names the condition the
-    value belongs to when it is not the towed one (e.g. ``"s = 1"``); in a row whose
-    state is immobilised such values are labelled with it.
+    value belongs to when it is not the base one (a key of ``MatrixSpec.regimes``); in a
+    row whose category is the stuck one such values are labelled with it.
     """
 
     field: str
@@ -83,11 +78,11 @@ class Figure(NamedTuple):
     """A figure the overview can show in its cells."""
 
     field: str
-    name: str        # "Rut depth"
-    symbol: str      # "z′0"
-    unit: str        # "cm"; "" for none
+    name: str        # "Peak force"
+    symbol: str      # "F"
+    unit: str        # "kN"; "" for none
     spec: str        # format spec, e.g. ".1f"
-    regime: str = ""  # "" towed; else a key of MatrixSpec.regimes, e.g. "s = 1"
+    regime: str = ""  # "" the base regime; else a key of MatrixSpec.regimes
 
     @property
     def label(self) -> str:
@@ -96,175 +91,71 @@ class Figure(NamedTuple):
         return f"{self.name} {self.symbol}{at}{unit}"
 
 
+class Category(NamedTuple):
+    """A value of the summaries' category field (e.g. a state): how its cells look.
+
+    ``hatch``, a second colour, stripes the cells in both colours (the stuck category).
+    """
+
+    name: str        # also a CSS class and variable name: letters, digits, "-" or "_"
+    colour: str      # CSS colour of its cells, chips and legend swatch
+    meaning: str = ""  # the legend's hover text
+    hatch: str = ""
+
+
 @dataclass(frozen=True)
 class MatrixSpec:
-    """What the overview reads from the summaries; the defaults suit terra's reports."""
+    """What the overview reads from the summaries: a matrix of two keys, figures and a
+    category that colours each cell.
 
-    row: str = "tire"
-    column: str = "soil"
-    state: str = "state"  # colours the cells
-    #: regime label -> the summary field holding the state under it
-    regimes: Mapping[str, str] = field(default_factory=lambda: {"s = 1": "state_full_slip"})
-    figures: tuple[Figure, ...] = (
-        Figure("sinkage_cm", "Rut depth", "z′0", "cm", ".3g"),
-        Figure("rolling_resistance_kgf", "Rolling resistance", "R′", "kgf", ".0f"),
-        Figure("max_drawbar_pull_kgf", "Max pull", "P′", "kgf", ".0f", "s = 1"),
-        Figure("max_torque_kgf_m", "Max torque", "T′", "kgf·m", ".0f", "s = 1"),
-        Figure("probability_immobilised", "Probability stuck", "P(stuck)", "", ".0%"),
-    )
-    #: (state, legend description), in legend order; "immobilised" is the stuck one
-    states: tuple[tuple[str, str], ...] = (
-        ("rigid", "p0 + pi ≥ q: the tire does not deform, it acts as a rigid wheel"),
-        ("elastic", "p0 + pi < q: tire and soil both deform"),
-        ("firm", "load ≤ 2 r b q sin θ2: no rut forms"),
-        ("immobilised", "the load exceeds what the soil can carry: no rut depth, "
-                        "resistance or towed pull"),
-    )
-    stuck: str = "immobilised"
+    Reports whose summary has the ``row`` or ``column`` field are placed in a grid: one
+    row per job ``title``, one column per job ``subtitle`` (without its case label), both
+    in order of first appearance. A cell with several reports lists each by its case
+    label. A failed job has no summary; it goes into the grid, marked as failed, when its
+    title or subtitle names a row or column of the grid, or its subtitle carries a case
+    label.
+    """
+
+    row: str
+    column: str
+    state: str = "state"  # the category field, under the ``base`` regime
+    base: str = ""        # that regime's name, e.g. "towed"
+    #: regime label -> the summary field holding the category under it
+    regimes: Mapping[str, str] = field(default_factory=dict)
+    figures: tuple[Figure, ...] = ()
+    categories: tuple[Category, ...] = ()  # in legend order
+    stuck: str = ""  # the category in which the reports give no value
+
+    def category_css(self) -> str:
+        """The colours of the categories: CSS variables and the ``st-<name>`` classes."""
+        names = " ".join(f"--{c.name}:{c.colour};" for c in self.categories)
+        rules = "".join(
+            f".st-{c.name} {{ background: repeating-linear-gradient(135deg, var(--{c.name}) "
+            f"0 6px, {c.hatch} 6px 9px) !important; }}\n" if c.hatch else
+            f".st-{c.name} {{ background: var(--{c.name}) !important; }}\n"
+            for c in self.categories)
+        return f":root {{ {names} }}\n{rules}" if self.categories else ""
 
 
-MATRIX = MatrixSpec()
+@dataclass(frozen=True)
+class IndexSpec:
+    """How ``build`` writes ``index.html``: the arguments of ``write_index``.
 
-_CSS = """
-:root { --ink:#1d2733; --muted:#5f6b7a; --line:#dde2e8; --accent:#235a8c; --bad:#b42318;
-        --badbg:#fdf1f0; --head:#f3f5f8;
-        --rigid:#b7cfea; --elastic:#a9dccb; --firm:#efe2a2; --immobilised:#f3bfb1;
-        --other:#e3e6eb; }
-* { box-sizing: border-box; }
-body { font: 14px/1.4 system-ui, -apple-system, "Segoe UI", Roboto, "Helvetica Neue",
-       Arial, sans-serif; color: var(--ink); margin: 0; padding: 1.3rem 1.4rem 3rem;
-       background: #fafbfc; }
-header { margin-bottom: 1.1rem; }
-h1 { font-size: 1.45rem; margin: 0 0 .25rem; color: #1c3d5a; font-weight: 650; }
-h2 { font-size: 1.05rem; margin: 0; color: #1c3d5a; font-weight: 650; }
-.meta { color: var(--muted); margin: 0; font-size: .88rem; }
-.meta .sep { margin: 0 .45rem; color: #b5bdc7; }
-.counts .n { font-weight: 600; color: var(--ink); }
-.counts .zero, .counts .zero .n { color: var(--muted); font-weight: 400; }
-.counts .bad, .counts .bad .n { color: var(--bad); font-weight: 700; }
-.links { margin: .35rem 0 0; font-size: .9rem; }
-.links a { margin-right: 1rem; }
-a { color: var(--accent); text-decoration: none; }
-a:hover { text-decoration: underline; }
-section { margin-bottom: 1.6rem; }
-.card { background: #fff; border: 1px solid var(--line); border-radius: 6px; }
-.bar { display: flex; flex-wrap: wrap; align-items: center; gap: .5rem 1.4rem;
-       margin: 0 0 .6rem; }
-.bar .hint { color: var(--muted); font-size: .85rem; }
-/* figure selector: radio inputs kept focusable but out of sight, labels as a toggle */
-.pick { position: absolute; opacity: 0; width: 1px; height: 1px; pointer-events: none; }
-.seg { display: inline-flex; flex-wrap: wrap; border: 1px solid #c5ccd6; border-radius: 6px;
-       overflow: hidden; background: #fff; font-size: .85rem; }
-.seg label { padding: .28rem .7rem; cursor: pointer; border-left: 1px solid #c5ccd6;
-             color: #344356; white-space: nowrap; }
-.seg label:first-child { border-left: 0; }
-.seg label:hover { background: #eef3f9; }
-.legend { display: flex; flex-wrap: wrap; gap: .3rem .9rem; font-size: .82rem;
-          color: var(--muted); margin: 0; padding: 0; list-style: none; }
-.legend li { display: inline-flex; align-items: center; gap: .35rem; cursor: help; }
-.sw { width: .95rem; height: .95rem; border-radius: 3px; display: inline-block;
-      border: 1px solid rgba(0,0,0,.12); }
-table.matrix { border-collapse: separate; border-spacing: 3px; width: 100%;
-               table-layout: fixed; font-variant-numeric: tabular-nums; }
-table.matrix.narrow { width: auto; }
-table.matrix.narrow td, table.matrix.narrow thead th { width: 11.5rem; }
-.matrix thead th { font-weight: 600; font-size: .8rem; line-height: 1.2; text-align: center;
-                   vertical-align: bottom; padding: .2rem .15rem .3rem; color: #344356;
-                   overflow: hidden; text-overflow: ellipsis; }
-.matrix thead th .l2 { display: block; font-weight: 400; color: var(--muted); }
-.matrix thead th.corner { text-align: left; font-weight: 400; color: var(--muted); }
-.matrix th.rh { text-align: left; font-weight: 600; font-size: .82rem; padding: 0 .5rem 0 0;
-                white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
-.matrix th.rh .l2 { font-weight: 400; color: var(--muted); }
-.matrix td { padding: 0; height: 2.5rem; vertical-align: middle; }
-.matrix td.none { background: repeating-linear-gradient(135deg, #f4f6f8 0 4px, #fff 4px 8px);
-                  border-radius: 4px; }
-.matrix .e { display: flex; align-items: center; justify-content: center; gap: .4rem;
-             min-height: 2.5rem; padding: .25rem .4rem; border-radius: 4px; color: var(--ink);
-             text-decoration: none; text-align: center; line-height: 1.15;
-             background: var(--other); }
-.matrix td.multi .e { min-height: 0; justify-content: space-between; margin-bottom: 2px; }
-.matrix td.multi .e:last-child { margin-bottom: 0; }
-.matrix a.e:hover { outline: 2px solid #1c3d5a; outline-offset: -2px; text-decoration: none; }
-.matrix .c { font-size: .75rem; color: #3c4a5c; overflow: hidden; text-overflow: ellipsis;
-             white-space: nowrap; }
-.matrix .v { display: none; font-size: .92rem; font-weight: 600; white-space: nowrap; }
-.matrix .v small { font-weight: 400; font-size: .72rem; color: #3c4a5c; }
-.matrix .v .alt { display: block; line-height: 1.1; }
-.matrix .v .word { font-weight: 500; font-size: .8rem; font-style: italic; }
-.st-rigid { background: var(--rigid) !important; }
-.st-elastic { background: var(--elastic) !important; }
-.st-firm { background: var(--firm) !important; }
-.st-immobilised { background: repeating-linear-gradient(135deg, var(--immobilised) 0 6px,
-                  #f7d3c9 6px 9px) !important; }
-.matrix .e.failed { background: #fff !important; border: 2px solid var(--bad);
-                    color: var(--bad); font-weight: 700; font-size: .82rem; }
-.sw.failed { background: #fff; border: 2px solid var(--bad); }
-.wrap { overflow-x: auto; }
-.card.pad { padding: .35rem .4rem; }
-table.sortable { border-collapse: collapse; width: 100%; table-layout: fixed;
-                 font-variant-numeric: tabular-nums; font-size: .84rem; }
-.sortable th, .sortable td { padding: .34rem .38rem; border-bottom: 1px solid var(--line);
-                             text-align: left; vertical-align: top; overflow-wrap: break-word; }
-.sortable th { background: var(--head); position: sticky; top: 0; cursor: pointer;
-               user-select: none; font-weight: 600; font-size: .78rem; line-height: 1.25;
-               vertical-align: bottom; color: #344356; overflow-wrap: normal; }
-.sortable th[title] { text-decoration: underline dotted #9aa5b1; text-underline-offset: 3px; }
-.sortable th:hover { background: #e7ebf0; }
-.sortable th[aria-sort=ascending]::after { content: " \\25B2"; font-size: .7em; }
-.sortable th[aria-sort=descending]::after { content: " \\25BC"; font-size: .7em; }
-.sortable td.num { text-align: right; white-space: nowrap; }
-.sortable td.case { white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
-.sortable th.num { text-align: right; }
-.sortable tbody tr:nth-child(even) { background: #fafbfc; }
-.sortable tbody tr:hover { background: #eef4fb; }
-.sortable tr.failed, .sortable tr.failed:hover { background: var(--badbg); }
-.sortable td.name { overflow: hidden; }
-.sortable .t, .sortable .sub { display: block; white-space: nowrap; overflow: hidden;
-                               text-overflow: ellipsis; }
-.sortable .sub { color: var(--muted); font-size: .78rem; }
-.sortable .tag { display: block; font-size: .7rem; color: var(--muted); font-style: italic; }
-.sortable .na { color: #98a2b3; cursor: help; }
-.status { font-size: .74rem; padding: .05rem .4rem; border-radius: 999px; white-space: nowrap; }
-.status.built, .status.cached { background: #ecfdf3; color: #067647; }
-.status.failed { background: var(--bad); color: #fff; }
-.chip { font-size: .76rem; padding: .05rem .35rem; border-radius: 3px; white-space: nowrap; }
-.reason { color: var(--bad); font-size: .8rem; margin-top: .15rem; overflow-wrap: anywhere; }
-.sortable td.reason { margin: 0; }
-.sortable td.files { white-space: nowrap; overflow-wrap: normal; }
-.files a { margin-right: .35rem; }
-.sortable .mk { color: var(--muted); }
-.sortable .chip { display: inline-block; max-width: 100%; overflow: hidden;
-                  text-overflow: ellipsis; vertical-align: top; }
-"""
+    ``columns`` of None shows every summary field under its own name; ``matrix`` of None
+    leaves out the overview.
+    """
 
-# Click a header to sort by it; again to reverse. A column whose non-empty cells are all
-# numbers sorts numerically, empty cells last.
-_JS = """
-document.querySelectorAll("table.sortable").forEach(function (table) {
-  var heads = table.tHead.rows[0].cells, body = table.tBodies[0];
-  Array.prototype.forEach.call(heads, function (th, col) {
-    th.addEventListener("click", function () {
-      var asc = th.getAttribute("aria-sort") !== "ascending";
-      Array.prototype.forEach.call(heads, function (h) { h.removeAttribute("aria-sort"); });
-      th.setAttribute("aria-sort", asc ? "ascending" : "descending");
-      var rows = Array.prototype.slice.call(body.rows);
-      var key = function (r) {   // a row with spanned cells sorts last
-        var c = r.cells.length === heads.length ? r.cells[col] : null;
-        if (!c) { return ""; }
-        return c.dataset.sort !== undefined ? c.dataset.sort : c.textContent.trim(); };
-      var numeric = rows.every(function (r) { var k = key(r); return k === "" || isFinite(k); });
-      rows.sort(function (a, b) {
-        var x = key(a), y = key(b);
-        if (x === "" || y === "") { return (x === "") - (y === ""); }
-        var d = numeric ? x - y : x.localeCompare(y, undefined, {numeric: true});
-        return asc ? d : -d;
-      });
-      rows.forEach(function (r) { body.appendChild(r); });
-    });
-  });
-});
-"""
+    title: str = "Reports"
+    columns: Sequence[tuple] | None = None
+    extra_links: Sequence[tuple[str, str]] = ()
+    matrix: MatrixSpec | None = None
+
+
+@functools.lru_cache(maxsize=None)
+def _static(name: str) -> str:
+    """A file of ``templates/terra_index``: the page's CSS or its script."""
+    return (templates_dir() / "terra_index" / name).read_text(encoding="utf-8")
+
 
 _e = html.escape
 
@@ -341,15 +232,15 @@ def _places(jobs, spec: MatrixSpec) -> list[_Place]:
 def _cell_value(j, fig: Figure, spec: MatrixSpec) -> str:
     """The figure for one report: a number, or a word where the model gives none."""
     s = j.summary
-    towed = s.get(spec.state)
-    own = s.get(spec.regimes.get(fig.regime, spec.state)) if fig.regime else towed
+    base = s.get(spec.state)
+    own = s.get(spec.regimes.get(fig.regime, spec.state)) if fig.regime else base
     value = s.get(fig.field)
-    if own == spec.stuck or (towed == spec.stuck and value is None):
+    if own == spec.stuck or (base == spec.stuck and value is None):
         return f'<span class="word">{_e(spec.stuck)}</span>'
     if value is None or isinstance(value, bool) or not isinstance(value, numbers.Real):
         return '<span class="word">—</span>'
     text = _e(_number(value, fig.spec))
-    if towed == spec.stuck:   # a result under another regime beside a stuck towed state
+    if base == spec.stuck:   # a result under another regime beside a stuck base one
         return (f'<span class="word">{_e(spec.stuck)}</span>'
                 f'<small class="alt">at {_e(fig.regime)}: {text}</small>')
     return text
@@ -361,7 +252,7 @@ def _cell_title(p: _Place, spec: MatrixSpec) -> str:
     if j.status == "failed":
         return f"{head}\nfailed: {j.reason or 'see the report'}"
     s = j.summary
-    states = [f"towed: {s.get(spec.state) or '?'}"]
+    states = [f"{spec.base or spec.state}: {s.get(spec.state) or '?'}"]
     states += [f"at {r}: {s[f]}" for r, f in spec.regimes.items() if s.get(f)]
     figs = []
     for fig in spec.figures:
@@ -378,7 +269,7 @@ def _entry(p: _Place, spec: MatrixSpec, out_dir: Path) -> str:
         cls, body = "e failed", '<span class="v-all">✕ failed</span>'
     else:
         state = j.summary.get(spec.state)
-        known = {s for s, _ in spec.states}
+        known = {c.name for c in spec.categories}
         cls = f"e st-{state}" if state in known else "e"
         body = "".join(f'<span class="v f{i}">{_cell_value(j, fig, spec)}</span>'
                        for i, fig in enumerate(spec.figures))
@@ -408,15 +299,16 @@ def _matrix(jobs, spec: MatrixSpec | None, out_dir: Path) -> tuple[str, str]:
         f'<input class="pick" type="radio" name="figure" id="fig{i}" value="{_e(f.field)}"'
         f'{" checked" if i == 0 else ""}>' for i, f in enumerate(figs))
     labels = "".join(f'<label for="fig{i}">{_e(f.label)}</label>' for i, f in enumerate(figs))
-    counts = {s: 0 for s, _ in spec.states}
+    counts = {c.name: 0 for c in spec.categories}
     failed = 0
     for p in places:
         if p.job.status == "failed":
             failed += 1
         elif p.job.summary.get(spec.state) in counts:
             counts[p.job.summary[spec.state]] += 1
-    legend = "".join(f'<li title="{_e(desc)}"><span class="sw st-{_e(s)}"></span>{_e(s)} '
-                     f'<span class="n">{counts[s]}</span></li>' for s, desc in spec.states)
+    legend = "".join(f'<li title="{_e(c.meaning)}"><span class="sw st-{_e(c.name)}"></span>'
+                     f'{_e(c.name)} <span class="n">{counts[c.name]}</span></li>'
+                     for c in spec.categories)
     legend += (f'<li title="the report could not be computed; hover the cell for the reason">'
                f'<span class="sw failed"></span>failed <span class="n">{failed}</span></li>')
 
@@ -448,9 +340,10 @@ def _matrix(jobs, spec: MatrixSpec | None, out_dir: Path) -> tuple[str, str]:
     width = "" if len(cols) >= 5 else " narrow"
     css += f".matrix col.rh {{ width: {'15rem' if len(cols) >= 5 else 'auto'}; }}"
     group = '<span class="seg" role="radiogroup" aria-label="figure shown in the cells">'
+    colour = spec.state + (f", {spec.base}" if spec.base else "")
     return css, f"""<section class="overview">
 <div class="bar"><h2>Overview</h2>
-<span class="hint">cell colour: state, towed · click a cell for its report</span></div>
+<span class="hint">cell colour: {_e(colour)} · click a cell for its report</span></div>
 {radios}
 <div class="bar">{group}{labels}</span>
 <ul class="legend">{legend}</ul></div>
@@ -477,11 +370,11 @@ def _value_cell(j, col: Column, spec: MatrixSpec | None, known_states: set[str])
         return (f'<td data-sort="{_e(key)}"><span class="chip st-{_e(value)}">'
                 f"{_e(text)}</span></td>")
     if value is None and j.summary and stuck:
-        why = f"{spec.stuck} ({col.regime or 'towed'}): the model gives no value"
+        why = f"{spec.stuck} ({col.regime or spec.base or spec.state}): the model gives no value"
         return f'<td class="num" data-sort=""><span class="na" title="{_e(why)}">—</span></td>'
     if num and stuck and col.regime:
-        why = (f"towed: {spec.stuck}; this is the result at {col.regime} "
-               f"(state there: {j.summary.get(spec.regimes.get(col.regime, ''), '?')})")
+        why = (f"{spec.base or spec.state}: {spec.stuck}; this is the result at {col.regime} "
+               f"({spec.state} there: {j.summary.get(spec.regimes.get(col.regime, ''), '?')})")
         return (f'<td class="num" data-sort="{_e(key)}" title="{_e(why)}">{_e(text)}'
                 f'<span class="tag">at {_e(col.regime)}</span></td>')
     cls = ' class="num"' if num else ""
@@ -497,7 +390,7 @@ def _th(label: str, title: str = "", cls: str = "") -> str:
 def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
                 title: str = "Reports",
                 extra_links: Sequence[tuple[str, str]] = (),
-                matrix: MatrixSpec | None = MATRIX) -> Path:
+                matrix: MatrixSpec | None = None) -> Path:
     """Write ``out_dir/index.html`` for *result* (a ``BuildResult``); return its path.
 
     Parameters
@@ -512,7 +405,7 @@ def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
         Page heading.
     extra_links : sequence of (label, href)
         Further pages to link at the top (e.g. the validation report).
-    matrix : MatrixSpec or None
+    matrix : MatrixSpec, optional
         The overview above the table; None leaves it out. It appears only when some
         summary has the spec's row or column field.
     """
@@ -521,7 +414,7 @@ def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
     if columns is None:
         columns = [(f, f) for f in summary_fields(jobs)]
     cols = [Column(*c) for c in columns]
-    known_states = {s for s, _ in matrix.states} if matrix else set()
+    known_states = {c.name for c in matrix.categories} if matrix else set()
     has_case = any(split_case(j.subtitle)[1] for j in jobs)
     has_pdf = any(j.pdf for j in jobs)
 
@@ -579,13 +472,14 @@ def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
     meta = (f'{len(jobs)} reports<span class="sep">—</span>{counts}'
             f'<span class="sep">—</span>updated {stamp}')
     matrix_css, matrix_html = _matrix(jobs, matrix, out_dir)
+    category_css = matrix.category_css() if matrix else ""
     page = f"""<!DOCTYPE html>
 <html lang="en">
 <head>
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{_e(title)}</title>
-<style>{_CSS}{matrix_css}</style>
+<style>{_static("index.css")}{category_css}{matrix_css}</style>
 </head>
 <body>
 <header>
@@ -608,7 +502,7 @@ def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
 </table>
 </div>
 </section>
-<script>{_JS}</script>
+<script>{_static("sort.js")}</script>
 </body>
 </html>
 """

@@ -23,6 +23,9 @@ from pathlib import Path
 from jupyter_client.asynchronous.client import AsyncKernelClient
 from jupyter_client.manager import AsyncKernelManager
 
+from . import forked
+from ..files import UNVERIFIABLE_AGE, owner_gone
+
 INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
 BATCH_ENV = "TERRA_BATCH"
 
@@ -109,8 +112,6 @@ class IsolatedKernelManager(AsyncKernelManager):
     fork_kernels = False
 
     async def _async_launch_kernel(self, kernel_cmd, **kw):
-        from . import forked
-
         if not (self.fork_kernels and forked.can_fork(kernel_cmd)):
             return await super()._async_launch_kernel(kernel_cmd, **kw)
         provisioner = self.provisioner
@@ -153,8 +154,6 @@ def remove_stale_kernel_dirs(tmp_dir: str | Path | None = None) -> list[Path]:
     import re
     import stat
     import time
-
-    from ..files import UNVERIFIABLE_AGE, owner_gone
 
     root = Path(tempfile.gettempdir() if tmp_dir is None else tmp_dir)
     try:

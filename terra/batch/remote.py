@@ -1,29 +1,10 @@
 """Build the reports on a Dask cluster: one task per report (``build(..., scheduler=...)``).
 
-Only ``build`` with a scheduler imports this module, and only this module (with
-``terra.cluster``) imports Dask. The build itself stays on the client: the folder lock,
-the cache check, the summary tables and the index, and the writing of every file.
-
-Client side (``run_on_dask``): each report to make is submitted as a task of
-``run_report`` with the notebook's bytes (the client's notebook path need not exist on a
-worker), under a key naming the job and its fingerprint. A task returns the Outcome and
-the report's files as bytes; the client writes them into ``out_dir/<key>/`` atomically,
-removes the kinds not produced (an older PDF), and writes the manifest last, for a
-successful report only (``worker.commit``, as a local build does). A worker never writes
-into the reports folder, which may not even be visible to it.
-
-Worker side (``run_report``): a Dask worker thread must not fork report kernels itself,
-which only a single-threaded process may do (``terra.batch.forked``). It hands the
-report to a pool of spawned report processes kept by the worker process for all its
-tasks, the very processes of a local build (``worker.init_worker``: preloaded modules,
-forked kernels, one Chromium each), and waits for it. The report is made in a staging
-folder of that process (``terra-stage-<pid>-*`` in the worker's $TMPDIR), removed
-afterwards whatever happens.
-
-Fault tolerance is Dask's: the tasks of a worker that dies are run again on another
-(the scheduler's ``allowed-failures``, 3 by default), and a task that raises (its report
-process died) is retried ``RETRIES`` times. A task that still fails becomes a failed
-report with a one-line reason; a failing notebook is a failed report exactly as locally.
+Only ``build`` with a scheduler imports this module, and only it (with ``terra.cluster``)
+imports Dask. The client keeps the lock, the cache, the tables and the index, and writes
+every file (``run_on_dask``); a worker makes each report in its own report processes, in
+a staging folder, and sends the files back (``run_report``). How, and what happens when
+a worker dies: docs/reports.md, "Building on a Dask cluster".
 
 >>> stage_key(Task("a", Path("n.ipynb"), {}, Path("r/a"), {}, "f00d" * 16, False,
 ...                Path("t"), None, None), "b1d")
@@ -44,11 +25,16 @@ import tempfile
 import threading
 import traceback
 import uuid
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from . import render
 from ..files import remove_stale_temps
-from .worker import Outcome, Task, commit, internal_error, make_report, one_line
+from .kernel import remove_stale_kernel_dirs
+from .progress import progress_bar
+from .worker import (Outcome, Task, commit, init_worker, internal_error, make_report,
+                     one_line)
 
 #: Retries of a task that raised (its report process died, say), on top of the reruns of
 #: the tasks of a lost worker, which the scheduler makes (``allowed-failures``).
@@ -99,11 +85,9 @@ def stage_key(task: Task, build: str) -> str:
 def run_on_dask(client, tasks: list[Task], n_jobs: int | None, progress: bool, total: int,
                 done: int, preload: tuple[str, ...] = ()):
     """Yield an Outcome per task, each made by a task on *client*'s cluster and committed
-    here, in the order they complete: the contract of ``batch._run_all``, but for
+    here, in the order they complete: the contract of ``run._run_all``, but for
     *n_jobs*, unused (the cluster's worker threads set how many run at once)."""
-    from distributed import as_completed
-
-    from .batch import progress_bar
+    from distributed import as_completed  # Dask: not in the report processes, which need none
 
     browser = any(t.pdf for t in tasks)
     sources: dict[Path, bytes] = {}
@@ -131,7 +115,7 @@ def run_on_dask(client, tasks: list[Task], n_jobs: int | None, progress: bool, t
 
 def _collect(task: Task, future) -> Outcome:
     """The committed Outcome of *task*'s finished *future*."""
-    from distributed.utils import CancelledError
+    from distributed.utils import CancelledError  # Dask: as above
 
     try:
         outcome, files = future.result()
@@ -155,7 +139,7 @@ def run_report(task: Task, source: bytes, preload: tuple[str, ...], browser: boo
     died (Dask then retries the task).
     """
     try:
-        from distributed import get_worker
+        from distributed import get_worker  # Dask: as above
 
         nthreads = get_worker().state.nthreads
     except (ImportError, ValueError):  # not in a Dask worker
@@ -199,8 +183,6 @@ class _Pools:
                 submitted.set_exception(exc)
 
     def _submit(self, key, fn, args):
-        from concurrent.futures.process import BrokenProcessPool
-
         for _ in range(2):
             if self._pool is None or self._pool_key != key:
                 self._replace(key)
@@ -212,11 +194,6 @@ class _Pools:
         raise BrokenProcessPool("the report processes of this Dask worker keep dying")
 
     def _replace(self, key) -> None:
-        from concurrent.futures import ProcessPoolExecutor
-
-        from .kernel import remove_stale_kernel_dirs
-        from .worker import init_worker
-
         if self._pool is not None:
             self._pool.shutdown(wait=False)  # its queued reports still run
         remove_stale_kernel_dirs()  # e.g. staging folders of report processes killed
@@ -279,7 +256,7 @@ def _without_nanny_trimming():
     name = "MALLOC_TRIM_THRESHOLD_"
     value = os.environ.get(name)
     try:
-        import dask
+        import dask  # Dask: as above
 
         nanny = dask.config.get("distributed.nanny.pre-spawn-environ", default={}).get(name)
     except ImportError:

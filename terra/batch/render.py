@@ -30,6 +30,7 @@ import re
 from pathlib import Path
 
 from ..resources import templates_dir
+from .chromium import ChromiumError, find_chromium, print_pdf
 from .notebook import SUMMARY_MIME
 
 TEMPLATES_DIR = templates_dir()
@@ -41,8 +42,6 @@ REMOVE_CELL_TAGS = ("remove-cell", "parameters", "injected-parameters")
 
 def pdf_missing_packages() -> tuple[str, ...]:
     """Return the Debian packages to install for PDF output (empty when all present)."""
-    from .chromium import find_chromium
-
     return () if find_chromium() else ("chromium",)
 
 
@@ -193,8 +192,6 @@ def render_pdf(nb, name: str = "report", template_dir: Path = TEMPLATES_DIR,
     PdfRenderError
         When Chromium is missing or fails on the page.
     """
-    from .chromium import ChromiumError, print_pdf
-
     page = html if html is not None else render_html(nb, name, template_dir)
     header, footer = _running_texts(nb)
     try:

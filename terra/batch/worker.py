@@ -25,7 +25,10 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import forked, render
 from ..files import atomic_write, remove_stale_temps, temp_sibling
+from .chromium import browser as start_browser
+from .summary import read_summary
 
 MANIFEST = "fingerprint.json"
 
@@ -67,8 +70,7 @@ def init_worker(preload: tuple[str, ...] = (), browser: bool = False) -> None:
     (``terra.batch.forked``); then papermill's and nbconvert's. With *browser*, the
     worker's Chromium for the PDFs is started too.
     """
-    from . import forked
-    from .kernel import IsolatedKernelManager
+    from .kernel import IsolatedKernelManager  # jupyter_client: only in a worker process
 
     _die_with_the_build()
     try:
@@ -78,10 +80,8 @@ def init_worker(preload: tuple[str, ...] = (), browser: bool = False) -> None:
         print(f"terra: preloading the report modules failed ({type(exc).__name__}: "
               f"{one_line(str(exc))}); kernels start without it", file=sys.stderr)
     if browser:  # Chromium boots while the first report runs, not when its PDF is due
-        from .chromium import browser as start_browser
-
         start_browser()
-    import nbconvert  # noqa: F401
+    import nbconvert  # noqa: F401 - here, once per worker; never in the build process
     import papermill  # noqa: F401
 
 
@@ -140,11 +140,11 @@ def _execute(task: Task, executed_path: Path):
     Returns (failure reason, timings, the executed notebook or None when it must be read
     back from *executed_path*: papermill returns it only when every cell ran).
     """
-    import nbformat
+    import nbformat  # papermill and the kernels: only in a worker process
     import papermill
     from papermill.exceptions import PapermillExecutionError
 
-    from .kernel import IsolatedKernelManager
+    from .kernel import IsolatedKernelManager  # jupyter_client: as papermill
 
     nb = nbformat.read(task.notebook, as_version=4)
     nb.metadata["title"] = task.metadata.get("title", task.key)
@@ -200,10 +200,7 @@ def make_report(task: Task, executed_path: Path) -> tuple[Outcome, dict]:
     HTML text and the PDF bytes, None for a kind not produced (no HTML when rendering
     failed, no PDF when off or when the report failed).
     """
-    import nbformat
-
-    from . import render
-    from .summary import read_summary
+    import nbformat  # only in a worker process
 
     reason, timings, executed = _execute(task, executed_path)
     if executed is None:

@@ -6,11 +6,15 @@ and the index — the glue between the bundled data or a cases file and the batc
 (104, '10.00-20-10PR-FG__sandy-loam-w6.9')
 """
 
+import hashlib
 import re
 import sys
 from pathlib import Path
 
-from .. import __version__
+from .. import __version__, model
+from ..batch import (Category, Figure, FolderBusy, IndexSpec, Job, MatrixSpec, build,
+                     write_index as write_batch_index)
+from ..batch.index import case_subtitle
 from ..io import paper
 from ..io.cases import messages, resolve
 from ..io.overrides import flat_overrides, load_overrides
@@ -34,10 +38,9 @@ def warm_up():
     loaded already, about 0.9 s of CPU per report. Results are unaffected (these are
     caches of pure functions); matplotlib's settings are restored and its figures closed.
     """
-    import matplotlib
+    import matplotlib  # matplotlib and the report modules: in a batch worker only
     import matplotlib.pyplot as plt
 
-    from .. import model
     from . import design, plots, sheet, text
 
     with matplotlib.rc_context({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9}):
@@ -79,6 +82,29 @@ INDEX_COLUMNS = [
     ("cross_check_pull_ratio", "CI ÷ F. net pull", None,
      "Cone-index models ÷ Fujimoto, net pull at s = 1 (assuming RCI = CI)"),
 ]
+#: The index's cell colour of each state, pale under the text, and the hatching of the
+#: immobilised cells (the figures' colours are terra.reports.text.STATE_COLOURS).
+INDEX_STATE_COLOURS = {"rigid": "#b7cfea", "elastic": "#a9dccb", "firm": "#efe2a2",
+                       "immobilised": "#f3bfb1"}
+INDEX_STUCK_HATCH = "#f7d3c9"
+#: The index's overview: one row per tire, one column per soil, coloured by the towed state.
+INDEX_MATRIX = MatrixSpec(
+    row="tire", column="soil", state="state", base="towed",
+    regimes={"s = 1": "state_full_slip"},
+    figures=(Figure("sinkage_cm", "Rut depth", "z′0", "cm", ".3g"),
+             Figure("rolling_resistance_kgf", "Rolling resistance", "R′", "kgf", ".0f"),
+             Figure("max_drawbar_pull_kgf", "Max pull", "P′", "kgf", ".0f", "s = 1"),
+             Figure("max_torque_kgf_m", "Max torque", "T′", "kgf·m", ".0f", "s = 1"),
+             Figure("probability_immobilised", "Probability stuck", "P(stuck)", "", ".0%")),
+    categories=tuple(Category(s, INDEX_STATE_COLOURS[s], model.STATE_MEANING[s],
+                              INDEX_STUCK_HATCH if s == "immobilised" else "")
+                     for s in model.STATES),
+    stuck="immobilised")
+
+
+def write_index(result, out_dir, columns=INDEX_COLUMNS, title="Reports", extra_links=()):
+    """terra's ``index.html`` for a build's *result*: the overview above the table."""
+    return write_batch_index(result, out_dir, columns, title, extra_links, INDEX_MATRIX)
 
 
 def _slug(text):
@@ -87,8 +113,6 @@ def _slug(text):
 
 def default_jobs(overrides=None, law=None, k=None):
     """Every Table 1 tire on every Table 2 soil at the tire's Table 1 load and pressure."""
-    from ..batch import Job
-
     jobs = []
     for tire in paper.tire_ids():
         for soil in paper.soil_ids():
@@ -107,9 +131,6 @@ def case_jobs(path, overrides=None):
     whole for the same reasons. A row that ``terra predict`` would refuse still gets its
     job, which fails with the same message, so the index shows it among the reports.
     """
-    from ..batch import Job
-    from ..batch.index import case_subtitle
-
     raw = read_table(path, "cases")
     table = resolve(raw, overrides)
     jobs, seen = [], set()
@@ -152,8 +173,6 @@ def _is_number(text):
 
 
 def validation_job(measured=None, overrides_path=None):
-    from ..batch import Job
-
     return Job(VALIDATION_KEY, VALIDATION_NOTEBOOK,
                {"measured_path": str(Path(measured).resolve()) if measured else None,
                 "overrides_path": str(Path(overrides_path).resolve()) if overrides_path else None},
@@ -165,8 +184,6 @@ def validation_job(measured=None, overrides_path=None):
 
 def fingerprint_extra(*paths):
     """What every report depends on beyond its notebook: data, terra's code and version."""
-    import hashlib
-
     digest = hashlib.sha256(paper.data_fingerprint().encode())
     digest.update(__version__.encode())
     for source in sorted(Path(__file__).resolve().parents[1].rglob("*.py")):
@@ -179,9 +196,6 @@ def fingerprint_extra(*paths):
 
 def main(args):
     """Entry point of ``terra reports``; returns the exit status."""
-    from ..batch import IndexSpec, build
-    from ..batch.batch import FolderBusy
-
     overrides = load_overrides(args.overrides) if args.overrides else None
     if args.cases:
         jobs, refused = case_jobs(args.cases, overrides)
@@ -201,8 +215,10 @@ def main(args):
                                                            args.overrides),
                        index=IndexSpec(title=f"terra {__version__} — design reports "
                                              "(Fujimoto 1977)",
-                                       columns=INDEX_COLUMNS, extra_links=extra_links),
-                       lock_timeout=0 if no_wait else None, preload=PRELOAD,
+                                       columns=INDEX_COLUMNS, extra_links=extra_links,
+                                       matrix=INDEX_MATRIX),
+                       version=__version__, lock_timeout=0 if no_wait else None,
+                       preload=PRELOAD,
                        scheduler=getattr(args, "scheduler", None))
     except FolderBusy as err:  # only with --no-wait: otherwise build waits for the folder
         print(f"terra reports: {err} (--no-wait)", file=sys.stderr)

@@ -1,0 +1,122 @@
+"""What a build is given and what it returns: ``Job``, ``JobResult`` and ``BuildResult``.
+
+>>> import tempfile
+>>> job = Job("tire-a_soil-1", Path("design_report.ipynb"), {"load_kgf": 2600},
+...           "Tire A on soil 1")
+>>> job.key, job.parameters["load_kgf"], job.subtitle
+('tire-a_soil-1', 2600, '')
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     result = BuildResult(Path(tmp), [JobResult("a", "A", "", "built"),
+...                                      JobResult("b", "B", "", "failed", "ValueError: x")],
+...                          pdf=False)
+...     print(result.summary_line(), result.ok)
+2 reports: 1 built, 0 cached, 1 failed False
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+#: What a job key may be: it names the report's folder and files.
+KEY = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One report to build: a notebook run with *parameters*.
+
+    Parameters
+    ----------
+    key : str
+        Unique name; also the report's folder and file names (letters, digits, ``._-``).
+    notebook : Path
+        The parameterised notebook (a cell tagged ``parameters``).
+    parameters : dict
+        Injected by papermill; must be JSON-serialisable (they are fingerprinted).
+    title, subtitle : str
+        Shown in the report's title block and in the index.
+    cost : float
+        Relative running time, for scheduling only: the costliest jobs start first, so
+        that a long one does not run alone at the end of a build.
+    """
+
+    key: str
+    notebook: Path
+    parameters: dict
+    title: str
+    subtitle: str = ""
+    cost: float = 1.0
+
+
+@dataclass
+class JobResult:
+    """The state of one report after a build."""
+
+    key: str
+    title: str
+    subtitle: str
+    status: str  # "built", "cached" or "failed"; "kept": another build's report (see build)
+    reason: str = ""  # one line, for failed jobs
+    ipynb: Path | None = None
+    html: Path | None = None
+    pdf: Path | None = None
+    summary: dict = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds (built jobs)
+
+
+@dataclass
+class BuildResult:
+    """Outcome of ``build``: one ``JobResult`` per job, in the order given.
+
+    ``others`` are the complete reports already in the folder that are not jobs of this
+    build (status "kept"); they are listed in the index and summary tables but do not
+    count towards ``ok``.
+    """
+
+    out_dir: Path
+    jobs: list[JobResult]
+    pdf: bool  # whether PDFs were built (False when requested but unavailable)
+    seconds: float = 0.0
+    others: list[JobResult] = field(default_factory=list)
+
+    @property
+    def all_reports(self) -> list[JobResult]:
+        """This build's jobs, then the other reports in the folder: the index's rows."""
+        return [*self.jobs, *self.others]
+
+    def by_status(self, status: str) -> list[JobResult]:
+        return [j for j in self.jobs if j.status == status]
+
+    @property
+    def failed(self) -> list[JobResult]:
+        return self.by_status("failed")
+
+    @property
+    def ok(self) -> bool:
+        """True when no job failed (the CLI exits non-zero otherwise)."""
+        return not self.failed
+
+    def summary_line(self) -> str:
+        counts = ", ".join(f"{len(self.by_status(s))} {s}" for s in ("built", "cached", "failed"))
+        index = self.out_dir / "index.html"
+        where = f" (see {index})" if index.exists() else ""
+        n = len(self.others)
+        kept = f"; {n} other report{'s' * (n != 1)} kept in the folder" if n else ""
+        return f"{len(self.jobs)} reports: {counts}{kept}{where}"
+
+
+def check_jobs(jobs: Sequence[Job]) -> None:
+    """Refuse a bad key, a key given twice or a missing notebook, before anything runs."""
+    seen: set[str] = set()
+    for job in jobs:
+        if not KEY.match(job.key):
+            raise ValueError(f"job key {job.key!r} must be letters, digits, '.', '_' or '-' "
+                             "(it names the report's folder and files)")
+        if job.key in seen:
+            raise ValueError(f"job key {job.key!r} appears twice; keys must be unique")
+        seen.add(job.key)
+        if not Path(job.notebook).is_file():
+            raise FileNotFoundError(f"job {job.key!r}: notebook {job.notebook} does not exist")
