@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from terra.io import paper
-from terra.reports import design, text
+from terra.reports import design, page_one, style, text
 from terra.units import KGF, KGF_CM2
 
 ELASTIC = {"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2"}
@@ -37,14 +37,14 @@ def _first(state):
 def elastic():
     case, d = _case(**ELASTIC, inflation_pressure="1.2 kgf/cm**2")
     spread = design.result_spread(d, SAMPLES, design.BAND_SEED)
-    return case, d, spread, text.summary_box(d, case, spread)
+    return case, d, spread, page_one.summary_box(d, case, spread)
 
 
 @pytest.fixture(scope="module")
 def immobilised():
     case, d = _first("immobilised")
     spread = design.result_spread(d, SAMPLES, design.BAND_SEED)
-    return case, d, spread, text.summary_box(d, case, spread)
+    return case, d, spread, page_one.summary_box(d, case, spread)
 
 
 def test_box_is_a_self_contained_section(elastic):
@@ -59,31 +59,31 @@ def test_box_shows_the_reports_own_numbers(elastic):
     _, d, spread, box = elastic
     shown = _shown(box)
     assert d.towed.state == "elastic" and "Elastic towed and at 100 % slip" in shown
-    expected = [f"{text.number(100 * d.towed.sinkage)} cm",
-                f"({text.number(d.towed.sinkage)} m)",
-                f"{text.number(d.towed.rolling_resistance / KGF)} kgf",
-                f"({text.number(d.towed.rolling_resistance / 1000)} kN)",
-                f"{text.number(d.spinning.drawbar_pull / KGF)} kgf",
-                f"{text.number(d.spinning.torque / KGF)} kgf·m",
-                f"({text.number(d.spinning.torque / 1000)} kN·m)",
+    expected = [f"{style.number(100 * d.towed.sinkage)} cm",
+                f"({style.number(d.towed.sinkage)} m)",
+                f"{style.number(d.towed.rolling_resistance / KGF)} kgf",
+                f"({style.number(d.towed.rolling_resistance / 1000)} kN)",
+                f"{style.number(d.spinning.drawbar_pull / KGF)} kgf",
+                f"{style.number(d.spinning.torque / KGF)} kgf·m",
+                f"({style.number(d.spinning.torque / 1000)} kN·m)",
                 f"{d.towed.critical_pressure / KGF_CM2:.3g} kgf/cm²"]
     for name, i, scale, unit in (("sinkage", 0, 100, "cm"),
                                  ("rolling_resistance", 0, 1 / KGF, "kgf"),
                                  ("drawbar_pull", 1, 1 / KGF, "kgf"),
                                  ("torque", 1, 1 / KGF, "kgf·m")):
         lo, _, hi = spread.percentiles[name][i] * scale
-        expected.append(f"5–95 %: {text.number(lo)} – {text.number(hi)} {unit}")
+        expected.append(f"5–95 %: {style.number(lo)} – {style.number(hi)} {unit}")
     best_p, best_r = design.least_resistance_pressure(d)
-    expected += [f"{best_p / KGF_CM2:.3g} kgf/cm²", f"R′ = {text.number(best_r / KGF)} kgf"]
-    expected.append(f"{text.percent(spread.probabilities['immobilised'][0])} towed, "
-                    f"{text.percent(spread.probabilities['immobilised'][1])} at 100 % slip")
+    expected += [f"{best_p / KGF_CM2:.3g} kgf/cm²", f"R′ = {style.number(best_r / KGF)} kgf"]
+    expected.append(f"{style.percent(spread.probabilities['immobilised'][0])} towed, "
+                    f"{style.percent(spread.probabilities['immobilised'][1])} at 100 % slip")
     for item in expected:
         assert item in shown, item
     # the 5–95 % bands are those of the summary record the index reads
     record = text.summary(d, ELASTIC, spread)
-    band = f"{text.number(record['sinkage_p05_cm'])} – {text.number(record['sinkage_p95_cm'])}"
+    band = f"{style.number(record['sinkage_p05_cm'])} – {style.number(record['sinkage_p95_cm'])}"
     assert f"5–95 %: {band} cm" in shown
-    assert f"{text.number(record['max_load_towed_kgf'])} kgf towed" in shown
+    assert f"{style.number(record['max_load_towed_kgf'])} kgf towed" in shown
     assert record["recommendation"] in shown
 
 
@@ -116,8 +116,8 @@ def test_high_stuck_risk_says_reduce_the_load():
     risk = spread.probabilities["immobilised"][0]
     assert near.towed.state == "elastic" and risk >= text.HIGH_STUCK_RISK
     sentence = text.recommendation(near, text.summary_facts(near, spread))
-    assert sentence.startswith(f"High stuck risk ({text.percent(risk)}")
-    assert f"{text.number(limit / KGF)} kgf" in sentence and "5 % above the load" in sentence
+    assert sentence.startswith(f"High stuck risk ({style.percent(risk)}")
+    assert f"{style.number(limit / KGF)} kgf" in sentence and "5 % above the load" in sentence
 
 
 def test_immobilised_case_says_what_would_make_it_mobile(immobilised):
@@ -125,14 +125,14 @@ def test_immobilised_case_says_what_would_make_it_mobile(immobilised):
     shown = _shown(box)
     m = design.mobility(d)
     assert "Immobilised towed" in shown and "— immobilised" in shown
-    assert f"{text.number(m['max_load'][0] / KGF)} kgf towed · " \
-           f"{text.number(m['max_load'][1] / KGF)} kgf at s = 1" in shown
+    assert f"{style.number(m['max_load'][0] / KGF)} kgf towed · " \
+           f"{style.number(m['max_load'][1] / KGF)} kgf at s = 1" in shown
     for i, label in enumerate(("towed", "at s = 1")):
         assert f"Pressures that carry it, {label} " \
                f"{text.pressure_intervals(m['pressures'][i], m['range'])}" in shown
     sentence = text.recommendation(d, text.summary_facts(d, spread))
     assert sentence in shown
-    assert f"lower the load to at most {text.number(m['max_load'][0] / KGF)} kgf" in sentence
+    assert f"lower the load to at most {style.number(m['max_load'][0] / KGF)} kgf" in sentence
     record = text.summary(d, case, spread)
     assert record["max_load_towed_kgf"] == pytest.approx(m["max_load"][0] / KGF)
     assert record["max_load_full_slip_kgf"] == pytest.approx(m["max_load"][1] / KGF)
@@ -189,25 +189,25 @@ def test_none_in_the_range_when_no_pressure_carries_it():
     case, d = _case(tire="10.00-20-10PR-FG", soil="volcanic-clay-w115.5")
     intervals, (low, high) = design.carrying_pressures(d, 0.0)
     assert d.towed.state == "immobilised" and intervals == []
-    shown = _shown(text.summary_box(d, case))
+    shown = _shown(page_one.summary_box(d, case))
     assert f"none in {low / KGF_CM2:.3g}–{high / KGF_CM2:.3g} kgf/cm²" in shown
     assert "at every inflation pressure in" in shown
 
 
 def test_firm_case_says_no_rut_and_why():
     case, d = _first("firm")
-    shown = _shown(text.summary_box(d, case))
+    shown = _shown(page_one.summary_box(d, case))
     limit = design.firm_limit(d)
     assert d.value("load") <= limit
     assert "No rut forms." in shown
-    assert f"{text.number(d.value('load') / KGF)} kgf is below the " \
-           f"{text.number(limit / KGF)} kgf (2 r b q sin θ2)" in shown
+    assert f"{style.number(d.value('load') / KGF)} kgf is below the " \
+           f"{style.number(limit / KGF)} kgf (2 r b q sin θ2)" in shown
     assert f"q = {d.value('q') / KGF_CM2:.3g} kgf/cm²" in shown
     assert "0 cm (0 m)" in shown                            # z′0 = 0
 
 
 def test_number_format():
-    assert text.number(2600.0) == "2,600" and text.number(1049.7) == "1,050"
-    assert text.number(9999.7) == "10,000" and text.number(-0.0123456) == "-0.01235"
-    assert text.percent(0.0) == "0 %" and text.percent(0.004) == "<1 %"
-    assert text.percent(0.996) == ">99 %" and text.percent(1.0) == "100 %"
+    assert style.number(2600.0) == "2,600" and style.number(1049.7) == "1,050"
+    assert style.number(9999.7) == "10,000" and style.number(-0.0123456) == "-0.01235"
+    assert style.percent(0.0) == "0 %" and style.percent(0.004) == "<1 %"
+    assert style.percent(0.996) == ">99 %" and style.percent(1.0) == "100 %"

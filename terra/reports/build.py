@@ -25,9 +25,9 @@ from ..resources import notebook
 DESIGN_NOTEBOOK = notebook("design_report.ipynb")
 #: What the notebooks import, loaded once per batch worker (see terra.batch.forked).
 PRELOAD = ("scipy.optimize", "scipy.stats", "terra.reports.design", "terra.reports.plots",
-           "terra.reports.sheet", "terra.reports.text", "terra.analysis.validation",
-           "terra.analysis.model_comparison", "latex2mathml.converter",
-           "terra.reports.build:warm_up")
+           "terra.reports.sheet", "terra.reports.text", "terra.reports.page_one",
+           "terra.analysis.validation", "terra.analysis.model_comparison",
+           "latex2mathml.converter", "terra.reports.build:warm_up")
 
 
 def warm_up():
@@ -41,14 +41,14 @@ def warm_up():
     import matplotlib  # matplotlib and the report modules: in a batch worker only
     import matplotlib.pyplot as plt
 
-    from . import design, plots, sheet, text
+    from . import design, page_one, plots, sheet
 
     with matplotlib.rc_context({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9}):
         case = design.build_case(tire=paper.tire_ids()[0], soil=paper.soil_ids()[0])
         d = design.design(case)
         model.predict(*d.arguments, engine="numba")       # the compiled kernel, from its cache
         spread = design.result_spread(d, 200)
-        text.summary_box(d, case, spread)
+        page_one.summary_box(d, case, spread)
         sheet.calculation_sheet(d)
         for plot, args in ((plots.tire_in_rut, ()), (plots.sensitivity_chart, ()),
                            (plots.slip_curves, ((0.0, 1.0), 200)), (plots.pressure_curve, ()),
@@ -83,7 +83,7 @@ INDEX_COLUMNS = [
      "Cone-index models ÷ Fujimoto, net pull at s = 1 (assuming RCI = CI)"),
 ]
 #: The index's cell colour of each state, pale under the text, and the hatching of the
-#: immobilised cells (the figures' colours are terra.reports.text.STATE_COLOURS).
+#: immobilised cells (the figures' colours are terra.reports.style.STATE_COLOURS).
 INDEX_STATE_COLOURS = {"rigid": "#b7cfea", "elastic": "#a9dccb", "firm": "#efe2a2",
                        "immobilised": "#f3bfb1"}
 INDEX_STUCK_HATCH = "#f7d3c9"

@@ -18,11 +18,9 @@ from matplotlib.patches import Arc, Circle
 
 from .. import crosscheck
 from ..equations.cone_index_models import MODELS
-from ..units import KGF, KGF_CM2
+from ..units import KGF, KGF_CM2, to_paper
 from . import design as D
-from .text import STATE_COLOURS
-
-
+from .style import STATE_COLOURS
 
 #: Colours kept in a figure's PNG: enough for antialiased lines and translucent bands,
 #: few enough for a palette PNG of a third of the size of a full-colour one.
@@ -107,8 +105,6 @@ _ALT = {
 
 def alt_text(plot, d):
     """One-sentence description of the figure *plot* draws for the design *d*."""
-    from ..units import to_paper
-
     def paper(value, unit, label):
         v = to_paper(value, unit)[0]
         return "not defined (immobilised)" if not np.isfinite(v) else f"{v:.3g} {label}"
@@ -125,7 +121,7 @@ def _require_finite(values, where):
         raise ValueError(f"the tire is immobilised {where}, so there is nothing to plot")
 
 
-def _si_axis(ax, factor, label):
+def si_axis(ax, factor, label):
     """A right-hand axis in SI: value_SI = value_paper × factor."""
     sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda v: v / factor))
     sec.set_ylabel(label)
@@ -223,7 +219,7 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
         ax.plot(s, sweep[col].values * scale, color="k", label="P′ (eq. 21)" if ax is axes[0] else None)
         _mark_states(ax, s, sweep["state"].values)
         ax.set_ylabel(label)
-        _si_axis(ax, si, si_label)
+        si_axis(ax, si, si_label)
         ax.grid(alpha=0.3)
     axes[0].plot(s, sweep["net_drawbar_pull"].values / KGF, color="k", ls="--",
                  label="net P′ − f′W")
@@ -301,7 +297,7 @@ def pressure_curve(d, seed=D.BAND_SEED):
                 color=STATE_COLOURS["immobilised"])
     ax.set_xlabel("inflation pressure pi [kgf/cm²]")
     ax.set_ylabel("towed rolling resistance [kgf]")
-    _si_axis(ax, KGF / 1000, "[kN]")
+    si_axis(ax, KGF / 1000, "[kN]")
     ax.set_xlim(p[0], p[-1])
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8, loc="lower right")
@@ -334,7 +330,7 @@ def load_curve(d, seed=D.BAND_SEED):
                 color=STATE_COLOURS["immobilised"])
     ax.set_xlabel("load W [kgf]")
     ax.set_ylabel("towed sinkage z′0 [cm]")
-    _si_axis(ax, 10.0, "[mm]")
+    si_axis(ax, 10.0, "[mm]")
     ax.grid(alpha=0.3)
     ax.set_title("Sinkage against load (towed)")
     _margins(fig)
@@ -394,7 +390,7 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
     ax.axhline(0, color="0.5", lw=0.8)
     ax.set_xlabel("slip s [%]")
     ax.set_ylabel("net pull [kgf]")
-    _si_axis(ax, KGF / 1000, "[kN]")
+    si_axis(ax, KGF / 1000, "[kN]")
     ax.set_title("Pull against slip: Fujimoto and the cone-index models (prediction against "
                  "prediction; RCI = CI)", fontsize=9)
     ax.legend(loc="lower right", fontsize=7)

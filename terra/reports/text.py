@@ -1,7 +1,8 @@
 """The words of a design report: titles, tables, the state and why, the assumptions.
 
 Everything computed comes from :mod:`terra.reports.design`; this module only words it,
-in the paper's units with SI beside them.
+in the paper's units with SI beside them (:mod:`terra.reports.style`). Page one's
+sentences and advice are here; its HTML is :mod:`terra.reports.page_one`.
 
 >>> from terra.reports.design import build_case, design
 >>> d = design(build_case(tire="14.00-24-10PR-FG", soil="volcanic-clay-w98.2",
@@ -11,8 +12,6 @@ in the paper's units with SI beside them.
 >>> results_table(d).iloc[0].to_dict()["paper"]
 '4.543'
 """
-
-import html
 
 import numpy as np
 import pandas as pd
@@ -24,8 +23,9 @@ from ..model import STATE_MEANING
 from ..units import SI_DISPLAY, convert, paper_unit, pretty, to_paper
 from ..units import KGF_CM2
 from ..crosscheck import COMPARABLE, NUMERICS, SHORT, VTI_NO_PULL_TOWED
-from ..equations.elastic_tire import firm_contact_length, firm_normal_stress
-from .design import cross_check, firm_limit, least_resistance_pressure
+from ..uncertainty import case_ranges, declared_ranges
+from .design import cross_check, firm_limit, least_resistance_pressure, mobility
+from .style import kgf, kgf_cm2, number, percent, shown
 
 #: Short source labels for the inputs table; the long form goes in its notes.
 SHORT_SOURCE = {paper.SOURCE_TABLE1: "Table 1", paper.SOURCE_TABLE2: "Table 2"}
@@ -52,11 +52,6 @@ def result_notes(d):
             notes.append(f"- {label.capitalize()}: **firm** — no rut forms; R′ = f′W, and P′, T′ "
                          "come from Coulomb's strength τf = c′ + σ tan φ′ on the flat contact.")
     return "\n".join(notes) or "All results are within the model's range."
-
-
-def _shown(value):
-    """A result for a table: 4 significant figures, a dash where the model gives none."""
-    return "—" if not np.isfinite(value) else f"{value:.4g}"
 
 
 def _num(value):
@@ -121,8 +116,8 @@ def results_table(d, spread=None):
         pv, pu = to_paper(value, unit)
         si_v, si_u = (value / 1000.0, "kN" if unit == "N" else "kN·m") if unit in ("N", "N*m") \
             else (value, "m")
-        row = {"result": label, "symbol": symbol, "SI": _shown(si_v), "SI unit": si_u,
-               "paper": _shown(pv), "paper unit": pretty(pu)}
+        row = {"result": label, "symbol": symbol, "SI": shown(si_v), "SI unit": si_u,
+               "paper": shown(pv), "paper unit": pretty(pu)}
         if spread is not None:
             row["5–95 % (paper)"] = "" if spread_of is None else _band(
                 spread.percentiles[spread_of[0]][spread_of[1]], unit)
@@ -146,8 +141,6 @@ STUCK_WARNING = 0.01
 
 def uncertainty_notes(d, spread):
     """What the 5–95 % ranges mean, which inputs were varied, and the seed."""
-    from ..uncertainty import case_ranges, declared_ranges
-
     ranges = case_ranges(d.table)
     declared = declared_ranges()
     lines = []
@@ -193,20 +186,19 @@ def state_explanation(d):
     """A few sentences on the state and why it applies, with the critical pressure."""
     r = d.towed
     pi, p0, q = (d.value(n) for n in ("inflation_pressure", "carcass_pressure", "q"))
-    kgf = lambda v: to_paper(v, "Pa")[0]  # noqa: E731
     crit = r.critical_pressure
     text = [f"**State (towed): {r.state}.** {STATE_MEANING[r.state]}."]
     relation = "≥" if p0 + pi >= q else "<"
-    text.append(f"p0 + pi = {kgf(p0):.3g} + {kgf(pi):.3g} = {kgf(p0 + pi):.3g} kgf/cm² "
-                f"{relation} q = {kgf(q):.3g} kgf/cm².")
+    text.append(f"p0 + pi = {kgf_cm2(p0):.3g} + {kgf_cm2(pi):.3g} = {kgf_cm2(p0 + pi):.3g} kgf/cm² "
+                f"{relation} q = {kgf_cm2(q):.3g} kgf/cm².")
     if crit > 0:
         side = "above" if pi >= crit else "below"
-        text.append(f"The critical inflation pressure q − p0 = {kgf(crit):.3g} kgf/cm² "
-                    f"({crit / 1000:.4g} kPa); the tire's {kgf(pi):.3g} kgf/cm² is {side} it, so "
+        text.append(f"The critical inflation pressure q − p0 = {kgf_cm2(crit):.3g} kgf/cm² "
+                    f"({crit / 1000:.4g} kPa); the tire's {kgf_cm2(pi):.3g} kgf/cm² is {side} it, so "
                     + ("the tire acts as a rigid wheel." if side == "above"
                        else "the tire deforms on this soil."))
     else:
-        text.append(f"q − p0 = {kgf(crit):.3g} kgf/cm² ≤ 0: the tire is rigid on this soil at "
+        text.append(f"q − p0 = {kgf_cm2(crit):.3g} kgf/cm² ≤ 0: the tire is rigid on this soil at "
                     "any inflation pressure.")
     if r.state == "firm":
         text.append(f"The load {to_paper(d.value('load'), 'N')[0]:.4g} kgf is at or below "
@@ -252,7 +244,6 @@ def cross_check_table(d):
     """
     frame, notes = cross_check(d)
     notes = [n for n in notes if n != VTI_NO_PULL_TOWED]      # the table shows no towed pull
-    kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
     towed, mid, full = (frame.iloc[i] for i in range(3))
 
     def ratio(value, reference):
@@ -261,23 +252,23 @@ def cross_check_table(d):
 
     one = lambda v: "1" if np.isfinite(v) else "—"  # noqa: E731
     rows = [{"": "Fujimoto (1977): R′, P′ − f′W",
-             "towed resistance [kgf]": _shown(kgf(towed.rolling_resistance)),
+             "towed resistance [kgf]": shown(kgf(towed.rolling_resistance)),
              "÷ F. (towed)": one(towed.rolling_resistance),
-             "net pull s = 20 % [kgf]": _shown(kgf(mid.net_drawbar_pull)),
+             "net pull s = 20 % [kgf]": shown(kgf(mid.net_drawbar_pull)),
              "÷ F. (20 %)": one(mid.net_drawbar_pull),
-             "net pull s = 100 % [kgf]": _shown(kgf(full.net_drawbar_pull)),
+             "net pull s = 100 % [kgf]": shown(kgf(full.net_drawbar_pull)),
              "÷ F. (100 %)": one(full.net_drawbar_pull)},
             {"": "Fujimoto (1977): P′ (eq. 21, the paper's)", "towed resistance [kgf]": "",
-             "÷ F. (towed)": "", "net pull s = 20 % [kgf]": _shown(kgf(mid.drawbar_pull)),
+             "÷ F. (towed)": "", "net pull s = 20 % [kgf]": shown(kgf(mid.drawbar_pull)),
              "÷ F. (20 %)": ratio(mid.drawbar_pull, mid.net_drawbar_pull),
-             "net pull s = 100 % [kgf]": _shown(kgf(full.drawbar_pull)),
+             "net pull s = 100 % [kgf]": shown(kgf(full.drawbar_pull)),
              "÷ F. (100 %)": ratio(full.drawbar_pull, full.net_drawbar_pull)}]
     for _, label, resistance, pull in COMPARABLE:
-        row = {"": label, "towed resistance [kgf]": _shown(kgf(towed[resistance])),
+        row = {"": label, "towed resistance [kgf]": shown(kgf(towed[resistance])),
                "÷ F. (towed)": ratio(towed[resistance], towed.rolling_resistance)}
         for at, name in ((mid, "20 %"), (full, "100 %")):
             value = at[pull] if pull else np.nan
-            row[f"net pull s = {name} [kgf]"] = _shown(kgf(value)) if pull else ""
+            row[f"net pull s = {name} [kgf]"] = shown(kgf(value)) if pull else ""
             row[f"÷ F. ({name})"] = ratio(value, at.net_drawbar_pull) if pull else ""
         rows.append(row)
     numerics = ", ".join(f"{symbol} = {towed[column]:.3g} ({SHORT[model]})"
@@ -326,7 +317,6 @@ def ratio_range(fujimoto, lo, hi):
 
 def cross_check_sentence(d):
     """One sentence on where Fujimoto and the cone-index models agree, from the numbers."""
-    kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
     parts = []
     for what, (fujimoto, lo, hi) in cross_check_ranges(d).items():
         where = ("within the models' range" if lo <= fujimoto <= hi else
@@ -354,9 +344,9 @@ def pressure_ranges_short(intervals, scanned):
     if intervals is None:
         return None
     if not intervals:
-        lo, hi = (_kgf_cm2(v) for v in scanned)
+        lo, hi = (kgf_cm2(v) for v in scanned)
         return f"none in {lo:.3g}–{hi:.3g}"
-    return "; ".join(f"{_kgf_cm2(a):.3g}–{_kgf_cm2(b):.3g}" for a, b in intervals)
+    return "; ".join(f"{kgf_cm2(a):.3g}–{kgf_cm2(b):.3g}" for a, b in intervals)
 
 
 def summary(d, case, spread=None, facts=None):
@@ -364,7 +354,6 @@ def summary(d, case, spread=None, facts=None):
 
     ``facts`` (:func:`summary_facts`) saves recomputing what the summary box computed.
     """
-    kgf = lambda v: to_paper(v, "N")[0]  # noqa: E731
     facts = facts or summary_facts(d, spread)
     best_p, best_r = facts["best"]
     mobile = facts["mobility"]
@@ -419,60 +408,18 @@ def summary(d, case, spread=None, facts=None):
 
 
 # ---------------------------------------------------------------------------------------
-# Page one: the summary box
+# What page one says (terra.reports.page_one lays it out): the states, the pressures
+# that carry the load, and the advice
 
-#: Colour of each state in the summary box (the figures' colours, terra.reports.plots).
-STATE_COLOURS = {"rigid": "#1f77b4", "elastic": "#2ca02c", "firm": "#9467bd",
-                 "immobilised": "#d62728"}
 #: From this probability of being immobilised (towed or at 100 % slip) the
 #: recommendation is about the stuck risk rather than the inflation pressure.
 HIGH_STUCK_RISK = 0.10
 #: A pressure change that cuts the towed R′ by less than this share is not recommended:
 #: the case is at or near its optimum.
 NEAR_OPTIMUM = 0.02
-
-
-def number(value, digits=4):
-    """A value to ``digits`` significant figures, without exponent, thousands grouped.
-
-    >>> number(15448.3), number(4.5432), number(0.0454321), number(float("nan"))
-    ('15,450', '4.543', '0.04543', '—')
-    """
-    if not np.isfinite(value):
-        return "—"
-    if value == 0:
-        return "0"
-    rounded = float(f"{value:.{digits - 1}e}")
-    exponent = int(np.floor(np.log10(abs(rounded))))
-    return f"{rounded:,.{max(digits - 1 - exponent, 0)}f}"
-
-
-def percent(p):
-    """A probability as a reader wants it: "0 %", "<1 %", "37 %", ">99 %", "100 %"."""
-    if p is None or not np.isfinite(p):
-        return "—"
-    if 0 < p < 0.01:
-        return "<1 %"
-    if 0.99 < p < 1:
-        return ">99 %"
-    return f"{100 * p:.0f} %"
-
-
-def _kgf(value):
-    return to_paper(value, "N")[0]
-
-
-def _kgf_cm2(value):
-    return to_paper(value, "Pa")[0]
-
-
-def _force(value):
-    """"1,050 kgf" and its SI form "10.29 kN"."""
-    return f"{number(_kgf(value))} kgf", f"{number(value / 1000)} kN"
-
-
-def _pressure(value):
-    return f"{_kgf_cm2(value):.3g} kgf/cm²", f"{value / 1000:.3g} kPa"
+#: Below this fraction of the tire's own pressure, advice to lower it says to check the
+#: tire's rating (terra knows no rated pressures).
+RATED_CHECK = 0.7
 
 
 def pressure_intervals(intervals, scanned, note=True):
@@ -488,7 +435,7 @@ def pressure_intervals(intervals, scanned, note=True):
 
     ``note=False`` leaves out "(of … scanned)".
     """
-    lo, hi = (_kgf_cm2(v) for v in scanned)
+    lo, hi = (kgf_cm2(v) for v in scanned)
     span = f"{lo:.3g}–{hi:.3g}"
     if intervals is None:
         return "not scanned (δ, R0/W given directly)"
@@ -499,9 +446,9 @@ def pressure_intervals(intervals, scanned, note=True):
         at_low, at_high = np.isclose(a, scanned[0]), np.isclose(b, scanned[1])
         if at_low and at_high:
             return f"all of {span} kgf/cm²"
-        parts.append(f"pi ≤ {_kgf_cm2(b):.3g}" if at_low else
-                     f"pi ≥ {_kgf_cm2(a):.3g}" if at_high else
-                     f"{_kgf_cm2(a):.3g} ≤ pi ≤ {_kgf_cm2(b):.3g}")
+        parts.append(f"pi ≤ {kgf_cm2(b):.3g}" if at_low else
+                     f"pi ≥ {kgf_cm2(a):.3g}" if at_high else
+                     f"{kgf_cm2(a):.3g} ≤ pi ≤ {kgf_cm2(b):.3g}")
     return " or ".join(parts) + " kgf/cm²" + (f" (of {span} scanned)" if note else "")
 
 
@@ -510,11 +457,11 @@ def _pressure_move(intervals, scanned, pi):
     a, b = min(intervals, key=lambda ab: 0.0 if ab[0] <= pi <= ab[1]
                else min(abs(pi - ab[0]), abs(pi - ab[1])))
     if b < pi:
-        return f"lower the inflation pressure to {_kgf_cm2(b):.3g} kgf/cm² or less" + (
-            "" if np.isclose(a, scanned[0]) else f" (not below {_kgf_cm2(a):.3g})")
+        return f"lower the inflation pressure to {kgf_cm2(b):.3g} kgf/cm² or less" + (
+            "" if np.isclose(a, scanned[0]) else f" (not below {kgf_cm2(a):.3g})")
     if a > pi:
-        return f"raise the inflation pressure to {_kgf_cm2(a):.3g} kgf/cm² or more" + (
-            "" if np.isclose(b, scanned[1]) else f" (not above {_kgf_cm2(b):.3g})")
+        return f"raise the inflation pressure to {kgf_cm2(a):.3g} kgf/cm² or more" + (
+            "" if np.isclose(b, scanned[1]) else f" (not above {kgf_cm2(b):.3g})")
     return "keep the inflation pressure"
 
 
@@ -524,16 +471,16 @@ def state_line(d, r):
     load = d.value("load")
     crit = r.critical_pressure
     if r.state == "immobilised":
-        return (f"W = {number(_kgf(load))} kgf exceeds the {number(_kgf(r.load_capacity))} kgf "
+        return (f"W = {number(kgf(load))} kgf exceeds the {number(kgf(r.load_capacity))} kgf "
                 "the soil carries with the entry point at axle level: no equilibrium")
     if r.state == "firm":
-        return (f"W = {number(_kgf(load))} kgf ≤ 2 r b q sin θ2 = "
-                f"{number(_kgf(firm_limit(d)))} kgf: the soil carries it without a rut")
+        return (f"W = {number(kgf(load))} kgf ≤ 2 r b q sin θ2 = "
+                f"{number(kgf(firm_limit(d)))} kgf: the soil carries it without a rut")
     if r.state == "rigid":
-        why = (f"pi = {_kgf_cm2(pi):.3g} ≥ q − p0 = {_kgf_cm2(crit):.3g} kgf/cm²" if crit > 0
-               else f"q − p0 = {_kgf_cm2(crit):.3g} kgf/cm² ≤ 0")
+        why = (f"pi = {kgf_cm2(pi):.3g} ≥ q − p0 = {kgf_cm2(crit):.3g} kgf/cm²" if crit > 0
+               else f"q − p0 = {kgf_cm2(crit):.3g} kgf/cm² ≤ 0")
         return f"{why}: the tire acts as a rigid wheel of radius r = D/2"
-    return (f"pi = {_kgf_cm2(pi):.3g} < q − p0 = {_kgf_cm2(crit):.3g} kgf/cm²: tire and soil "
+    return (f"pi = {kgf_cm2(pi):.3g} < q − p0 = {kgf_cm2(crit):.3g} kgf/cm²: tire and soil "
             f"both deform, a rigid wheel of radius r′ = {100 * r.deformed_radius:.4g} cm")
 
 
@@ -543,8 +490,6 @@ def summary_facts(d, spread=None):
     ``{"mobility": terra.reports.design.mobility(d), "best": (pressure [Pa], R′ [N]) or
     (None, None), "stuck": (towed, full slip) probabilities or (None, None)}``.
     """
-    from .design import mobility
-
     stuck = (None, None) if spread is None else tuple(
         float(spread.probabilities["immobilised"][i]) for i in (0, 1))
     return {"mobility": mobility(d), "best": least_resistance_pressure(d), "stuck": stuck}
@@ -559,15 +504,15 @@ def recommendation(d, facts):
         if r.state != "immobilised":
             continue
         intervals = m["pressures"][i]
-        limit = number(_kgf(m["max_load"][i]))
+        limit = number(kgf(m["max_load"][i]))
         if intervals:
             return (f"Immobilised {label}: lower the load to at most {limit} kgf at this "
                     f"pressure, or {_pressure_move(intervals, m['range'], pi)}, where the soil "
-                    f"carries {number(_kgf(load))} kgf {label}.")
+                    f"carries {number(kgf(load))} kgf {label}.")
         if intervals is None:
             return (f"Immobilised {label}: lower the load to at most {limit} kgf (δ and R0/W "
                     "were given directly, so no other inflation pressure was tried).")
-        low, high = (_kgf_cm2(v) for v in m["range"])
+        low, high = (kgf_cm2(v) for v in m["range"])
         return (f"Immobilised {label} at every inflation pressure in {low:.3g}–{high:.3g} "
                 f"kgf/cm²: lower the load to at most {limit} kgf, or use a wider or larger "
                 "tire.")
@@ -576,10 +521,10 @@ def recommendation(d, facts):
         label = ("towed", "at 100 % slip")[worst]
         margin = m["max_load"][worst] / load - 1.0
         advice = (f"High stuck risk ({percent(stuck[worst])} of the samples {label}): the "
-                  f"soil's nominal limit, {number(_kgf(m['max_load'][worst]))} kgf, is only "
+                  f"soil's nominal limit, {number(kgf(m['max_load'][worst]))} kgf, is only "
                   f"{100 * margin:.0f} % above the load; reduce the load")
         if best_p is not None and best_p < pi:
-            advice += f" or lower the inflation pressure towards {_kgf_cm2(best_p):.3g} kgf/cm²"
+            advice += f" or lower the inflation pressure towards {kgf_cm2(best_p):.3g} kgf/cm²"
         return advice + "."
     if best_p is None:
         if any(n in d.inputs for n in ("deflection", "rigid_rolling_resistance_coefficient")):
@@ -588,10 +533,10 @@ def recommendation(d, facts):
         return "No inflation pressure in the range carries the load towed: reduce the load."
     own = d.towed.rolling_resistance
     saving = (own - best_r) / own if np.isfinite(own) and own > 0 else 0.0
-    best = f"{_kgf_cm2(best_p):.3g} kgf/cm²"
+    best = f"{kgf_cm2(best_p):.3g} kgf/cm²"
     if saving < NEAR_OPTIMUM:
-        return (f"At or near its optimum: pi = {_kgf_cm2(pi):.3g} kgf/cm² gives R′ within "
-                f"{max(100 * saving, 0):.1f} % of the least, {number(_kgf(best_r))} kgf at "
+        return (f"At or near its optimum: pi = {kgf_cm2(pi):.3g} kgf/cm² gives R′ within "
+                f"{max(100 * saving, 0):.1f} % of the least, {number(kgf(best_r))} kgf at "
                 f"{best}; keep the pressure.")
     edge = ""
     low, high = m["range"]
@@ -602,145 +547,5 @@ def recommendation(d, facts):
         edge = " (if the tire is rated for it at this load)"
     risk = f"; stuck risk {percent(max(stuck))}" if max(stuck) > STUCK_WARNING else ""
     return (f"{verb} the inflation pressure towards {best}{edge} to reduce R′ by "
-            f"{100 * saving:.0f} %, from {number(_kgf(own))} to {number(_kgf(best_r))} kgf{risk}.")
+            f"{100 * saving:.0f} %, from {number(kgf(own))} to {number(kgf(best_r))} kgf{risk}.")
 
-
-#: Below this fraction of the tire's own pressure, advice to lower it says to check the
-#: tire's rating (terra knows no rated pressures).
-RATED_CHECK = 0.7
-
-_BOX = ("border:1px solid #9fb3c8;border-left:5px solid {colour};background:#f6f8fa;"
-        "padding:.55rem .85rem .6rem;margin:0 0 1.2rem;font-size:.9rem;line-height:1.35;"
-        "color:#1f2328;break-inside:avoid;page-break-inside:avoid")
-_CELL = "padding:.14rem .5rem .14rem 0;border:none;vertical-align:top;background:none;"
-_SMALL = "font-size:.82em;color:#57606a"
-
-
-def _row(label, value, extra="", cls=""):
-    return (f'<tr class="terra-summary-row{(" " + cls) if cls else ""}">'
-            f'<th scope="row" style="{_CELL}text-align:left;font-weight:600;white-space:nowrap">'
-            f'{label}</th><td style="{_CELL}text-align:left">{value}</td>'
-            f'<td style="{_CELL}text-align:left;{_SMALL}">{extra}</td></tr>')
-
-
-def _with_si(paper_text, si_text):
-    return f'{html.escape(paper_text)} <span class="terra-summary-si" style="{_SMALL}">' \
-           f'({html.escape(si_text)})</span>'
-
-
-def summary_box(d, case, spread=None, facts=None):
-    """Page one of a design report: the answer, as an HTML fragment.
-
-    A ``<section class="terra-summary">``: the state and why (towed, and at 100 % slip if
-    different); z′0, R′, P′ and T′ (s = 1) in the paper's units with SI beside them and
-    their 5–95 % ranges from ``spread`` (:func:`terra.reports.design.result_spread`); the
-    probability of being immobilised; the critical pressure and the pressure of least
-    R′; the largest load the soil carries; what would make an immobilised case mobile;
-    why a firm case makes no rut; and one recommendation computed from these numbers.
-    Inline styles only (legible without the report's CSS); no scripts, nothing external.
-    """
-    facts = facts or summary_facts(d, spread)
-    m = facts["mobility"]
-    towed, full = d.towed, d.spinning
-    load, pi = d.value("load"), d.value("inflation_pressure")
-    esc = html.escape
-
-    state = (f'<strong style="color:{STATE_COLOURS[towed.state]}">{towed.state.capitalize()}'
-             f'</strong> {"towed and at 100 % slip" if full.state == towed.state else "towed"}'
-             f" — {esc(state_line(d, towed))}.")
-    if full.state != towed.state:
-        state += (f' At 100 % slip <strong style="color:{STATE_COLOURS[full.state]}">'
-                  f"{full.state}</strong> — {esc(state_line(d, full))}.")
-
-    def band(name, i, unit):
-        if spread is None:
-            return ""
-        lo, hi = (to_paper(v, unit)[0]
-                  for v in spread.percentiles[name][i][[0, 2]])
-        if not (np.isfinite(lo) and np.isfinite(hi)):
-            return "5–95 %: — (immobilised in every sample)"
-        if number(lo) == number(hi):
-            return "5–95 %: no declared uncertainty moves it"
-        shown = {"m": "cm", "N": "kgf", "N*m": "kgf·m"}[unit]
-        return f"5–95 %: {number(lo)} – {number(hi)} {shown}"
-
-    def result(value, unit, immobile):
-        if not np.isfinite(value):
-            return '<span style="color:#d62728">— immobilised</span>' if immobile else "—"
-        if unit == "m":
-            return _with_si(f"{number(100 * value)} cm", f"{number(value)} m")
-        if unit == "N":
-            return _with_si(*_force(value))
-        return _with_si(f"{number(to_paper(value, 'N*m')[0])} kgf·m",
-                        f"{number(value / 1000)} kN·m")
-
-    rows = [
-        _row("Rut depth z′0 (towed)",
-             result(towed.sinkage, "m", towed.state == "immobilised"), band("sinkage", 0, "m")),
-        _row("Rolling resistance R′ (towed)",
-             result(towed.rolling_resistance, "N", towed.state == "immobilised"),
-             band("rolling_resistance", 0, "N")),
-        _row("Max. drawbar pull P′ (s = 1)",
-             result(full.drawbar_pull, "N", full.state == "immobilised"),
-             band("drawbar_pull", 1, "N")),
-        _row("Max. torque T′ (s = 1)",
-             result(full.torque, "N*m", full.state == "immobilised"), band("torque", 1, "N*m")),
-    ]
-    stuck_towed, stuck_full = facts["stuck"]
-    if spread is not None:
-        colour = "#d62728" if max(stuck_towed, stuck_full) > STUCK_WARNING else "inherit"
-        rows.append(_row("Risk of getting stuck",
-                         f'<span style="color:{colour}">{percent(stuck_towed)} towed, '
-                         f"{percent(stuck_full)} at 100 % slip</span>",
-                         f"share of {spread.n:,} samples immobilised"))
-    crit = towed.critical_pressure
-    side = ("above it: acts as a rigid wheel" if pi >= crit else "below it: deforms") \
-        if crit > 0 else "≤ 0: a rigid wheel at any pi"
-    rows.append(_row("Critical pressure q − p0", _with_si(*_pressure(crit)),
-                     esc(f"this tire {_kgf_cm2(pi):.3g} kgf/cm², {side}")))
-    best_p, best_r = facts["best"]
-    if best_p is not None:
-        rows.append(_row("Least R′ at pressure", _with_si(*_pressure(best_p)),
-                         esc(f"R′ = {number(_kgf(best_r))} kgf there (towed)")))
-    else:
-        why = ("δ, R0/W given directly: not swept" if m["pressures"][0] is None
-               else "no pressure scanned carries the load towed")
-        rows.append(_row("Least R′ at pressure", "—", esc(why)))
-    limits = [f"{number(_kgf(w))} kgf {label}" + (" (δ reaches r)" if by == "deflection" else "")
-              for w, by, label in zip(m["max_load"], m["limited_by"], ("towed", "at s = 1"))]
-    here = f"this load {number(_kgf(load))} kgf at pi = {_kgf_cm2(pi):.3g} kgf/cm²" + (
-        "; δ held as given" if m["pressures"][0] is None else "")
-    rows.append(_row("Largest load carried", esc(" · ".join(limits)), esc(here)))
-    if "immobilised" in (towed.state, full.state):
-        for i, label in enumerate(("towed", "at s = 1")):
-            rows.append(_row(f"Pressures that carry it, {label}",
-                             esc(pressure_intervals(m["pressures"][i], m["range"])),
-                             esc(f"W = {number(_kgf(load))} kgf, same tire"),
-                             cls="terra-summary-mobility"))
-    firm_note = ""
-    if towed.state == "firm":
-        r = 0.5 * d.value("diameter")
-        length = firm_contact_length(towed.theta2, r)
-        sigma = firm_normal_stress(load, towed.theta2, r, d.value("width"))
-        firm_note = (
-            f'<p class="terra-summary-firm" style="margin:.35rem 0 0">'
-            f"<strong>No rut forms.</strong> {esc(number(_kgf(load)))} kgf is below the "
-            f"{esc(number(_kgf(firm_limit(d))))} kgf (2 r b q sin θ2) that the flat contact, "
-            f"L = 2 r sin θ2 = {100 * length:.3g} cm long, carries without yielding: it bears "
-            f"σ = W/(bL) = {_kgf_cm2(sigma):.3g} kgf/cm² ≤ q = {_kgf_cm2(d.value('q')):.3g} "
-            f"kgf/cm², so R′ = f′W (tire deformation only).</p>")
-    law = f"law g = {d.law}, k = {d.value('k'):g}"
-    header = (f'<h2 class="terra-summary-title" style="font-size:1.1rem;margin:0 0 .35rem;'
-              f'color:#1c3d5a;border:none">Summary '
-              f'<span style="font-weight:normal;font-size:.85rem;color:#57606a">— '
-              f"{esc(f'W = {number(_kgf(load))} kgf ({number(load / 1000)} kN), pi = ')}"
-              f"{esc(f'{_kgf_cm2(pi):.3g} kgf/cm² ({pi / 1000:.3g} kPa), {law}')}</span></h2>")
-    advice = (f'<p class="terra-summary-recommendation" style="margin:.45rem 0 0;padding:.35rem '
-              f'.55rem;background:#fff;border:1px solid #d0d7de">'
-              f"<strong>Recommendation.</strong> {esc(recommendation(d, facts))}</p>")
-    box = _BOX.format(colour=STATE_COLOURS[towed.state])
-    return (f'<section class="terra-summary" style="{box}">{header}'
-            f'<p class="terra-summary-state" style="margin:0 0 .35rem">{state}</p>'
-            f'<table class="terra-summary-table" style="border-collapse:collapse;width:100%;'
-            f'margin:0;font-size:1em;table-layout:auto">'
-            f"<tbody>{''.join(rows)}</tbody></table>{firm_note}{advice}</section>")

@@ -41,7 +41,11 @@ from ..io import cases
 from ..io.paper import Value
 from ..io.schema import FIELDS
 from ..model import Result, predict
+from ..uncertainty import case_ranges, declared_ranges
 from ..units import KGF, convert, paper_unit, pretty, to_paper
+from .design import slip_sweep
+from .style import shown
+from .text import results_table, title as case_title
 
 #: Set (to anything but "", "0", "false" or "no") in the batch's report kernels:
 #: :func:`show` then builds nothing.
@@ -183,8 +187,6 @@ class WhatIf:
                       "hold at its own load and pressure only.</i>")
         title = ""
         if case is not None:
-            from .text import title as case_title
-
             title = f"<b>{case_title(d, case)}</b><br>"
         self.widget = widgets.VBox([
             widgets.HTML(title + notes),
@@ -205,8 +207,6 @@ class WhatIf:
         elif name in FACTORS:
             low, high = (f * value for f in FACTORS[name])
         else:                                 # K, p0: the declared (or the case's) range
-            from ..uncertainty import case_ranges, declared_ranges
-
             ranges = case_ranges(self.base.table, {name: declared_ranges()[name]})
             low, high = float(ranges.low[name][0]), float(ranges.high[name][0])
             if name == "carcass_pressure" and not high > low:
@@ -305,7 +305,7 @@ class WhatIf:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
-        from .plots import _si_axis
+        from .plots import si_axis  # pyplot: only when a panel is drawn, never in a batch
 
         fig = Figure(figsize=FIGSIZE, dpi=DPI)
         FigureCanvasAgg(fig)
@@ -331,7 +331,7 @@ class WhatIf:
             self._scales[column] = scale
             if label:
                 ax.set_ylabel(label)
-                _si_axis(ax, si, si_label)
+                si_axis(ax, si, si_label)
                 ax.grid(alpha=0.3)
                 self.cursors.append(ax.axvline(np.nan, color="#d62728", lw=0.8, ls=":"))
         axes[0].axhline(0, color="0.5", lw=0.8)
@@ -373,9 +373,9 @@ class WhatIf:
                 f"s = {100 * slip:.0f} %: immobilised, the soil cannot carry the load"
                 if r.state == "immobilised" else
                 f"s = {100 * slip:.0f} % ({r.state}): P′ = "
-                f"{_shown(to_paper(r.drawbar_pull, 'N')[0])} kgf, "
-                f"T′ = {_shown(to_paper(r.torque, 'N*m')[0])} kgf·m, "
-                f"z′0 = {_shown(100 * r.sinkage)} cm")
+                f"{shown(to_paper(r.drawbar_pull, 'N')[0])} kgf, "
+                f"T′ = {shown(to_paper(r.torque, 'N*m')[0])} kgf·m, "
+                f"z′0 = {shown(100 * r.sinkage)} cm")
         full = self._background is None
         for ax in self.axes:
             before = ax.get_ylim()
@@ -437,8 +437,6 @@ class WhatIf:
 
 def table_of(d):
     """The results table of :func:`terra.reports.text.results_table` and the chosen slip's rows."""
-    from .text import results_table
-
     s = d.value("slip")
     r = d.at_slip
     rows = [(f"drawbar pull at s = {s:.2f}", "P′", r.drawbar_pull, "N"),
@@ -450,8 +448,8 @@ def table_of(d):
         pv, pu = to_paper(value, unit)
         si_v, si_u = (value / 1000.0, "kN" if unit == "N" else "kN·m") \
             if unit in ("N", "N*m") else (value, "m")
-        extra.append({"result": label, "symbol": symbol, "SI": _shown(si_v), "SI unit": si_u,
-                      "paper": _shown(pv), "paper unit": pretty(pu)})
+        extra.append({"result": label, "symbol": symbol, "SI": shown(si_v), "SI unit": si_u,
+                      "paper": shown(pv), "paper unit": pretty(pu)})
     return pd.concat([results_table(d), pd.DataFrame(extra)], ignore_index=True)
 
 
@@ -464,10 +462,6 @@ def _keeps(before, after):
     curves still fill :data:`KEEP_SHARE` of them: no new background needed."""
     (b0, b1), (a0, a1) = sorted(before), sorted(after)
     return b0 <= a0 and a1 <= b1 and (a1 - a0) >= KEEP_SHARE * (b1 - b0)
-
-
-def _shown(value):
-    return "—" if not np.isfinite(value) else f"{value:.4g}"
 
 
 def _state_line(d):
@@ -489,8 +483,6 @@ def _pick(result, i):
 
 def _sweep_of(d, slip):
     """The report's own slip curves (the grey reference), through the report's sweep."""
-    from .design import slip_sweep
-
     try:
         return slip_sweep(d, (slip[0], slip[-1]), n=len(slip))
     except ValueError:
