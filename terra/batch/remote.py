@@ -30,6 +30,7 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from . import render
+from .. import cluster
 from ..files import remove_stale_temps
 from .kernel import remove_stale_kernel_dirs
 from .progress import progress_bar
@@ -47,8 +48,6 @@ RETRIES = 2
 @contextlib.contextmanager
 def connect(address: str, progress: bool = True):
     """A ``distributed.Client`` of the cluster at *address*, once it has a worker."""
-    from .. import cluster
-
     with cluster.client(address) as client:
         n = cluster.wait_for_workers(client, address)
         if progress:

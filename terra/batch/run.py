@@ -97,7 +97,7 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     if scheduler is None:
         with folder_lock(out_dir, lock_timeout):  # execute, render, tables and index
             return _build_locked(jobs, out_dir, **kw)
-    from . import remote  # Dask only with a scheduler
+    from . import remote  # lazy: Dask only with a scheduler
 
     with remote.connect(scheduler, progress) as client:  # a bad address fails before the lock
         with folder_lock(out_dir, lock_timeout):
@@ -112,14 +112,14 @@ def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, in
     With *dask_client*, the reports are made on its cluster (``remote.run_on_dask``) and
     the PDFs need Chromium on its workers; everything else happens here all the same.
     """
-    from .kernel import remove_stale_kernel_dirs  # jupyter_client: off "import terra.batch"
+    from .kernel import remove_stale_kernel_dirs  # lazy: jupyter_client off "import terra.batch"
 
     start = time.perf_counter()
     remove_stale_kernel_dirs()  # left by killed builds, in $TMPDIR
     remove_stale_temps(out_dir)  # summary and index temporaries of killed builds
     run_all = _run_all
     if dask_client is not None:
-        from . import remote  # Dask only with a scheduler
+        from . import remote  # lazy: Dask only with a scheduler
 
         run_all = functools.partial(remote.run_on_dask, dask_client)
     if pdf:

@@ -70,7 +70,7 @@ def init_worker(preload: tuple[str, ...] = (), browser: bool = False) -> None:
     (``terra.batch.forked``); then papermill's and nbconvert's. With *browser*, the
     worker's Chromium for the PDFs is started too.
     """
-    from .kernel import IsolatedKernelManager  # jupyter_client: only in a worker process
+    from .kernel import IsolatedKernelManager  # lazy: jupyter_client in a worker process only
 
     _die_with_the_build()
     try:
@@ -144,7 +144,7 @@ def _execute(task: Task, executed_path: Path):
     import papermill
     from papermill.exceptions import PapermillExecutionError
 
-    from .kernel import IsolatedKernelManager  # jupyter_client: as papermill
+    from .kernel import IsolatedKernelManager  # lazy: jupyter_client, as papermill
 
     nb = nbformat.read(task.notebook, as_version=4)
     nb.metadata["title"] = task.metadata.get("title", task.key)

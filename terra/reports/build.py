@@ -38,10 +38,10 @@ def warm_up():
     loaded already, about 0.9 s of CPU per report. Results are unaffected (these are
     caches of pure functions); matplotlib's settings are restored and its figures closed.
     """
-    import matplotlib  # matplotlib and the report modules: in a batch worker only
+    import matplotlib
     import matplotlib.pyplot as plt
 
-    from . import design, page_one, plots, sheet
+    from . import design, page_one, plots, sheet  # lazy: matplotlib, in a batch worker only
 
     with matplotlib.rc_context({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9}):
         case = design.build_case(tire=paper.tire_ids()[0], soil=paper.soil_ids()[0])

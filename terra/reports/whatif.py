@@ -305,7 +305,7 @@ class WhatIf:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
-        from .plots import si_axis  # pyplot: only when a panel is drawn, never in a batch
+        from .plots import si_axis  # lazy: pyplot only when a panel is drawn, not in a batch
 
         fig = Figure(figsize=FIGSIZE, dpi=DPI)
         FigureCanvasAgg(fig)
