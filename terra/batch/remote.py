@@ -101,7 +101,9 @@ def run_on_dask(client, tasks: list[Task], n_jobs: int | None, progress: bool, t
         futures[future] = task
     try:
         with progress_bar(total, done, progress) as advance:
-            for future in as_completed(futures):
+            # on *client*'s loop: the default client may be another one (a notebook's, a
+            # test's), whose loop stops when it is closed, and the build would wait forever
+            for future in as_completed(futures, loop=client.loop):
                 task = futures.pop(future)
                 outcome = _collect(task, future)
                 future.release()  # the files are written: free the worker's copy
