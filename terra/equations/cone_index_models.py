@@ -1,15 +1,10 @@
 r"""Empirical cone-index tire models, the established peers of Fujimoto (1977).
 
-Each published equation is one pure function. Every "numeric" is dimensionless
-(CI b d / W with CI [Pa], b, d [m] and W [N]); every force result is a ratio to the
-wheel load, so the caller multiplies by W (and a torque ratio by W r). The models are
-not Fujimoto's: they are shown beside his prediction, and each was fitted on its own
-tires, soils and slips (see ``MODELS``; the paper's 100 % slip lies beyond all of them).
-
-Models: Wismer & Luth (1973), Brixius (1987), the ERDC VTI fine-grained soil equations
-as recalibrated by Dettwiller et al. (2018), and the Turnage (1972) clay numeric. VTI
-sinkage and the WES equations that turn the Turnage numeric into pull, resistance or
-sinkage are left out: their coefficients could not be checked against a public source.
+Each published equation is one pure function of dimensionless numerics (CI b d / W in SI)
+and force ratios to the wheel load. Wismer & Luth (1973), Brixius (1987), the ERDC VTI
+fine-grained equations as recalibrated by Dettwiller et al. (2018), and the Turnage (1972)
+clay numeric; each was fitted on its own tires, soils and slips (``MODELS``), none on the
+paper's. What is left out, and why: docs/cross-check.md.
 
 The 14.00-24 tire of Table 1 (D = 1.326 m, b = 0.367 m, rim 24 in so h = 0.3582 m) at
 W = 2600 kgf on CI = 4.0 kgf/cm² gives Cn = 4.0 × 36.7 × 132.6 / 2600 = 7.4868 in the

@@ -1,18 +1,11 @@
 """A what-if panel for the design notebook: sliders that redraw the results and the slip curves.
 
-:func:`panel` builds, for one :class:`terra.reports.design.Design`, sliders for the
-inflation pressure pi, the load W, the slip s, the shear deformation modulus K and the
-carcass stiffness p0 (in the paper's units), the headline results table (towed, at
-100 % slip and at the chosen slip) and the curves of drawbar pull, torque and sinkage
-against slip with the chosen slip marked. Every change re-runs :func:`terra.predict` on
-the case's own arguments with the moved inputs replaced (:func:`terra.io.cases.replaced`),
-in one vectorised call: nothing is computed here that the report does not compute the
-same way. The uncertainty bands are *not* recomputed (thousands of model runs per move);
-the panel's caption says so.
-
-:func:`show` is what the notebook calls: it displays the panel in a live kernel and does
-nothing, without importing ipywidgets, when the environment variable
-:data:`BATCH_VARIABLE` is set (the batch's report kernels) or outside a kernel.
+:func:`panel` gives sliders for pi, W, s, K and p0 (the paper's units), the headline table
+and the slip curves of one :class:`terra.reports.design.Design`, re-running
+:func:`terra.predict` on the case's own arguments at each move (the uncertainty bands are
+not recomputed; the caption says so). :func:`show` displays it in a live kernel and does
+nothing, without importing ipywidgets, in the batch's kernels (:data:`BATCH_VARIABLE`).
+docs/whatif.md says more.
 
 Driving the panel without a frontend (as the tests do):
 
