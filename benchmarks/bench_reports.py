@@ -13,7 +13,7 @@ runs use the same machinery, preloaded modules and forked kernels included, so t
 is what the notebooks' own work adds. With the default 104 jobs and PDFs on, the design
 run's time is the full 13 × 8 build's, printed against its own target.
 ``--jobs-from module:function`` takes real jobs: the function returns a list of
-``terra.reporting.Job``; the first N are used.
+``terra.batch.Job``; the first N are used.
 """
 
 from __future__ import annotations
