@@ -40,16 +40,13 @@ def _run(args, timeout=600):
 def test_100000_rows_through_the_cluster_are_the_local_bytes(cluster, tmp_path):
     cases = _cases(tmp_path / "cases.csv", 100_000, bad_every=9_973)
     local = _run([cases, "-o", tmp_path / "local.csv"])
-    start = time.perf_counter()
     remote = _run([cases, "-o", tmp_path / "dask.csv", "--scheduler", cluster.address,
                    "--partition-rows", "20000"])
-    seconds = time.perf_counter() - start
     assert remote[0] == local[0] == 1, remote[2]
     assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
     assert remote[1] == local[1] and len(local[1]) == 11        # rows 1, 9974, ... in order
     assert "2 workers, 2 threads, 20,000 rows a part" in remote[2]
     assert "Traceback" not in remote[2]
-    print(f"100,000 rows through 2 Dask workers: {seconds:.1f} s")
 
 
 def test_uncertainty_through_the_cluster_is_the_local_result(cluster, tmp_path):
