@@ -1,4 +1,5 @@
-"""Shared helpers for the physics, solver, property and benchmark suites.
+"""Shared helpers for the physics, solver, property and benchmark suites; the session's
+Dask cluster; xdist groups as pytest 9 reads them (process helpers: support.py).
 
 Unit factors are the exact definitions of the paper's units: 1 kgf = 9.80665 N,
 1 kgf/cm² = 98.0665 kPa.
@@ -108,8 +109,9 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         groups = sorted({str(m.args[0] if m.args else m.kwargs.get("name", "default"))
                          for m in item.iter_markers("xdist_group")})
-        if groups and "@" not in item.nodeid:
-            item._id = NodeId.parse(f"{item.nodeid}@{'_'.join(groups)}")
+        suffix = "@" + "_".join(groups)
+        if groups and not item.nodeid.endswith(suffix):
+            item._id = NodeId.parse(item.nodeid + suffix)
 
 
 @pytest.fixture(scope="session")

@@ -1,5 +1,6 @@
 """What the tests share for real processes: waiting on a condition, starting and
-finishing Python subprocesses, telling a live process from a dead one, a gated notebook.
+finishing Python subprocesses, telling a live process from a dead one, a short $TMPDIR
+for kernels, a gated notebook, a fake clock, and files' identities (rewritten or not).
 
 Every wait here is bounded and fails the test with what it was waiting for; nothing
 sleeps for a fixed time where a condition can be watched instead.

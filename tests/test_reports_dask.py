@@ -161,9 +161,20 @@ def build_in_thread(*args, **kwargs):
     return thread, holder
 
 
-def joined(thread, holder, timeout=TIMEOUT):
+def task_states(cluster) -> dict[str, str]:
+    """{key: state} of every task the scheduler knows, for a failure's message."""
+    with distributed.Client(cluster.address, timeout=30) as client:
+        return client.run_on_scheduler(lambda dask_scheduler: {
+            str(k): f"{ts.state} on {[ws.name for ws in ts.who_has or ()]}"
+            for k, ts in dask_scheduler.tasks.items()})
+
+
+def joined(thread, holder, timeout=TIMEOUT, cluster=None):
     thread.join(timeout)
-    assert not thread.is_alive(), f"the build did not finish within {timeout} s"
+    if thread.is_alive():
+        states = task_states(cluster) if cluster is not None else "?"
+        pytest.fail(f"the build did not finish within {timeout} s; the scheduler's tasks: "
+                    f"{states}")
     if "error" in holder:
         raise holder["error"]
     return holder["result"]
@@ -231,6 +242,7 @@ def test_a_rebuild_through_dask_is_all_cached(on_dask, cluster):
 # --- fault tolerance ------------------------------------------------------------------
 
 
+@pytest.mark.timeout(2 * TIMEOUT + 120)  # its own bounds fail first, saying more
 def test_a_worker_killed_mid_report_has_its_report_rerun(cluster, local, tmp_path):
     pids = worker_pids(cluster)
     popens = {p.pid: p for p in cluster.workers if p.poll() is None}
@@ -253,7 +265,7 @@ def test_a_worker_killed_mid_report_has_its_report_rerun(cluster, local, tmp_pat
 
             victim = wait_until(busy_worker, TIMEOUT, "a worker to run a report")
             cluster.kill(popens[pids[victim]])
-        result = joined(thread, holder)
+        result = joined(thread, holder, cluster=cluster)
     finally:
         if victim is not None:  # later tests want two workers again
             cluster.start_worker(f"fresh-{len(cluster.workers)}")

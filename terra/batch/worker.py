@@ -109,11 +109,11 @@ def _die_with_the_build() -> None:
 
 
 def _end_with_the_build(signum, frame) -> None:
-    """SIGTERM: unwind (papermill's cleanup kills the kernel); ignore any SIGTERM after.
+    """SIGTERM: unwind (papermill's cleanup kills the report's kernel); ignore any after.
 
-    A build dies thread by thread and the kernel sends the parent-death signal anew each
-    time this worker passes to another of its threads: a second SystemExit, ms later,
-    would cut short the kill of the kernel that the first set off.
+    A build dies thread by thread, and Linux sends the parent-death signal anew each time
+    this worker passes to another of its threads: a second SystemExit, ms later, would
+    cut short the kill of the report's kernel that the first set off.
     """
     import signal
 
