@@ -219,23 +219,19 @@ def test_no_temporary_or_staging_file_is_left(on_dask, cluster):
     assert not live_staging(cluster.tmpdir)
 
 
-def scheduler_transitions(cluster) -> int:
-    """How many task transitions the scheduler has made so far (any task submitted
-    makes some)."""
-    with distributed.Client(cluster.address, timeout=30) as client:
-        return client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.transition_counter)
-
-
-def test_a_rebuild_through_dask_is_all_cached(on_dask, cluster):
+def test_a_rebuild_through_dask_is_all_cached(on_dask, cluster, monkeypatch):
     reports = {key: file_identities(on_dask.out_dir / key) for key in
                (j.key for j in DESIGN)}
-    transitions = scheduler_transitions(cluster)
+    submitted = []  # not one task sent to the cluster
+    submit = distributed.Client.submit
+    monkeypatch.setattr(distributed.Client, "submit",
+                        lambda self, *a, **kw: submitted.append(a) or submit(self, *a, **kw))
     again = build(DESIGN, on_dask.out_dir, pdf=PDF, preload=PRELOAD, progress=False,
                   scheduler=cluster.address)
     assert [j.status for j in again.jobs] == ["cached"] * 6
-    assert scheduler_transitions(cluster) == transitions  # not one task sent
+    assert submitted == []
     for key, files in reports.items():  # nor one file rewritten
-        assert file_identities(on_dask.out_dir / key) == files, key
+        assert len(files) >= 3 and file_identities(on_dask.out_dir / key) == files, key
     assert [j.summary for j in again.jobs] == [j.summary for j in on_dask.jobs[:6]]
 
 
