@@ -101,17 +101,26 @@ def pytest_collection_modifyitems(config, items):
     ``item._nodeid``, which pytest 9 no longer reads (a node's id is ``item._id``): every
     test would be scheduled alone, and a module's costly fixtures built in both workers.
     This does it the new way, once (not where xdist already did).
+
+    xdist hands out the groups first, the largest first, then the other tests one by
+    one in their order here: the slow ones among those come first, so that no long one
+    is left to run alone at the end. (Tests of one module with a module-scoped fixture
+    are all in one group, in their order.)
     """
     if not (hasattr(config, "workerinput") and config.getvalue("loadgroup")):
         return
     from _pytest.nodeid import NodeId
 
+    grouped, alone = [], []
     for item in items:
         groups = sorted({str(m.args[0] if m.args else m.kwargs.get("name", "default"))
                          for m in item.iter_markers("xdist_group")})
         suffix = "@" + "_".join(groups)
         if groups and not item.nodeid.endswith(suffix):
             item._id = NodeId.parse(item.nodeid + suffix)
+        (grouped if groups else alone).append(item)
+    alone.sort(key=lambda item: item.get_closest_marker("slow") is None)  # stable
+    items[:] = grouped + alone
 
 
 @pytest.fixture(scope="session")
