@@ -108,7 +108,7 @@ def main(argv=None):
 
     rng = np.random.default_rng(args.seed)
     tire, soil, load, slip = random_cases(rng, args.n)
-    compiled = terra.model._engine(args.engine)
+    compiled = terra.model.compiled_engine(args.engine)
     start = time.perf_counter()
     terra.predict(tire, soil, load, slip, engine=args.engine)
     first = time.perf_counter() - start

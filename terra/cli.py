@@ -8,14 +8,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import __version__, partitioned
-from .crosscheck import parse_models
-from .io import cases, tables
-from .output import predict_output
-from .uncertainty import fresh_seed
+from . import __version__
 
 
 def _predict(args):
+    # lazy, as in every command: pandas, pint and the input layer stay off --help and
+    # --version, and each command loads only what it runs
+    from .crosscheck import parse_models
+    from .io import cases, tables
+    from .output import predict_output
+
     if tables.same_file(args.cases, args.output):
         raise tables.TableError("an output file other than the cases file",
                                 path=args.output, problem="would overwrite the cases file")
@@ -76,6 +78,9 @@ def _bar(args, **options):
 
 def _predict_in_parts(args, models, suffix):
     """``terra predict`` part by part: here with --partition-rows, or on Dask."""
+    from . import partitioned               # lazy: as in _predict
+    from .uncertainty import fresh_seed
+
     rows = partitioned.PART_ROWS if args.partition_rows is None else args.partition_rows
     if rows < 1:
         raise ValueError(f"--partition-rows = {rows} is not allowed; allowed: a number of "
@@ -128,7 +133,7 @@ def calibrate(args):
     import pandas as pd
 
     from .analysis import calibration   # lazy: as for reports, off the predict path
-    from .io.overrides import check_output, write_overrides   # lazy: as the line above
+    from .io.overrides import check_output, write_overrides
 
     try:
         check_output(args.output)

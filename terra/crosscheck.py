@@ -201,7 +201,7 @@ def cross_check_cone_index(table):
     return ci, inverted
 
 
-def cross_check_table(table, result, models, slip=None):
+def cross_check_cases(table, result, models, slip=None):
     """The cone-index models (:func:`cross_check`) for every row.
 
     CI from :func:`cross_check_cone_index`; δ from ``result`` (eq. 14 at this load and

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .crosscheck import CROSS_CHECK_ASSUMPTIONS, cross_check_cone_index, cross_check_table
+from .crosscheck import CROSS_CHECK_ASSUMPTIONS, cross_check_cone_index, cross_check_cases
 from .io.cases import derived, estimated_inputs, predict_table
 from .io.errors import InputError
 from .io.schema import FIELDS, INPUTS, unit_for
@@ -94,7 +94,7 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
     the sample count, the share of samples left out as outside the model, and the seed.
     ``layout`` (default: :func:`output_layout` of ``table``) chooses the input columns.
     """
-    check = cross_check_table(table, result, models) if models else None
+    check = cross_check_cases(table, result, models) if models else None
     layout = output_layout(table, models) if layout is None else layout
     data = {}
     for name in ("case", "tire", "soil"):

@@ -150,16 +150,36 @@ def test_no_circles():
     assert circles(GRAPH) == []
 
 
+def reason_for(lines, line):
+    """The text of an import at ``line`` (1-based) and of the comments and imports just above
+    it: where a group of lazy imports says why."""
+    block, i = [], line - 1
+    while i >= 0:
+        text = lines[i].strip()
+        if i < line - 1 and not (text.startswith(("#", "from ", "import ", "try:")) or not text):
+            break
+        block.append(text)
+        i -= 1
+    return " ".join(block)
+
+
 def test_imports_inside_functions_say_why():
     """A terra import inside a function keeps a heavy or optional dependency off a path:
-    the line, or the one above it, says so with the word "lazy"."""
+    the line, or a comment just above its group of imports, says so with the word "lazy"."""
     silent = []
     for module, found in GRAPH.items():
         lines = MODULES[module].read_text(encoding="utf-8").splitlines()
         for target, line, inner in found:
-            if inner and "lazy" not in " ".join(lines[max(0, line - 2):line]).lower():
+            if inner and "lazy" not in reason_for(lines, line).lower():
                 silent.append(f"{module}:{line} imports {target}")
     assert silent == []
+
+
+def test_a_lazy_reason_covers_its_group_of_imports_only():
+    lines = ["def f():", "    # lazy: pandas off --help", "    from . import a",
+             "    from .b import c", "    x = 1", "    from .d import e"]
+    assert "lazy" in reason_for(lines, 4)
+    assert "lazy" not in reason_for(lines, 6)
 
 
 @pytest.mark.parametrize("module,expected", [

@@ -1,1 +1,2 @@
-"""Validation against measured data and calibration of the constants the paper omits."""
+"""Computing only: validation against measured data, Fujimoto against the cone-index models,
+and calibration of the constants the paper omits."""

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..crosscheck import COLUMNS, COMPARABLE, cross_check_table
+from ..crosscheck import COLUMNS, COMPARABLE, cross_check_cases
 from ..io.overrides import load_overrides
 from ..model import STATES, Result
 from ..units import convert, paper_unit
@@ -139,7 +139,7 @@ def compare_models(overrides=None, table=None):
         table = combinations.resolved(overrides) if overrides else combinations.table
     towed, driven = validation.predict_tests(table)
     by_slip = {0.0: towed, 1.0: driven}
-    (towed_check, ci), (driven_check, _) = (cross_check_table(_at_slip(table, s), r, MODELS)
+    (towed_check, ci), (driven_check, _) = (cross_check_cases(_at_slip(table, s), r, MODELS)
                                              for s, r in by_slip.items())
     checks = {0.0: towed_check, 1.0: driven_check}
     text = table.text

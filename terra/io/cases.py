@@ -1,4 +1,4 @@
-"""Cases in, columns out: the one input layer between files or parameters and the model.
+"""Cases in: the one input layer between files or parameters and the model.
 
 A table of cases (a file read by :func:`terra.io.tables.read_table`, or one case given
 as a mapping) is resolved column by column into a :class:`CaseTable`: SI arrays for every

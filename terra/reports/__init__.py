@@ -1,2 +1,2 @@
-"""Report content: design computations, report text, the calculation sheet, figures, and
-the ``terra reports`` glue between cases and the generic notebook batch."""
+"""Report content: what a report computes, its wording, page one, figures and tables (design
+and validation reports), and ``build``, the ``terra reports`` glue to the generic batch."""

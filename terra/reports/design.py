@@ -325,7 +325,7 @@ def cross_check(d, slip=CROSS_CHECK_SLIPS):
     """
     slip = np.atleast_1d(np.asarray(slip, dtype=float))
     r = _predict(d.arguments, slip=slip)
-    check, _ = crosscheck.cross_check_table(d.table, d.towed, crosscheck.MODEL_KEYS, slip=slip)
+    check, _ = crosscheck.cross_check_cases(d.table, d.towed, crosscheck.MODEL_KEYS, slip=slip)
     frame = pd.DataFrame({"state": r.state, "rolling_resistance": r.rolling_resistance,
                           "drawbar_pull": r.drawbar_pull, "net_drawbar_pull": r.net_drawbar_pull,
                           **check.values}, index=pd.Index(slip, name="slip"))
