@@ -123,6 +123,7 @@ def reports_figures(args) -> int:
     on a cluster of its own (a cluster keeps its workers' report processes warm from one
     build to the next, which a local build cannot); the ratio is that of the medians.
     """
+    from terra import __version__
     from terra.batch import build, pdf_available
     from terra.reports.build import PRELOAD
 
@@ -139,14 +140,14 @@ def reports_figures(args) -> int:
 
         def local_build(folder):
             return build(jobs, folder, n_jobs=args.workers, pdf=pdf, progress=False,
-                         preload=PRELOAD)
+                         preload=PRELOAD, version=__version__)
 
         def dask_build(folder):
             (folder / "cluster").mkdir(parents=True)
             with local_dask_cluster(folder / "cluster", args.workers,
                                     nanny=args.nanny) as address:
                 return build(jobs, folder / "out", pdf=pdf, progress=False, preload=PRELOAD,
-                             scheduler=address)
+                             scheduler=address, version=__version__)
 
         for i in range(args.rounds):
             order = [("local", local_build), ("dask", dask_build)]

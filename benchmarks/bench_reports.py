@@ -56,10 +56,12 @@ FULL_BUILD_TARGET = 150.0  # [s] the 13 × 8 design reports with PDFs, 2 cores
 
 
 def timed_build(jobs, out: Path, n_jobs, pdf: bool):
+    from terra import __version__
     from terra.reports.build import PRELOAD
 
     start = time.perf_counter()
-    result = build(jobs, out, n_jobs=n_jobs, pdf=pdf, progress=False, preload=PRELOAD)
+    result = build(jobs, out, n_jobs=n_jobs, pdf=pdf, progress=False, preload=PRELOAD,
+                   version=__version__)
     return time.perf_counter() - start, result
 
 
