@@ -93,6 +93,11 @@ def pytest_sessionfinish(session):
     remove_short_tmpdirs()
 
 
+#: The install test's weight in the order work is handed out: a fresh virtual environment
+#: with the report extras costs about as much as eight other slow tests.
+INSTALL_COST = 8.0
+
+
 @pytest.hookimpl(trylast=True)
 def pytest_collection_modifyitems(config, items):
     """``--dist loadgroup`` under pytest 9: name each test's xdist group in its node id.
@@ -102,25 +107,31 @@ def pytest_collection_modifyitems(config, items):
     test would be scheduled alone, and a module's costly fixtures built in both workers.
     This does it the new way, once (not where xdist already did).
 
-    xdist hands out the groups first, the largest first, then the other tests one by
-    one in their order here: the slow ones among those come first, so that no long one
-    is left to run alone at the end. (Tests of one module with a module-scoped fixture
-    are all in one group, in their order.)
+    The work units (a group, or a test alone) are then put in the order xdist hands them
+    out (``--no-loadscope-reorder``): the costliest first, so that no long one is left to
+    run alone at the end while the other worker idles. A unit's cost is its count of
+    slow tests, the install test (a fresh virtual environment) counting as
+    :data:`INSTALL_COST`. (Tests of one module with a module-scoped fixture are all in one
+    group, in their order.)
     """
     if not (hasattr(config, "workerinput") and config.getvalue("loadgroup")):
         return
     from _pytest.nodeid import NodeId
 
-    grouped, alone = [], []
+    units = {}
     for item in items:
         groups = sorted({str(m.args[0] if m.args else m.kwargs.get("name", "default"))
                          for m in item.iter_markers("xdist_group")})
         suffix = "@" + "_".join(groups)
         if groups and not item.nodeid.endswith(suffix):
             item._id = NodeId.parse(item.nodeid + suffix)
-        (grouped if groups else alone).append(item)
-    alone.sort(key=lambda item: item.get_closest_marker("slow") is None)  # stable
-    items[:] = grouped + alone
+        units.setdefault(suffix if groups else item.nodeid, []).append(item)
+
+    def cost(unit):
+        return sum(INSTALL_COST if i.get_closest_marker("install") else
+                   1.0 if i.get_closest_marker("slow") else 0.0 for i in unit)
+
+    items[:] = [i for unit in sorted(units.values(), key=cost, reverse=True) for i in unit]
 
 
 @pytest.fixture(scope="session")

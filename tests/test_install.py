@@ -134,7 +134,9 @@ def test_installed_wheel_builds_a_report_from_another_folder(tmp_path, venv):
     # 2. A fresh venv with the wheel and the report extras, pinned like the dev venv.
     bindir = venv / ("Scripts" if os.name == "nt" else "bin")
     python = bindir / "python"
-    _run([python, "-m", "pip", "install", "--disable-pip-version-check", "-q",
+    # --no-compile: no byte-compiling of ~650 MB of packages; the report compiles what it
+    # imports
+    _run([python, "-m", "pip", "install", "--disable-pip-version-check", "-q", "--no-compile",
           "-c", src / "environment.txt", f"{wheel}[reports]"], timeout=900)
 
     # 3. From an unrelated folder, with nothing pointing back at the checkout.

@@ -42,7 +42,7 @@ ROOT = Path(__file__).parents[1]
 EMPTY = ROOT / "notebooks" / "_empty.ipynb"
 PDF = pdf_available()  # PDFs too where Chromium is installed (on the workers: this machine)
 TIMEOUT = 300  # [s] for any one build
-DESIGN = default_jobs()[:6]
+DESIGN = default_jobs()[:4]  # two reports per worker: one can be killed mid-report
 BAD = dataclasses.replace(DESIGN[0], key="bad-tire",
                           parameters={**DESIGN[0].parameters, "tire": "no-such-tire"})
 JOBS = [*DESIGN, BAD]
@@ -185,7 +185,7 @@ def joined(thread, holder, timeout=TIMEOUT, cluster=None):
 
 def test_dask_build_gives_the_local_reports(on_dask, local):
     assert [j.status for j in on_dask.jobs] == [j.status for j in local.jobs] == \
-        ["built"] * 6 + ["failed"]
+        ["built"] * len(DESIGN) + ["failed"]
     assert on_dask.pdf is local.pdf is PDF
     assert_same_reports(on_dask, local, [j.key for j in DESIGN])
     assert (on_dask.out_dir / "summary.csv").read_text() == \
@@ -228,11 +228,11 @@ def test_a_rebuild_through_dask_is_all_cached(on_dask, cluster, monkeypatch):
                         lambda self, *a, **kw: submitted.append(a) or submit(self, *a, **kw))
     again = build(DESIGN, on_dask.out_dir, pdf=PDF, preload=PRELOAD, progress=False,
                   scheduler=cluster.address)
-    assert [j.status for j in again.jobs] == ["cached"] * 6
+    assert [j.status for j in again.jobs] == ["cached"] * len(DESIGN)
     assert submitted == []
     for key, files in reports.items():  # nor one file rewritten
         assert len(files) >= 3 and file_identities(on_dask.out_dir / key) == files, key
-    assert [j.summary for j in again.jobs] == [j.summary for j in on_dask.jobs[:6]]
+    assert [j.summary for j in again.jobs] == [j.summary for j in on_dask.jobs[:len(DESIGN)]]
 
 
 # --- fault tolerance ------------------------------------------------------------------
@@ -266,7 +266,8 @@ def test_a_worker_killed_mid_report_has_its_report_rerun(cluster, local, tmp_pat
         if victim is not None:  # later tests want two workers again
             cluster.start_worker(f"fresh-{len(cluster.workers)}")
             cluster.wait_for(2)
-    assert [j.status for j in result.jobs] == ["built"] * 6, [j.reason for j in result.jobs]
+    assert [j.status for j in result.jobs] == ["built"] * len(DESIGN), \
+        [j.reason for j in result.jobs]
     assert_same_reports(result, local, [j.key for j in DESIGN])
 
 
