@@ -1,4 +1,4 @@
-"""Tests of terra.analysis.calibration.
+"""Tests of terra.analysis.calibration, its readers and writer in terra.io and terra calibrate.
 
 Every measurement in this file is SYNTHETIC: generated here by terra itself (or by eq. 14)
 from known constants, with seeded noise, to check that the fit gives those constants

@@ -1,4 +1,4 @@
-"""Tests of terra.analysis.model_comparison: Fujimoto against the cone-index models.
+"""Model against model (terra.analysis and terra.reports model_comparison): Fujimoto vs cone-index.
 
 Everything compared here is a PREDICTION: no measured value is used or stood for. The
 expected values are obtained independently of the module: Fujimoto's with

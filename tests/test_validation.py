@@ -1,4 +1,4 @@
-"""Tests of terra.analysis.validation.
+"""Tests of terra.analysis.validation, terra.io.measured and terra.reports.validation.
 
 Every measured value in this file is SYNTHETIC: written by hand or generated here from
 terra itself with known constants. None of it is, or stands for, a real measurement.

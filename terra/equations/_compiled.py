@@ -2,7 +2,7 @@
 
 It holds no equation of its own: each line is the scalar form of a function of the
 equation modules, in the same order of operations, so that the two engines agree to
-rounding (tests/test_compiled.py). Serial below :data:`PARALLEL_MIN_CASES` cases,
+rounding (tests/test_equations_compiled.py). Serial below :data:`PARALLEL_MIN_CASES` cases,
 ``prange`` over numba's threads above; compiled once into numba's on-disk cache; no
 fast-math. How and why, with measurements: docs/model.md, "The compiled engine".
 """

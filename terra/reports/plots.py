@@ -131,7 +131,7 @@ def si_axis(ax, factor, label):
 def _margins(fig, left=0.85, right=0.8, top=0.35, bottom=0.5, hspace=0.0):
     """Fixed margins [in] in place of tight_layout, which lays every axis out once more
     before the drawing does (a third of a figure's cost). They hold six-character tick
-    labels with the axis label beside them (tests/test_figures.py checks no text is cut)."""
+    labels with the axis label beside them (tests/test_reports_plots.py checks no text is cut)."""
     w, h = fig.get_size_inches()
     fig.subplots_adjust(left=left / w, right=1 - right / w, top=1 - top / h,
                         bottom=bottom / h, hspace=hspace)

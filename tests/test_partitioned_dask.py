@@ -1,7 +1,7 @@
 """``terra predict --scheduler``: real ``dask scheduler`` and ``dask worker`` processes.
 
 The cluster (a scheduler and two single-threaded workers on 127.0.0.1) is the session's
-(conftest's ``dask_cluster``), shared with test_reports_dask.py, and always stopped. Each result is compared with the local one-pass run
+(conftest's ``dask_cluster``), shared with test_batch_remote.py, and always stopped. Each result is compared with the local one-pass run
 of the same synthetic cases file, byte for byte.
 """
 

@@ -3,7 +3,7 @@
 Expected values are derived here from the paper's equations: their identities and limits, and
 direct numerical quadrature (scipy.integrate.quad) of integrals (2)–(5) and (24) with
 the contact geometry of Fig. 14 built from coordinates, not from terra's formulas.
-Regression pins live apart, in test_regression.py.
+Regression pins live apart, in test_model_regression.py.
 """
 
 import numpy as np

@@ -1,6 +1,6 @@
 """Regression pins: every Table 1 tire on every Table 2 soil, towed (s = 0) and at s = 1.
 
-These are not physics checks (see test_physics.py): they pin terra's current answers,
+These are not physics checks (see test_equations.py): they pin terra's current answers,
 with the bundled estimates for what the paper does not give, so that any change to them
 is seen and made on purpose. The pins are in tests/data/regression_paper_matrix.csv.
 

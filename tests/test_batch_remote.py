@@ -1,7 +1,7 @@
 """``build(..., scheduler=...)`` and ``terra reports --scheduler``, against real processes.
 
 One ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1 (tests/dask_cluster.py),
-the session's (conftest's ``dask_cluster``, shared with test_predict_dask.py), serve the
+the session's (conftest's ``dask_cluster``, shared with test_partitioned_dask.py), serve the
 whole module; their $TMPDIR is a folder of the test's own, where their staging folders
 can be watched. The same design reports (six, and one that fails) are built
 locally and through the cluster, and compared; one worker is killed while it runs a

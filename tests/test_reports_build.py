@@ -30,7 +30,7 @@ ELASTIC = {"tire": "64x31-25-12PR-G29", "soil": "volcanic-clay-w115.5",
            "inflation_pressure": "0.3 kgf/cm**2"}
 
 
-# One xdist worker builds this module's reports and test_reporting.py's, one after the
+# One xdist worker builds this module's reports and test_batch.py's, one after the
 # other (each build runs two report processes, each with a Chromium), once.
 pytestmark = [pytest.mark.slow, pytest.mark.browser, pytest.mark.xdist_group("reports")]
 

@@ -3,7 +3,7 @@
 Fast: no notebook is run. The jobs are the real ones (``default_jobs``, ``case_jobs``,
 so titles, subtitles and keys are terra's own), but every summary here is SYNTHETIC —
 made-up numbers shaped like ``terra.reports.text.summary`` to exercise the layout, not
-results of the model. The real end-to-end index is checked in test_design_reports.py.
+results of the model. The real end-to-end index is checked in test_reports_build.py.
 """
 
 import re

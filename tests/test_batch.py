@@ -1,4 +1,4 @@
-"""Tests of terra.reporting through the real machinery (papermill, nbconvert, Chromium).
+"""Tests of terra.batch through the real machinery (papermill, nbconvert, Chromium).
 
 One module-scoped build of a small test notebook (two good jobs, one forced failure,
 MPLBACKEND=Agg in the parent environment) feeds most tests; rebuild tests work on copies.
@@ -52,7 +52,7 @@ def make_jobs(alpha_load=2.5):
 COLUMNS = [("peak_kN", "Peak [kN]", ".3f"), ("load", "Load [-]"), ("label", "Label")]
 
 
-# One xdist worker builds this module's reports and test_design_reports.py's, one after
+# One xdist worker builds this module's reports and test_reports_build.py's, one after
 # the other (each build runs two report processes, each with a Chromium), once.
 pytestmark = pytest.mark.xdist_group("reports")
 
