@@ -417,7 +417,8 @@ def _run(arguments):
     """predict on sampled arguments: (Result, mask of samples outside the model)."""
     tire, soil, load, slip, law, k = arguments
     tire, bad = _outside(tire, load)
-    engine = "numba" if load.size >= COMPILED_FROM and compiled_engine("auto") is not None else "auto"
+    compiled = load.size >= COMPILED_FROM and compiled_engine("auto") is not None
+    engine = "numba" if compiled else "auto"
     first = law.flat[0]
     law = first if (law == first).all() else law.astype(str)   # one law: no string array
     with np.errstate(all="ignore"):

@@ -36,7 +36,7 @@ def title(d, case):
     tire = paper.tire_label(case["tire"]) if "tire" in case else \
         f"tire D = {100 * d.value('diameter'):.0f} cm, b = {100 * d.value('width'):.0f} cm"
     soil = paper.soil_label(case["soil"]) if "soil" in case else \
-        f"soil q = {to_paper(d.value('q'), 'Pa')[0]:.3g} kgf/cm²"
+        f"soil q = {kgf_cm2(d.value('q')):.3g} kgf/cm²"
     return f"{tire} on {soil}"
 
 
@@ -46,7 +46,7 @@ def result_notes(d):
     for label, r in (("towed", d.towed), ("at 100 % slip", d.spinning)):
         if r.state == "immobilised":
             notes.append(f"- {label.capitalize()}: **immobilised** — the soil carries at most "
-                         f"{to_paper(r.load_capacity, 'N')[0]:.4g} kgf "
+                         f"{kgf(r.load_capacity):.4g} kgf "
                          f"({r.load_capacity / 1000:.4g} kN) {label}; the results are blank.")
         elif r.state == "firm":
             notes.append(f"- {label.capitalize()}: **firm** — no rut forms; R′ = f′W, and P′, T′ "
@@ -201,14 +201,14 @@ def state_explanation(d):
         text.append(f"q − p0 = {kgf_cm2(crit):.3g} kgf/cm² ≤ 0: the tire is rigid on this soil at "
                     "any inflation pressure.")
     if r.state == "firm":
-        text.append(f"The load {to_paper(d.value('load'), 'N')[0]:.4g} kgf is at or below "
+        text.append(f"The load {kgf(d.value('load')):.4g} kgf is at or below "
                     f"2 r b q sin θ2 = "
-                    f"{to_paper(firm_limit(d), 'N')[0]:.4g} kgf: the soil carries it on the "
+                    f"{kgf(firm_limit(d)):.4g} kgf: the soil carries it on the "
                     "flat contact without a rut.")
     if r.state == "immobilised":
-        text.append(f"The soil carries at most {to_paper(r.load_capacity, 'N')[0]:.4g} kgf "
+        text.append(f"The soil carries at most {kgf(r.load_capacity):.4g} kgf "
                     "towed with the entry point at axle level; the load is "
-                    f"{to_paper(d.value('load'), 'N')[0]:.4g} kgf. No rut depth, rolling "
+                    f"{kgf(d.value('load')):.4g} kgf. No rut depth, rolling "
                     "resistance or towed pull can be predicted.")
     if d.spinning.state != r.state:
         text.append(f"At 100 % slip the state is **{d.spinning.state}**: "
@@ -368,8 +368,8 @@ def summary(d, case, spread=None, facts=None):
         "state": d.towed.state, "state_full_slip": d.spinning.state, "law": d.law,
         "k": d.value("k"),
         "load_kgf": kgf(d.value("load")),
-        "inflation_pressure_kgf_cm2": to_paper(d.value("inflation_pressure"), "Pa")[0],
-        "critical_pressure_kgf_cm2": to_paper(d.towed.critical_pressure, "Pa")[0],
+        "inflation_pressure_kgf_cm2": kgf_cm2(d.value("inflation_pressure")),
+        "critical_pressure_kgf_cm2": kgf_cm2(d.towed.critical_pressure),
         "sinkage_cm": to_paper(d.towed.sinkage, "m")[0],
         "rut_resistance_kgf": kgf(d.towed.rut_resistance),
         "tire_resistance_kgf": kgf(d.towed.tire_resistance),

@@ -37,7 +37,7 @@ from ..model import Result, predict
 from ..uncertainty import case_ranges, declared_ranges
 from ..units import KGF, convert, paper_unit, pretty, to_paper
 from .design import slip_sweep
-from .style import shown
+from .style import kgf, kgf_cm2, shown
 from .text import results_table, title as case_title
 
 #: Set (to anything but "", "0", "false" or "no") in the batch's report kernels:
@@ -366,7 +366,7 @@ class WhatIf:
                 f"s = {100 * slip:.0f} %: immobilised, the soil cannot carry the load"
                 if r.state == "immobilised" else
                 f"s = {100 * slip:.0f} % ({r.state}): P′ = "
-                f"{shown(to_paper(r.drawbar_pull, 'N')[0])} kgf, "
+                f"{shown(kgf(r.drawbar_pull))} kgf, "
                 f"T′ = {shown(to_paper(r.torque, 'N*m')[0])} kgf·m, "
                 f"z′0 = {shown(100 * r.sinkage)} cm")
         full = self._background is None
@@ -459,7 +459,7 @@ def _keeps(before, after):
 
 def _state_line(d):
     """The states, towed, at the chosen slip and at s = 1, and the critical pressure."""
-    crit = to_paper(d.towed.critical_pressure, "Pa")[0]
+    crit = kgf_cm2(d.towed.critical_pressure)
     return (f"<p>State: towed <b>{d.towed.state}</b>, at s = {d.value('slip'):.2f} "
             f"<b>{d.at_slip.state}</b>, at s = 1 <b>{d.spinning.state}</b>; critical "
             f"pressure q − p0 = {crit:.3g} kgf/cm².</p>")
