@@ -1,24 +1,33 @@
 """A regular (non-editable) install builds a design report from any folder.
 
 Builds the wheel, checks it carries the notebooks, the nbconvert HTML template (with its
-stylesheet), the data tables and every module, installs it with the
-``[reports]`` extras into a fresh virtual environment (pinned by ``environment.txt``) and
-runs the installed ``terra reports`` on a one-row cases file from an unrelated folder.
-Nothing here can fall back on the checkout: the report kernel sees only the new venv.
+stylesheet), the data tables and every module, installs it into a fresh virtual
+environment and runs the installed ``terra reports`` on a one-row cases file from an
+unrelated folder. Nothing here can fall back on the checkout: the report kernel sees only
+the new venv.
+
+The new venv gets its dependencies as hard links to the test venv's (built by pip from the
+pinned ``environment.txt``), without terra's editable install: pip, with no index, must
+then find every requirement of ``terra[reports]`` already satisfied, pinned versions
+included, before it installs the wheel. Installing the same ~900 MB again from pip's cache
+took about a minute of the suite's five; what it checked beyond this (that pip's index
+serves the pins) is what ``scripts/setup.sh`` does on every fresh machine.
 
 The wheel is built from a copy of the repository in ``tmp_path``, not in place: an
 in-tree build writes ``build/`` and ``terra.egg-info/`` into the checkout, and a stale
 ``build/lib`` from an earlier build puts modules deleted since into the wheel.
 
-Takes about a minute (mostly the install, from pip's cache) and needs pip's index.
+Takes about 20 s, most of it the report's first run (numba compiling into the new venv).
 """
 
 import csv
 import importlib.util
 import os
+import re
 import shutil
 import subprocess
 import sys
+import sysconfig
 import zipfile
 from pathlib import Path
 
@@ -94,19 +103,41 @@ def _first_row(path):
         return next(csv.DictReader(fh))
 
 
+# What the test venv holds of terra itself: its editable install.
+_TERRA_ITSELF = ("__editable__", "__editable___terra", "terra-", "terra.")
+
+
+def _link_or_copy(src, dst):
+    try:
+        os.link(src, dst)
+    except OSError:           # another file system: copy
+        shutil.copy2(src, dst)
+
+
 @pytest.fixture
 def venv(tmp_path):
-    """A fresh virtual environment, removed afterwards (~650 MB with the report extras;
-    pytest keeps the rest of ``tmp_path``, the wheel and the reports, for a look)."""
+    """A fresh virtual environment holding the test venv's packages but not terra, removed
+    afterwards (pytest keeps the rest of ``tmp_path``, the wheel and the reports)."""
     path = tmp_path / "venv"
-    _run([sys.executable, "-m", "venv", path], timeout=180)
+    _run([sys.executable, "-m", "venv", "--without-pip", path], timeout=180)
+    site = Path(sysconfig.get_paths()["purelib"])
+    (target,) = (path / "lib").glob("python*/site-packages")
+    for entry in site.iterdir():
+        if entry.name.startswith(_TERRA_ITSELF):
+            continue
+        if entry.is_dir():
+            shutil.copytree(entry, target / entry.name, copy_function=_link_or_copy)
+        else:
+            _link_or_copy(entry, target / entry.name)
+    for data in ("share", "etc"):     # the packages' data files: nbconvert's templates, ...
+        if (Path(sys.prefix) / data).is_dir():
+            shutil.copytree(Path(sys.prefix) / data, path / data, copy_function=_link_or_copy)
     yield path
     shutil.rmtree(path, ignore_errors=True)
 
 
 @pytest.mark.install
 @pytest.mark.slow
-@pytest.mark.timeout(1200)  # the venv's install alone may take 900 s (its own limit)
 @pytest.mark.skipif(importlib.util.find_spec("setuptools") is None,
                     reason="building with --no-build-isolation needs setuptools "
                            "(pinned in environment.txt)")
@@ -131,13 +162,15 @@ def test_installed_wheel_builds_a_report_from_another_folder(tmp_path, venv):
     assert not missing, f"missing from {wheel.name}: {missing}"
     assert not [n for n in names if n.endswith(_NOT_SHIPPED)], "bytecode or backups shipped"
 
-    # 2. A fresh venv with the wheel and the report extras, pinned like the dev venv.
+    # 2. The fresh venv: every requirement of the wheel and its report extras already there
+    #    at its pinned version (pip may not fetch anything), then the wheel itself.
     bindir = venv / ("Scripts" if os.name == "nt" else "bin")
     python = bindir / "python"
-    # --no-compile: no byte-compiling of ~650 MB of packages; the report compiles what it
-    # imports
-    _run([python, "-m", "pip", "install", "--disable-pip-version-check", "-q", "--no-compile",
-          "-c", src / "environment.txt", f"{wheel}[reports]"], timeout=900)
+    pip = [python, "-m", "pip", "--disable-pip-version-check", "install", "--no-index"]
+    report = _run(pip + ["--dry-run", "-c", src / "environment.txt", f"{wheel}[reports]"],
+                  timeout=300).stdout
+    assert re.search(r"Would install terra-[\w.]+\s*$", report), report
+    _run(pip + ["-q", "--no-deps", wheel], timeout=300)
 
     # 3. From an unrelated folder, with nothing pointing back at the checkout.
     elsewhere = tmp_path / "elsewhere"
