@@ -87,15 +87,24 @@ def rng():
     return np.random.default_rng(19770191)
 
 
+def pytest_configure(config):
+    # Report builds fork their workers from a fork server, whose socket's folder is made
+    # once per process in $TMPDIR as it is then: made now, before a test points $TMPDIR at
+    # a folder of its own that it then removes.
+    import multiprocessing.util
+
+    multiprocessing.util.get_temp_dir()
+
+
 def pytest_sessionfinish(session):
     from support import remove_short_tmpdirs
 
     remove_short_tmpdirs()
 
 
-#: The install test's weight in the order work is handed out: a fresh virtual environment
-#: with the report extras costs about as much as eight other slow tests.
-INSTALL_COST = 8.0
+#: The install test's weight in the order work is handed out: a wheel, a fresh virtual
+#: environment and a report from it cost about as much as four other slow tests.
+INSTALL_COST = 4.0
 
 
 @pytest.hookimpl(trylast=True)

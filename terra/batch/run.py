@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import multiprocessing
 import os
 import sys
 import time
@@ -28,7 +27,8 @@ from .jobs import BuildResult, Job, JobResult, check_jobs
 from .lock import folder_lock
 from .progress import progress_bar
 from .summary import write_summary_tables
-from .worker import MANIFEST, Outcome, Task, init_worker, output_paths, run_task
+from .worker import (MANIFEST, Outcome, Task, init_worker, output_paths, run_task,
+                     worker_context)
 
 
 def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bool = True,
@@ -179,11 +179,11 @@ def _run_all(tasks: list[Task], n_jobs: int | None, progress: bool, total: int, 
              preload: tuple[str, ...] = ()):
     """Yield an Outcome per task, running them in a pool of worker processes."""
     workers = max(1, min(n_jobs or os.cpu_count() or 1, len(tasks)))
-    # spawn: workers must not inherit the parent's threads, locks or event loops.
-    ctx = multiprocessing.get_context("spawn")
+    ctx = worker_context()
     with progress_bar(total, done, progress) as advance:
         pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker,
-                                   initargs=(preload, any(t.pdf for t in tasks)))
+                                   initargs=(preload, any(t.pdf for t in tasks),
+                                             dict(os.environ)))
         try:
             futures = {pool.submit(run_task, t): t for t in tasks}
             for future in as_completed(futures):

@@ -18,6 +18,7 @@ A failed job's reason is one line:
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import sys
 import time
@@ -62,17 +63,46 @@ class Outcome:
     timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds
 
 
-def init_worker(preload: tuple[str, ...] = (), browser: bool = False) -> None:
+def worker_context():
+    """The multiprocessing context of the pool workers: a fork server where there is one.
+
+    Workers must not inherit the build's threads, locks or event loops, so they are not
+    forked from it. A fork server is a fresh single-threaded process that imports the
+    kernel's modules, nbconvert and papermill once and forks every worker of every build
+    in this process from that state: a pool starts in milliseconds instead of paying
+    those imports in each worker. Elsewhere, or where $TMPDIR is too long a path for the
+    server's socket (108 bytes at most, on Linux): spawn.
+    """
+    import tempfile
+
+    socket = Path(tempfile.gettempdir(), "pymp-01234567", "listener-01234567")
+    if "forkserver" not in multiprocessing.get_all_start_methods() or \
+            len(os.fsencode(socket)) > 100:
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload([__name__, *forked.KERNEL_MODULES, "nbconvert", "papermill"])
+    return ctx
+
+
+def init_worker(preload: tuple[str, ...] = (), browser: bool = False,
+                environ: dict[str, str] | None = None) -> None:
     """Pool initializer: pay the import costs once per worker, not once per report.
 
     The kernel's modules and *preload* (the notebooks' own) are imported first, before
     anything starts threads or event loops, and kernels are then forked from this process
     (``terra.batch.forked``); then papermill's and nbconvert's. With *browser*, the
-    worker's Chromium for the PDFs is started too.
+    worker's Chromium for the PDFs is started too. *environ*: the build's environment now
+    (a worker forked from a fork server started earlier would have that time's).
     """
+    import tempfile
+
     from .kernel import IsolatedKernelManager  # lazy: jupyter_client in a worker process only
 
     _die_with_the_build()
+    if environ is not None:
+        os.environ.clear()
+        os.environ.update(environ)
+        tempfile.tempdir = None  # $TMPDIR read anew
     try:
         forked.preload(preload)
         IsolatedKernelManager.fork_kernels = True
@@ -103,8 +133,18 @@ def _die_with_the_build() -> None:
     except (OSError, AttributeError):  # not Linux
         return
     signal.signal(signal.SIGTERM, _end_with_the_build)
-    parent = multiprocessing.parent_process()
-    if parent is not None and os.getppid() != parent.pid:  # it died before prctl
+    # A fork server's children hold its "alive" pipe, which keeps the server (this
+    # worker's parent) running until they end: let go, so that it ends with the build.
+    from multiprocessing import forkserver
+
+    alive = getattr(forkserver._forkserver, "_forkserver_alive_fd", None)
+    if alive is not None:
+        os.close(alive)
+        forkserver._forkserver._forkserver_alive_fd = None
+    # The signal comes when the process that forked this one dies: the build itself, or
+    # its fork server, which exits when the build does (its only client).
+    parent = multiprocessing.parent_process()      # the build, whichever forked this one
+    if parent is not None and not parent.is_alive():  # it died before prctl
         sys.exit(128 + signal.SIGTERM)
 
 
