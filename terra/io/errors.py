@@ -18,17 +18,54 @@ YAML alias bomb or a file of NUL bytes must not flood the terminal or an ``error
 
 
 def echo(value, limit=ECHO_LIMIT):
-    """A value as it may be repeated in a message: its text, cut to ``limit`` characters.
+    r"""A value as a message may repeat it: its text, at most ``limit`` characters shown.
 
-    >>> echo("abc")
-    'abc'
+    Characters that do not print (NUL, line breaks, tabs, ...) are shown escaped, as
+    Python writes them, and count as what they show.
+
+    >>> echo("abc"), echo("a\x00b\n")
+    ('abc', 'a\\x00b\\n')
     >>> echo("x" * 205, limit=5)
     'xxxxx… (200 characters cut)'
     """
     text = value if isinstance(value, str) else str(value)
+    shown, cut = _cut(text, limit, _printable)
+    return shown + _cut_note(cut)
+
+
+def quoted(value, limit=ECHO_LIMIT):
+    """``repr`` of a value's text, cut as :func:`echo` cuts it (the quotes not counted).
+
+    >>> print(quoted("2 600"), quoted("it's"), quoted("y" * 250)[-27:])
+    '2 600' "it's" yyyyyy'… (50 characters cut)
+    """
+    text = value if isinstance(value, str) else str(value)
     if len(text) <= limit:
-        return text
-    return f"{text[:limit]}… ({len(text) - limit} characters cut)"
+        whole = repr(text)
+        if len(whole) <= limit + 2:
+            return whole
+    shown, cut = _cut(text, limit, _printable)
+    return f"'{shown}'{_cut_note(cut)}"
+
+
+def _cut(text, limit, show):
+    """(what of ``text`` fits in ``limit`` characters once shown, how many are left out)."""
+    pieces, size = [], 0
+    for i, ch in enumerate(text):
+        piece = show(ch)
+        if size + len(piece) > limit:
+            return "".join(pieces), len(text) - i
+        pieces.append(piece)
+        size += len(piece)
+    return "".join(pieces), 0
+
+
+def _printable(ch):
+    return ch if ch.isprintable() else repr(ch)[1:-1]
+
+
+def _cut_note(cut):
+    return f"… ({cut} characters cut)" if cut else ""
 
 
 MISSING = type("Missing", (), {"__repr__": lambda self: "MISSING"})()
@@ -67,8 +104,8 @@ class InputError(ValueError):
 
     def where(self):
         """``path: row N: column`` for the parts that are known."""
-        parts = [str(p) for p in (self.path, self.row is not None and f"row {self.row}",
-                                  self.column) if p]
+        parts = [echo(p) for p in (self.path, self.row is not None and f"row {self.row}",
+                                   self.column) if p]
         return ": ".join(parts)
 
     def _text(self):
@@ -77,7 +114,7 @@ class InputError(ValueError):
         elif self.value is MISSING:
             what = "missing"
         else:
-            what = f"{_quoted(self.value)} is not allowed"
+            what = f"{quoted(_written(self.value))} is not allowed"
         where = self.where()
         return f"{where + ': ' if where else ''}{what}; allowed: {self.allowed}"
 
@@ -101,10 +138,3 @@ def _written(value):
         return str(int(value))
     return value if isinstance(value, str) else str(value)
 
-
-def _quoted(value):
-    """The value as written, quoted and cut to :data:`ECHO_LIMIT` characters."""
-    text = _written(value)
-    if len(text) <= ECHO_LIMIT:
-        return repr(text)
-    return repr(text[:ECHO_LIMIT]) + echo(text)[ECHO_LIMIT:]
