@@ -37,7 +37,7 @@ def quoted(value, limit=ECHO_LIMIT):
     """``repr`` of a value's text, cut as :func:`echo` cuts it (the quotes not counted).
 
     >>> print(quoted("2 600"), quoted("it's"), quoted("y" * 250)[-27:])
-    '2 600' "it's" yyyyyy'… (50 characters cut)
+    '2 600' "it's" yyyyy'… (50 characters cut)
     """
     text = value if isinstance(value, str) else str(value)
     if len(text) <= limit:
