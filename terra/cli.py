@@ -15,16 +15,16 @@ def _predict(args):
     # lazy, as in every command: pandas, pint and the input layer stay off --help and
     # --version, and each command loads only what it runs
     from .crosscheck import parse_models
+    from .files import check_output
     from .io import cases, tables
     from .output import predict_output
 
-    if tables.same_file(args.cases, args.output):
-        raise tables.TableError("an output file other than the cases file",
-                                path=args.output, problem="would overwrite the cases file")
     suffix = Path(args.output).suffix.lower()
     if suffix not in tables.WRITE_SUFFIXES:
         raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
                                 problem=f"unknown output type {suffix or '(none)'!r}")
+    # before any reading or computing: not the cases file, and a folder that can be written
+    check_output(args.output, [("cases file", args.cases)])
     models = ()
     if args.models is not None:
         models = parse_models(args.models)

@@ -14,12 +14,10 @@ One row per job: the base columns, then every summary field any job reported:
 
 from __future__ import annotations
 
-import csv
-import io
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..files import atomic_write, temp_sibling
+from ..table_files import write_table
 from .notebook import SUMMARY_MIME
 
 BASE_COLUMNS = ("key", "title", "subtitle", "status", "reason")
@@ -58,36 +56,16 @@ def summary_rows(results: Sequence) -> tuple[list[str], list[list]]:
 
 
 def write_summary_tables(results: Sequence, out_dir: Path) -> tuple[Path, Path]:
-    """Write ``summary.csv`` and ``summary.xlsx`` in *out_dir* atomically; return the paths."""
-    from openpyxl import Workbook
-    from openpyxl.styles import Font
+    """Write ``summary.csv`` and ``summary.xlsx`` in *out_dir* atomically; return the paths.
+
+    Through terra's one table writer: a title or reason beginning with ``=`` is text in
+    both files, never a formula.
+    """
+    import pandas as pd
 
     header, rows = summary_rows(results)
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(header)
-    writer.writerows([["" if v is None else v for v in row] for row in rows])
-    csv_path = out_dir / "summary.csv"
-    atomic_write(csv_path, buf.getvalue())
-
-    wb = Workbook()
-    ws = wb.active
-    ws.title = "summary"
-    ws.append(header)
-    for row in rows:
-        ws.append(row)
-    for cell in ws[1]:
-        cell.font = Font(bold=True)
-    ws.freeze_panes = "A2"
-    ws.auto_filter.ref = ws.dimensions
-    for col, name in zip(ws.columns, header):
-        width = max([len(str(name))] + [len(str(c.value)) for c in col if c.value is not None])
-        ws.column_dimensions[col[0].column_letter].width = min(60, width + 2)
-    xlsx_path = out_dir / "summary.xlsx"
-    tmp = temp_sibling(xlsx_path)
-    try:
-        wb.save(tmp)
-        tmp.replace(xlsx_path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return csv_path, xlsx_path
+    frame = pd.DataFrame(rows, columns=header, dtype=object)
+    paths = out_dir / "summary.csv", out_dir / "summary.xlsx"
+    for path in paths:
+        write_table(frame, path, sheet="summary", styled=True)
+    return paths

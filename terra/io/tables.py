@@ -17,7 +17,6 @@ are read.
 
 import csv
 import difflib
-import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,13 +25,14 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from ..files import atomic_file
+from .. import table_files
+from ..table_files import write_xlsx  # noqa: F401 - the XLSX writer, for partitioned output
 from .errors import InputError, TableError
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
 
 READ_SUFFIXES = (".csv", ".xlsx", ".yaml", ".yml")
-WRITE_SUFFIXES = (".csv", ".xlsx")
+WRITE_SUFFIXES = table_files.SUFFIXES
 DELIMITERS = (",", ";", "\t")
 XLSX_MAX_ROWS = 1_048_575          # Excel's sheet limit, less the header row
 _ZIP_MAGIC = b"PK\x03\x04"
@@ -441,19 +441,9 @@ def _blank_rows(frame):
 
 # --------------------------------------------------------------------------- writing
 
-def same_file(a, b):
-    """True when two paths name the same file (also through links or case)."""
-    a, b = Path(a), Path(b)
-    if a.exists() and b.exists():
-        return os.path.samefile(a, b)
-    return a.resolve() == b.resolve()
-
-
 def write_table(frame, path):
-    """Write a table as CSV or XLSX by the file's suffix, atomically.
-
-    Text cells are written as text: a value such as ``=1+1`` in an XLSX file is never a
-    formula. Refuses XLSX beyond Excel's row limit.
+    """Write a table as CSV or XLSX by the file's suffix, atomically and formula-safe
+    (:func:`terra.table_files.write_table`). Refuses XLSX beyond Excel's row limit.
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -463,36 +453,4 @@ def write_table(frame, path):
     if suffix == ".xlsx" and len(frame) > XLSX_MAX_ROWS:
         raise TableError(".csv for more than 1,048,575 rows", path=str(path),
                          problem=f"{len(frame):,} rows do not fit in an XLSX sheet")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_file(path) as tmp:
-        if suffix == ".csv":
-            frame.to_csv(tmp, index=False)
-        else:
-            write_xlsx(frame, tmp)
-    return path
-
-
-def write_xlsx(frame, path):
-    from openpyxl import Workbook
-    from openpyxl.cell import WriteOnlyCell
-
-    book = Workbook(write_only=True)
-    sheet = book.create_sheet("results")
-    sheet.append([_text_cell(sheet, WriteOnlyCell, str(c)) for c in frame.columns])
-    text = [not pd.api.types.is_numeric_dtype(frame[c]) for c in frame.columns]
-    for values in frame.itertuples(index=False, name=None):
-        row = []
-        for is_text, value in zip(text, values):
-            if is_text:
-                row.append(None if blank(value) else _text_cell(sheet, WriteOnlyCell,
-                                                                str(value)))
-            else:
-                row.append(None if value is None or not np.isfinite(value) else float(value))
-        sheet.append(row)
-    book.save(path)
-
-
-def _text_cell(sheet, cell_type, value):
-    cell = cell_type(sheet, value=value)
-    cell.data_type = "s"          # never a formula, whatever the text begins with
-    return cell
+    return table_files.write_table(frame, path)

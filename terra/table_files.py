@@ -1,0 +1,186 @@
+r"""The one writer of the tables terra writes (CSV and XLSX): atomic and formula-safe.
+
+``terra predict``'s results and the reports' ``summary.csv`` and ``summary.xlsx`` are
+written here. A spreadsheet program runs a cell that begins with ``=``, ``+``, ``-`` or
+``@`` (and, from CSV, a tab or a carriage return) as a formula, so a case label such as
+``=HYPERLINK(...)`` would become a live formula in the file a user opens:
+
+* XLSX: every text cell is written as text (type ``s``), never as a formula;
+* CSV has no cell types: a text cell beginning with one of those characters that is not
+  a number is written with a leading apostrophe (as OWASP recommends), which spreadsheet
+  programs show as text. Numbers, and text such as ``-5`` or ``+1.5``, are written as
+  they are; so is every ordinary label, byte for byte.
+
+Reading a terra output back as a cases file removes that apostrophe (:func:`unguard`,
+called by the input layer for its text columns).
+
+>>> formula_safe("=1+1"), formula_safe("-5"), formula_safe("-x"), formula_safe("good")
+("'=1+1", '-5', "'-x", 'good')
+>>> unguard("'=1+1"), unguard("'-5"), unguard("'good")
+('=1+1', "'-5", "'good")
+"""
+
+from __future__ import annotations
+
+import datetime
+import numbers
+from pathlib import Path
+
+import numpy as np
+
+from .files import atomic_file
+
+#: What a spreadsheet program reads as the start of a formula (OWASP's list).
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+SUFFIXES = (".csv", ".xlsx")
+_WIDTH_LIMIT = 60           # characters: the widest column of a styled sheet
+
+
+def formula_safe(text: str) -> str:
+    """*text* as a CSV cell: with a leading apostrophe where a spreadsheet would run it."""
+    if text[:1] in FORMULA_START and not _is_number(text):
+        return "'" + text
+    return text
+
+
+def unguard(text: str) -> str:
+    """The text :func:`formula_safe` was given, for a cell it wrote; other text as is."""
+    if text[:1] == "'" and formula_safe(text[1:]) == text:
+        return text[1:]
+    return text
+
+
+def _is_number(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def guarded(frame):
+    """*frame* with its text cells made formula-safe for CSV (a copy where one changes)."""
+    import pandas as pd
+
+    out = frame
+    for i in range(frame.shape[1]):
+        column = frame.iloc[:, i]
+        if pd.api.types.is_numeric_dtype(column.dtype) or pd.api.types.is_bool_dtype(
+                column.dtype):
+            continue
+        risky = _starts_risky(column)
+        if risky.any():
+            if out is frame:
+                out = frame.copy()
+            values = column.to_numpy(dtype=object, copy=True)
+            values[risky] = [formula_safe(v) for v in values[risky]]
+            out.isetitem(i, values)
+    return out
+
+
+def _starts_risky(column):
+    """Which cells of an object column are text beginning as a formula does."""
+    try:
+        return column.str[:1].isin(FORMULA_START).to_numpy(dtype=bool)
+    except AttributeError:        # no text at all in the column (blank, numbers)
+        return np.zeros(len(column), dtype=bool)
+
+
+def csv_text(frame) -> str:
+    """The CSV text of *frame* as :func:`write_table` writes it (no index, text guarded)."""
+    return guarded(frame).to_csv(index=False)
+
+
+def write_table(frame, path, *, sheet: str = "results", styled: bool = False) -> Path:
+    """Write *frame* as CSV or XLSX by the suffix of *path*, atomically; return the path.
+
+    XLSX: one sheet named *sheet*; cells by their Python type (text as text, numbers as
+    numbers, NaN and None blank). *styled*: a bold, frozen header with a filter and
+    columns as wide as their text (up to 60 characters), for tables a person reads.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise ValueError(f"{path}: a table is written as {' or '.join(SUFFIXES)}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_file(path) as tmp:
+        if suffix == ".csv":
+            with open(tmp, "w", encoding="utf-8", newline="") as handle:
+                guarded(frame).to_csv(handle, index=False)
+        else:
+            write_xlsx(frame, tmp, sheet=sheet, styled=styled)
+    return path
+
+
+def write_xlsx(frame, path, *, sheet: str = "results", styled: bool = False) -> None:
+    """Write *frame* to the XLSX file *path* (not atomically: see :func:`write_table`)."""
+    from openpyxl import Workbook
+    from openpyxl.cell import WriteOnlyCell
+    from openpyxl.styles import Font
+    from openpyxl.utils import get_column_letter
+
+    book = Workbook(write_only=True)
+    ws = book.create_sheet(sheet)
+    header = [str(c) for c in frame.columns]
+    bold = Font(bold=True) if styled else None
+    if styled:
+        for i, name in enumerate(header, start=1):
+            cells = [_shown(v) for v in frame.iloc[:, i - 1]]
+            width = max([len(name)] + [len(c) for c in cells if c is not None])
+            ws.column_dimensions[get_column_letter(i)].width = min(_WIDTH_LIMIT, width + 2)
+        ws.freeze_panes = "A2"
+        if header:
+            ws.auto_filter.ref = f"A1:{get_column_letter(len(header))}{len(frame) + 1}"
+
+    def text_cell(value):
+        cell = WriteOnlyCell(ws, value=value)
+        cell.data_type = "s"          # never a formula, whatever the text begins with
+        if bold is not None:
+            cell.font = bold
+        return cell
+
+    ws.append([text_cell(name) for name in header])
+    for values in frame.itertuples(index=False, name=None):
+        ws.append([_cell(value, text_cell) for value in values])
+    _save(book, path)
+
+
+def _cell(value, text_cell):
+    """What one cell holds: text as a text cell, a finite number, a truth value, or None."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return text_cell(value) if value.strip() else None
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, numbers.Real):
+        value = float(value)
+        return value if value == value and abs(value) != float("inf") else None
+    if isinstance(value, (datetime.date, datetime.time)):
+        return value
+    return text_cell(str(value))
+
+
+def _shown(value):
+    """The text of a cell as :func:`_cell` writes it, for a column's width; None if blank."""
+    if value is None or (isinstance(value, float) and value != value):
+        return None
+    return str(value)
+
+
+def _save(book, path):
+    """``book.save(path)`` with the archive closed when a write fails (a full disk).
+
+    openpyxl leaves its zip archive open when writing fails; the archive's finaliser
+    then fails again and prints "Exception ignored in: ZipFile.__del__". Here the
+    archive is closed in the ``with``, and the error is raised once.
+    """
+    from zipfile import ZIP_DEFLATED, ZipFile
+
+    from openpyxl.writer.excel import ExcelWriter
+
+    book.properties.modified = datetime.datetime.now(tz=datetime.timezone.utc).replace(
+        tzinfo=None)
+    with open(path, "wb") as handle, ZipFile(handle, "w", ZIP_DEFLATED,
+                                             allowZip64=True) as archive:
+        ExcelWriter(book, archive).save()
