@@ -27,15 +27,23 @@ import yaml
 
 from .. import table_files
 from ..table_files import write_xlsx  # noqa: F401 - the XLSX writer, for partitioned output
-from .errors import InputError, TableError
+from .errors import InputError, TableError, quoted
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
+from .xlsx import check_ole, read_xlsx
 
 READ_SUFFIXES = (".csv", ".xlsx", ".yaml", ".yml")
 WRITE_SUFFIXES = table_files.SUFFIXES
 DELIMITERS = (",", ";", "\t")
 XLSX_MAX_ROWS = 1_048_575          # Excel's sheet limit, less the header row
 _ZIP_MAGIC = b"PK\x03\x04"
+#: Longest header that can be a column name; a longer one is a line of something else.
+HEADER_LIMIT = 1000
+NUL_ALLOWED = "text without NUL characters (a NUL byte is a sign of a damaged file)"
+
+# pandas reads a value of any length; the csv module, on the slow path, must read what
+# pandas read (its default limit, 128 KB, stopped the read with an error naming nothing)
+csv.field_size_limit(max(csv.field_size_limit(), 2**31 - 1))
 
 
 @dataclass(frozen=True)
@@ -110,6 +118,11 @@ def parse_headers(headers, kind="cases"):
         if not text:
             raise TableError("a header such as 'load [kgf]' over every column",
                              column=f"column {position}", problem="no header")
+        if len(text) > HEADER_LIMIT:
+            raise TableError("a header line naming the columns, e.g. 'tire,soil,load [kgf]'",
+                             column=f"column {position}",
+                             problem=f"a header of {len(text):,} characters is not a column "
+                                     f"name: {quoted(text, 60)}")
         try:
             name, unit = split_header(text)
         except ValueError as err:
@@ -162,8 +175,7 @@ def read_table(path, kind="cases", part=None):
         if suffix == ".csv":
             frame, headers, rows, errors, delimiter = _read_csv(path, kind, part)
         elif suffix == ".xlsx":
-            frame, headers, rows, errors, delimiter = (*_read_xlsx(path, kind),
-                                                       {}, "")
+            frame, headers, rows, errors, delimiter = (*read_xlsx(path, kind), "")
         else:
             frame, headers, rows, errors, delimiter = (*_read_yaml(path, kind), "")
     except InputError as err:
@@ -174,12 +186,45 @@ def read_table(path, kind="cases", part=None):
     except InputError as err:
         raise err.at(path=where) from None
     frame.columns = range(len(columns))
+    errors = dict(errors)
+    _clean_text(frame, columns, np.asarray(rows), errors)
     keep = ~_blank_rows(frame) | np.isin(np.asarray(rows), list(errors))
     frame, rows = frame[keep], np.asarray(rows, dtype=np.int64)[keep]
     if not len(frame) and not errors and part is None:
         raise no_data(where)
     return RawTable(frame.reset_index(drop=True), columns, rows, where, kind, delimiter,
                     {r: e.at(path=where) for r, e in errors.items()})
+
+
+def _clean_text(frame, columns, rows, errors):
+    """Text columns (ids, law, labels) as terra uses them, in place.
+
+    The apostrophe terra's CSV output puts before a formula-like text is removed
+    (:func:`terra.table_files.unguard`), so an output read back gives its labels. A NUL
+    character refuses its row (it is a sign of a damaged file, and invisible in the
+    label a user would look for) and is removed from the text kept for the output.
+    """
+    for i, column in enumerate(columns):
+        if FIELDS[column.name].kind == "quantity":
+            continue
+        cells = frame.iloc[:, i]
+        for j in np.flatnonzero(_marked(cells)):
+            text = cells.iat[j]
+            if "\x00" in text:
+                errors.setdefault(int(rows[j]), InputError(
+                    NUL_ALLOWED, row=int(rows[j]), column=column.header, value=text))
+                text = text.replace("\x00", "")
+            frame.iat[j, i] = table_files.unguard(text)
+
+
+def _marked(cells):
+    """Which cells are text beginning with an apostrophe or holding a NUL."""
+    try:
+        found = cells.str.startswith("'") | cells.str.contains("\x00", regex=False)
+        return found.fillna(False).to_numpy(dtype=bool)
+    except AttributeError:        # not a column of text (numbers from XLSX or YAML)
+        return np.fromiter((isinstance(v, str) and (v[:1] == "'" or "\x00" in v)
+                            for v in cells), dtype=bool, count=len(cells))
 
 
 def no_data(where):
@@ -197,11 +242,13 @@ def _check_file(path, suffix):
         raise TableError("an existing file", path=where,
                          problem="no such file" if not path.exists() else "not a file")
     with path.open("rb") as f:
-        head = f.read(4)
-    if suffix == ".csv" and head == _ZIP_MAGIC:
+        head = f.read(8)
+    if suffix in (".csv", ".xlsx"):
+        check_ole(path, head, where)
+    if suffix == ".csv" and head[:4] == _ZIP_MAGIC:
         raise TableError("rename it to .xlsx, or save it from the spreadsheet as CSV",
                          path=where, problem="this is an XLSX (Excel) file, not CSV")
-    if suffix == ".xlsx" and head != _ZIP_MAGIC:
+    if suffix == ".xlsx" and head[:4] != _ZIP_MAGIC:
         raise TableError("rename it to .csv if it is text, or save it as XLSX", path=where,
                          problem="this is not an XLSX file (XLSX files are zip archives)")
 
@@ -286,7 +333,15 @@ def _read_csv(path, kind, part=None):
                          problem="not UTF-8 text") from None
     if not text_head.strip():
         raise TableError("a header line naming the columns", problem="the file is empty")
+    if "\x00" in text_head:
+        raise TableError("a text file (CSV) whose first line names the columns",
+                         problem="the first line holds NUL bytes: this is not a text file")
     delimiter = max(DELIMITERS, key=lambda d: (text_head.count(d), d == ","))
+    at = _open_quote(text_head, delimiter)
+    if at >= 0:
+        raise TableError("a closing quote for each opening one", row=None,
+                         problem="the header line (line 1) opens a quote that is never "
+                                 f"closed: {quoted(text_head[at:].rstrip())}")
     header = [h.strip() for h in next(csv.reader([text_head], delimiter=delimiter))]
     named = [split_header_safe(h) for h in header if h]
     if len(set(named)) < len(named):      # pandas would rename duplicates ("x.1"): refuse
@@ -305,7 +360,7 @@ def _read_csv(path, kind, part=None):
             warnings.simplefilter("always", pd.errors.ParserWarning)
             frame = pd.read_csv(path if part is None else part.text(), **options)
     except pd.errors.ParserError:         # rows of the wrong width: read line by line
-        frame, errors = _read_csv_by_line(text, delimiter, header, first)
+        frame, errors = _read_csv_by_line(text, delimiter, header, first, part is None)
     except UnicodeDecodeError:
         raise TableError("a text file in UTF-8 (in Excel: Save As, CSV UTF-8)",
                          problem="not UTF-8 text") from None
@@ -313,7 +368,7 @@ def _read_csv(path, kind, part=None):
         errors = {}
         if frame.shape[1] != len(header) or any(
                 issubclass(w.category, pd.errors.ParserWarning) for w in said):
-            frame, errors = _read_csv_by_line(text, delimiter, header, first)
+            frame, errors = _read_csv_by_line(text, delimiter, header, first, part is None)
     return frame, header, list(range(first, first + len(frame))), errors, delimiter
 
 
@@ -324,20 +379,26 @@ def split_header_safe(header):
         return header
 
 
-def _read_csv_by_line(text, delimiter, header, first=1):
+def _read_csv_by_line(text, delimiter, header, first=1, whole=True):
     """The slow path for rows whose field count is not the header's.
 
-    ``text()`` opens the header and records; the first record is row *first*. Empty
-    fields beyond the last column (trailing delimiters) are dropped; a row with more
-    values than columns is refused (in a comma-separated file, often a decimal comma),
-    the others are kept.
+    ``text()`` opens the header and records; the first record is row *first*; *whole*
+    when that is the whole file (then lines are numbered as in it). Empty fields beyond
+    the last column (trailing delimiters) are dropped; a row with more values than
+    columns is refused (in a comma-separated file, often a decimal comma), the others
+    are kept. A quote that is never closed makes the rest of the file one value: the
+    file is refused, naming the row and line where the quote opened.
     """
     width, rows, errors = len(header), [], {}
     hint = " (a decimal comma? write 1.5, not 1,5)" if delimiter == "," else ""
     with text() as f:
         reader = csv.reader(f, delimiter=delimiter, skipinitialspace=True)
         next(reader, None)
+        start = last = reader.line_num + 1       # the line the next record starts on
+        number, spread = first - 1, False
         for number, fields in enumerate(reader, start=first):
+            last, start = start, reader.line_num + 1
+            spread = start - last > 1 or any(delimiter in x for x in fields)
             while len(fields) > width and not fields[-1].strip():
                 fields = fields[:-1]
             if len(fields) > width:
@@ -347,33 +408,55 @@ def _read_csv_by_line(text, delimiter, header, first=1):
                 fields = fields[:width]           # kept for its labels; not computed
             rows.append([x if x.strip() else None for x in fields]
                         + [None] * (width - len(fields)))
+    if spread:                    # the last record holds quoted text: was it ever closed?
+        _refuse_open_quote(text, delimiter, last, number, whole)
     return pd.DataFrame(rows, columns=range(width), dtype=object), errors
 
 
-def _read_xlsx(path, kind):
-    sheet = TABLES[kind].sheet
-    try:
-        book = pd.ExcelFile(path, engine="openpyxl")
-    except Exception as err:  # noqa: BLE001 - openpyxl raises many types for a bad zip
-        raise TableError("a workbook saved by a spreadsheet program",
-                         problem=f"cannot be read as XLSX ({type(err).__name__})") from None
-    names = book.sheet_names
-    chosen = sheet if sheet in names else names[0] if len(names) == 1 else None
-    if chosen is None:
-        raise TableError(f"a sheet named {sheet!r}, or a workbook with one sheet",
-                         problem="several sheets: " + ", ".join(map(repr, names)))
-    frame = pd.read_excel(book, chosen, header=None, dtype=object)
-    if frame.empty:
-        raise TableError("a header row and rows of data", problem=f"sheet {chosen!r} is empty")
-    headers = list(frame.iloc[0])
-    while headers and blank(headers[-1]):
-        headers.pop()
-    frame = frame.iloc[1:, :len(headers)]
-    frame = frame.where(frame.notna(), None)
-    names = [split_header_safe(h) for h in headers if not blank(h)]
-    if len(set(names)) < len(names):
-        parse_headers(headers, kind)
-    return frame, headers, list(range(1, len(frame) + 1))
+def _refuse_open_quote(text, delimiter, line, row, whole):
+    """Raise a TableError when record *row*, from line *line* of ``text()``, opens a quote
+    that the file never closes."""
+    with text() as f:
+        for _ in range(line - 1):
+            f.readline()
+        rest = f.read()
+    at = _open_quote(rest, delimiter)
+    if at < 0:
+        return
+    where = f" at line {line + rest.count(chr(10), 0, at)}" if whole else ""
+    raise TableError('a closing quote for each opening one (a quote inside a quoted value '
+                     'is written twice: "")', row=row,
+                     problem=f"the quote{where} opens a value that is never closed, so the "
+                             "rest of the file would be read as one value: "
+                             f"{quoted(rest[at:].partition(chr(10))[0])}")
+
+
+def _open_quote(text, delimiter):
+    """Offset of the quote in *text* (whole records) that opens a value never closed, or -1.
+
+    Read as the csv module reads (leading spaces skipped, a quote only at a value's start
+    opens one, ``""`` inside is a quote); jumps from value to value with ``str.find``.
+    """
+    i, n = 0, len(text)
+    while i < n:
+        while i < n and text[i] == " ":
+            i += 1
+        if i < n and text[i] == '"':
+            opened, i = i, i + 1
+            while True:
+                i = text.find('"', i)
+                if i < 0:
+                    return opened
+                if not text.startswith('"', i + 1):
+                    break
+                i += 2
+            i += 1
+        ends = [e for e in (text.find(delimiter, i), text.find("\n", i), text.find("\r", i))
+                if e >= 0]
+        if not ends:
+            return -1
+        i = min(ends) + 1
+    return -1
 
 
 def _read_yaml(path, kind):
