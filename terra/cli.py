@@ -133,15 +133,20 @@ def calibrate(args):
     import pandas as pd
 
     from .analysis import calibration   # lazy: as for reports, off the predict path
-    from .io.overrides import check_output, write_overrides
+    from .files import check_output
+    from .io import overrides
 
     try:
-        check_output(args.output)
+        # before any fitting: the output is none of the inputs, and can be written
+        check_output(args.output, [("measured-data file", getattr(args, "measured", None)),
+                                   ("load–deflection file", getattr(args, "deflection", None)),
+                                   ("overrides file", getattr(args, "overrides", None))])
+        overrides.check_output(args.output)
         calibration.parse_fit(args.fit)
         result = calibration.calibrate(getattr(args, "measured", None), args.fit,
                                        overrides=getattr(args, "overrides", None),
                                        deflection=getattr(args, "deflection", None))
-        write_overrides(result, args.output)
+        overrides.write_overrides(result, args.output)
     except (ValueError, OSError) as err:
         print(f"terra calibrate: error: {err}", file=sys.stderr)
         return 2

@@ -138,13 +138,15 @@ def refuse_inputs(outputs, inputs, allowed: str | None = None) -> None:
 
     *inputs* are (what, path) pairs, e.g. ``("cases file", "cases.csv")``; a path of None
     is skipped. Links (symbolic or hard) and case-insensitive names count as the same file.
+    *allowed* may name the input as ``{what}``.
     """
     for output in outputs:
         for what, given in inputs:
             if given is not None and same_file(given, output):
                 also = "" if str(given) == str(output) else f" {given}"
                 raise OutputError(output, f"would overwrite the {what}{also}",
-                                  allowed or f"an output file other than the {what}")
+                                  (allowed or "an output file other than the {what}")
+                                  .format(what=what))
 
 
 def check_output(path, inputs=(), folder: bool = False) -> Path:

@@ -18,6 +18,7 @@ the bundled tire 14.00-24-10PR-FG (D 1326 mm, b 367 mm, Table 1: 1.6 kgf/cm², 2
 on the bundled soil volcanic-clay-w98.2 (q 2.10 kgf/cm², CI 4.0 kgf/cm²).
 """
 
+import os
 import re
 import subprocess
 import sys
@@ -35,6 +36,7 @@ from numpy.testing import assert_allclose
 from terra.cli import main
 from terra.io.cases import resolve_case
 from terra.io.errors import InputError
+from terra.table_files import unguard
 
 KGF = 9.80665                 # N, exact
 KGF_CM2 = 98066.5             # Pa, exact
@@ -73,8 +75,20 @@ def csv_text(rows, delimiter=",", headers=None):
     return "\n".join(lines) + "\n"
 
 
+class Formula(str):
+    """A cell written as a formula, with no saved value (as openpyxl and pandas write)."""
+
+
+class ErrorValue(str):
+    """A cell holding an error value such as '#DIV/0!' (a formula that failed)."""
+
+
 def write_xlsx(path, sheets):
-    """An XLSX workbook with one sheet per entry of ``sheets`` (name → rows)."""
+    """An XLSX workbook with one sheet per entry of ``sheets`` (name → rows).
+
+    Text cells are text ('=1+1' included); :class:`Formula` and :class:`ErrorValue`
+    cells are a formula and an error value. A header beginning with '=' is a formula.
+    """
     from openpyxl import Workbook
 
     book = Workbook()
@@ -84,9 +98,12 @@ def write_xlsx(path, sheets):
         headers = headers_of(rows)
         sheet.append(headers)
         for r in rows:
-            sheet.append([r.get(h) for h in headers])
-            for cell in sheet[sheet.max_row]:
-                if isinstance(cell.value, str):
+            values = [r.get(h) for h in headers]
+            sheet.append(values)
+            for cell, value in zip(sheet[sheet.max_row], values):
+                if isinstance(value, (Formula, ErrorValue)):
+                    cell.data_type = "f" if isinstance(value, Formula) else "e"
+                elif isinstance(value, str):
                     cell.data_type = "s"          # text as text, '=1+1' included
     book.save(path)
     return path
@@ -98,7 +115,8 @@ def read_output(path):
         path, dtype={c: str for c in TEXT_COLUMNS})
     for column in TEXT_COLUMNS:
         if column in frame:
-            frame[column] = ["" if pd.isna(v) else str(v) for v in frame[column]]
+            # as terra reads its own CSV back: without the apostrophe before a formula
+            frame[column] = ["" if pd.isna(v) else unguard(str(v)) for v in frame[column]]
     # the label column is carried through under its header as written ("case" or "case [-]")
     if "case [-]" not in frame and "case" in frame:
         frame = frame.rename(columns={"case": "case [-]"})
@@ -172,6 +190,7 @@ class Case:
     out: str = "results.csv"
     warnings: dict = field(default_factory=dict)   #: label → part of warnings ("" = none)
     check: Callable = None        #: extra check(frame, err, tmp_path)
+    setup: Callable = None        #: setup(tmp_path), after the file is written (links, ...)
 
     def write(self, tmp_path):
         path = tmp_path / self.name
@@ -294,6 +313,67 @@ def _check_section_height_with_models(frame, err, tmp_path):
     assert np.isnan(float(by_label(models, "bad")["wismer_luth_numeric [-]"]))
 
 
+def _symlink(name):
+    return lambda tmp_path: os.symlink(tmp_path / "cases.csv", tmp_path / name)
+
+
+def _hardlink(name):
+    return lambda tmp_path: os.link(tmp_path / "cases.csv", tmp_path / name)
+
+
+def _folder(name):
+    return lambda tmp_path: (tmp_path / name).mkdir()
+
+
+def _raw_rows(path):
+    import csv
+
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.reader(f))
+
+
+def _check_formula_csv(frame, err, tmp_path):
+    rows = _raw_rows(tmp_path / "results.csv")
+    header, labels = rows[0], [r[0] for r in rows[1:]]
+    # a text cell a spreadsheet would run gets an apostrophe; numbers and "+1.5" do not
+    assert labels == ["'=1+1", "'-x", "-5", "'@SUM(A1)", "+1.5", "good"], labels
+    pull = [r[header.index("drawbar_pull [N]")] for r in rows[1:]]
+    assert all(v.startswith("-") and float(v) < 0 for v in pull), pull  # numeric: as is
+
+
+def _check_apostrophe_read_back(frame, err, tmp_path):
+    # the label as written by terra ('=1+1 in the CSV) is read as =1+1, and written again
+    # as '=1+1: an output read back as a cases file gives the same output
+    assert _raw_rows(tmp_path / "results.csv")[1][0] == "'=1+1"
+    again = tmp_path / "again.csv"
+    assert main(["predict", str(tmp_path / "results.csv").replace("results", "cases"),
+                 "-o", str(again)]) == 0
+    assert again.read_bytes() == (tmp_path / "results.csv").read_bytes()
+    xlsx = tmp_path / "again.xlsx"
+    assert main(["predict", str(tmp_path / "cases.csv"), "-o", str(xlsx)]) == 0
+    assert pd.read_excel(xlsx)["case"].tolist()[0] == "=1+1"
+
+
+def _check_no_rename(frame, err, tmp_path):
+    assert "rename it to .csv" not in err, err
+
+
+def _ole(*streams):
+    """The first bytes of an OLE compound file whose directory names *streams*: what
+    Office writes for an encrypted workbook ([MS-OFFCRYPTO]) or an Excel 97–2003 file."""
+    names = b"".join(name.encode("utf-16-le").ljust(64, b"\x00") + b"\x00" * 64
+                     for name in streams)
+    return b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1" + b"\x00" * 504 + names
+
+
+ENCRYPTED = _ole("Root Entry", "EncryptionInfo", "EncryptedPackage")
+OLE_XLS = _ole("Root Entry", "Workbook")
+UNCLOSED = (f"case,tire,soil,load [kgf]\ngood,{TIRE},{SOIL},2600\n"
+            f'"bad,{TIRE},{SOIL},2600\ngood2,{TIRE},{SOIL},3000\n')
+UNCLOSED_LONG = (f"case,tire,soil,load [kgf]\ngood,{TIRE},{SOIL},2600\n"
+                 f'"bad{"x" * 300_000},{TIRE},{SOIL},2600\ngood2,{TIRE},{SOIL},3000\n')
+
+
 TEXT_LOAD_KGF_DOT_1 = ("case,tire,soil,load [kgf].1\n"
                        f"good,{TIRE},{SOIL},2600\ngood2,{TIRE},{SOIL},3000\n")
 TEXT_DUPLICATE = ("case,tire,soil,load [kgf],load [kgf]\n"
@@ -302,6 +382,10 @@ TEXT_DUPLICATE_UNITS = ("case,tire,soil,load [kgf],load [N]\n"
                         f"good,{TIRE},{SOIL},2600,25497\ngood2,{TIRE},{SOIL},3000,29420\n")
 TWO_GOOD = csv_text([GOOD, GOOD2])
 LINES = TWO_GOOD.splitlines()
+# quoted values, and a last record of one quoted value holding line breaks (a blank row,
+# with one delimiter too many: read line by line, where unclosed quotes are looked for)
+QUOTED_LINE_BREAK = TWO_GOOD.replace(f"good2,{TIRE}", f'"good2",{TIRE}').replace(
+    f"good,{TIRE},{SOIL}", f'good,"{TIRE}",{SOIL}') + '"\n\n",,,,,\n'
 
 CATALOGUE = [
     # ---- cells that are not numbers as terra reads them
@@ -499,30 +583,127 @@ CATALOGUE = [
     pytest.param(refused([GOOD, {"case": ""}, GOOD2], "cxc", "row 2", "mapping", fmt="yaml",
                          name="cases.yaml", content=[GOOD, "just a text", GOOD2]),
                  id="yaml-row-not-a-mapping"),
+    # ---- the output is the input, by another path; an output that cannot be written
+    pytest.param(unreadable("link.csv", "would overwrite the cases file", rows=[GOOD, GOOD2],
+                            out="link.csv", setup=_symlink("link.csv"),
+                            check=_check_same_file), id="same-file-through-symlink"),
+    pytest.param(unreadable("hard.csv", "would overwrite the cases file", rows=[GOOD, GOOD2],
+                            out="hard.csv", setup=_hardlink("hard.csv"),
+                            check=_check_same_file), id="same-file-through-hard-link"),
+    pytest.param(unreadable("would overwrite the cases file", rows=[GOOD, GOOD2],
+                            out="sub/../cases.csv", setup=_folder("sub"),
+                            check=_check_same_file), id="same-file-other-spelling"),
+    pytest.param(unreadable("cases.csv/results.csv", "is a file, not a folder", rows=[GOOD],
+                            out="cases.csv/results.csv"), id="output-under-a-file"),
+    pytest.param(unreadable("results.csv", "is a folder, not a file", rows=[GOOD],
+                            setup=_folder("results.csv")), id="output-is-a-folder"),
+    # ---- formula-like labels: text in every output, read back as written
+    pytest.param(computes([row("=1+1"), row("-x"), row("-5"), row("@SUM(A1)"), row("+1.5"),
+                           GOOD], check=_check_formula_csv), id="formula-label-to-csv"),
+    pytest.param(computes([row("'=1+1"), GOOD], check=_check_apostrophe_read_back),
+                 id="formula-label-read-back-from-csv-output"),
+    # ---- XLSX cells that hold no value
+    pytest.param(refused([GOOD, bad({"load [kgf]": Formula("=2000+600")})], "cx",
+                         "row 2", "load [kgf]", "'=2000+600'", "no saved value",
+                         "open and save the file in Excel, or write the value", fmt="xlsx",
+                         name="cases.xlsx"), id="xlsx-formula-without-saved-value"),
+    pytest.param(refused([bad({"tire": Formula('="14.00-24-10PR-FG"')}), GOOD], "xc",
+                         "row 1", "tire", "formula", "no saved value", fmt="xlsx",
+                         name="cases.xlsx"), id="xlsx-formula-in-text-column"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": ErrorValue("#DIV/0!")}), GOOD2], "cxc",
+                         "row 2", "load [kgf]", "'#DIV/0!'", "error value",
+                         "correct the formula", fmt="xlsx", name="cases.xlsx"),
+                 id="xlsx-error-value-div0"),
+    pytest.param(refused([GOOD, bad({"inflation_pressure [kgf/cm**2]": ErrorValue("#N/A")})],
+                         "cx", "row 2", "inflation_pressure [kgf/cm**2]", "'#N/A'",
+                         "error value", fmt="xlsx", name="cases.xlsx"),
+                 id="xlsx-error-value-na"),
+    pytest.param(unreadable("column F", "a header is text, not a formula", "'=LEFT(A1)'",
+                            fmt="xlsx",
+                            name="cases.xlsx", rows=[row("good", {"=LEFT(A1)": "1"})]),
+                 id="xlsx-formula-header"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "NA"})], "cx",
+                         "row 2", "load [kgf]", "'NA'", "a number", fmt="xlsx",
+                         name="cases.xlsx"), id="xlsx-text-NA-is-text-as-in-csv"),
+    # ---- encrypted and legacy workbooks
+    pytest.param(unreadable("cases.xlsx", "encrypted", "without a password", fmt="text",
+                            name="cases.xlsx", content=ENCRYPTED, check=_check_no_rename),
+                 id="xlsx-encrypted"),
+    pytest.param(unreadable("cases.csv", "encrypted", "without a password", fmt="text",
+                            content=ENCRYPTED, check=_check_no_rename),
+                 id="encrypted-workbook-named-csv"),
+    pytest.param(unreadable("cases.xlsx", "97–2003", "saved as XLSX", fmt="text",
+                            name="cases.xlsx", content=OLE_XLS, check=_check_no_rename),
+                 id="xls-named-xlsx"),
+    # ---- NUL characters, unclosed quotes, lines too long: named, cut, never echoed whole
+    pytest.param(unreadable("cases.csv", "NUL bytes", "not a text file", fmt="text",
+                            content=b"\x00" * 5600), id="file-of-nul-bytes"),
+    pytest.param(refused([GOOD, row("b\x00ad")], "cx", "row 2", "case", "'b\\x00ad'",
+                         "without NUL characters"), id="nul-in-label"),
+    pytest.param(refused([bad({"tire": TIRE + "\x00"}), GOOD], "xc", "row 1", "tire",
+                         "without NUL characters"), id="nul-in-tire-id"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "26\x0000"})], "cx", "row 2", "load [kgf]",
+                         "'26\\x0000'", "a number"), id="nul-in-number"),
+    pytest.param(unreadable("row 2", "the quote at line 3", "never closed", "'\"bad",
+                            fmt="text", content=UNCLOSED), id="unclosed-quote"),
+    pytest.param(unreadable("row 2", "the quote at line 3", "never closed", "characters cut",
+                            fmt="text", content=UNCLOSED_LONG), id="unclosed-quote-long-line"),
+    pytest.param(unreadable("line 1", "never closed", fmt="text",
+                            content='"' + TWO_GOOD), id="unclosed-quote-in-header"),
+    pytest.param(computes([GOOD, GOOD2], fmt="text", content=QUOTED_LINE_BREAK),
+                 id="quoted-line-break-is-one-value"),
+    pytest.param(unreadable("column 1", "is not a column name", "characters cut",
+                            fmt="text", content="x" * 140_000 + "," + TWO_GOOD),
+                 id="header-over-128-kB"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": "26" + "0" * 298 + "x"})], "cx", "row 2",
+                         "load [kgf]", "'2600000", "characters cut"), id="300-character-value-cut"),
 ]
+
+
+def snapshot(folder):
+    """Every entry under *folder*: its bytes, or where a link points, or 'folder'."""
+    out = {}
+    for path in sorted(Path(folder).rglob("*")):
+        key = str(path.relative_to(folder))
+        if path.is_symlink():
+            out[key] = f"link to {os.readlink(path)}"
+        elif path.is_dir():
+            out[key] = "folder"
+        else:
+            out[key] = path.read_bytes()
+    return out
 
 
 @pytest.mark.parametrize("case", CATALOGUE)
 def test_input(case, tmp_path, capsys, alone):
     src = case.write(tmp_path)
+    if case.setup:
+        case.setup(tmp_path)
+    before = snapshot(tmp_path)
     out = tmp_path / case.out
     code, err, frame = run(src, out, capsys)
 
     assert "Traceback" not in err, err
     assert code == case.code, err
+    assert "\x00" not in err, "a NUL character echoed to the terminal"
+    assert all(len(line) < 1500 for line in err.splitlines()), "an echoed value not cut"
     if case.msg:
         line = message_line(err, case.msg)
         if code == 2:
             assert line.startswith("terra predict: error: "), line
     if code == 2:
-        assert case.out == case.name or not out.exists(), "output written for an unreadable file"
+        assert snapshot(tmp_path) == before, "a file written or changed for an unreadable file"
         if case.check:
             case.check(frame, err, tmp_path)
         return
     assert frame is not None, f"no output written:\n{err}"
+    assert not [p for p in tmp_path.iterdir() if ".tmp" in p.name], "a temporary file left"
+    if out.suffix == ".csv":
+        assert b"\x00" not in out.read_bytes(), "a NUL character written into the output"
 
     # computed rows: a state, no error, the same numbers as the row alone
-    labels = [r.get("case", "") for r in case.rows]
+    # as terra reads a label: a NUL never written, the apostrophe of its CSV output removed
+    labels = [unguard(r.get("case", "").replace("\x00", "")) for r in case.rows]
     for label, r, state in zip(labels, case.rows, case.states):
         if state != "c":
             continue

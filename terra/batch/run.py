@@ -21,11 +21,11 @@ from datetime import date
 from pathlib import Path
 
 from . import render
-from ..files import remove_stale_temps
+from ..files import check_output, refuse_inputs, remove_stale_temps
 from .cache import cached_result, fingerprint, other_reports, static_fingerprint
 from .index import IndexSpec, write_index
 from .jobs import BuildResult, Job, JobResult, check_jobs
-from .lock import folder_lock
+from .lock import HOLDER_FILE, LOCK_FILE, folder_lock
 from .progress import progress_bar
 from .summary import write_summary_tables
 from .worker import MANIFEST, Outcome, Task, init_worker, output_paths, run_task
@@ -37,7 +37,8 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
           kernel_name: str | None = "python3", cell_timeout: float | None = None,
           template_dir: Path = render.TEMPLATES_DIR,
           lock_timeout: float | None = None, preload: Sequence[str] = (),
-          scheduler: str | None = None) -> BuildResult:
+          scheduler: str | None = None,
+          inputs: Sequence[tuple[str, str | Path | None]] = ()) -> BuildResult:
     """Execute and render every job that is not up to date, in parallel.
 
     Parameters
@@ -75,6 +76,9 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
         Run each report as a task on this Dask cluster instead of in local processes: a
         scheduler's address, a scheduler file, or "local" (``terra.cluster.client``; see
         ``terra.batch.remote``). Only then is Dask imported. *n_jobs* is then unused.
+    inputs : sequence of (what, path)
+        The files the jobs read (e.g. ``("cases file", "cases.csv")``): refused when one
+        of them is a file the build writes (:func:`check_out_dir`).
 
     Returns
     -------
@@ -87,9 +91,12 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
         When another build still holds ``out_dir`` after *lock_timeout*.
     ValueError
         When no Dask scheduler answers at *scheduler*, or it has no workers.
+    terra.files.OutputError
+        Before any work, when *out_dir* cannot be written or would overwrite an input.
     """
     out_dir = Path(out_dir)
     check_jobs(jobs)
+    check_out_dir(out_dir, jobs, inputs)
     out_dir.mkdir(parents=True, exist_ok=True)
     kw = dict(n_jobs=n_jobs, pdf=pdf, progress=progress, extra_fingerprint=extra_fingerprint,
               index=index, version=version, kernel_name=kernel_name,
@@ -102,6 +109,29 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     with remote.connect(scheduler, progress) as client:  # a bad address fails before the lock
         with folder_lock(out_dir, lock_timeout):
             return _build_locked(jobs, out_dir, **kw, dask_client=client)
+
+
+TABLES_AND_INDEX = ("summary.csv", "summary.xlsx", "index.html")
+
+
+def written_paths(jobs: Sequence[Job], out_dir: Path) -> list[Path]:
+    """Every file a build of *jobs* may write in *out_dir* (see the module docstring)."""
+    out_dir = Path(out_dir)
+    paths = [out_dir / name for name in (*TABLES_AND_INDEX, LOCK_FILE, HOLDER_FILE)]
+    for job in jobs:
+        paths += [*output_paths(out_dir / job.key, job.key).values(),
+                  out_dir / job.key / MANIFEST]
+    return paths
+
+
+def check_out_dir(out_dir: Path, jobs: Sequence[Job] = (),
+                  inputs: Sequence[tuple[str, str | Path | None]] = ()) -> None:
+    """Refuse, before any work, an *out_dir* that cannot be written, or a build that would
+    overwrite one of its *inputs* (the tables, the index, a report of *jobs*)."""
+    check_output(out_dir, folder=True)
+    refuse_inputs(written_paths(jobs, out_dir), inputs,
+                  allowed=f"a {{what}} that is none of the files written in {out_dir} "
+                          f"({', '.join(TABLES_AND_INDEX)} and each report's files)")
 
 
 def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, index, version,

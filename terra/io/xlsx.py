@@ -80,6 +80,12 @@ def read_xlsx(path, kind):
     blanks = any(v is None for row in cells for v in row)
     if blanks and _has_formulas(path):
         failed.update(_unsaved_formulas(path, chosen, cells))
+    for (r, c), (kind_, text) in sorted(failed.items()):
+        if r == 0:
+            what = "a formula" if kind_ == "formula" else "an error value"
+            raise TableError("a header such as 'load [kgf]', written as text",
+                             column=f"column {_letter(c)}",
+                             problem=f"a header is text, not {what} ({quoted(text)})")
     headers = list(cells[0])
     while headers and blank(headers[-1]):
         headers.pop()
@@ -87,10 +93,6 @@ def read_xlsx(path, kind):
     for (r, c), (kind_, text) in sorted(failed.items()):
         if c >= len(headers):
             continue                       # beyond the last header: not read at all
-        if r == 0:
-            raise TableError(FIX_FORMULA if kind_ == "formula" else FIX_ERROR,
-                             column=f"column {_letter(c)}", problem=_problem(kind_, text)
-                             + " where a header belongs")
         column = headers[c] if not blank(headers[c]) else f"column {_letter(c)}"
         errors.setdefault(r, InputError(FIX_FORMULA if kind_ == "formula" else FIX_ERROR,
                                         row=r, column=str(column), value=text,

@@ -15,6 +15,7 @@ from .. import __version__, model
 from ..batch import (Category, Figure, FolderBusy, IndexSpec, Job, MatrixSpec, build,
                      write_index as write_batch_index)
 from ..batch.index import case_subtitle
+from ..batch.run import check_out_dir
 from ..io import paper
 from ..io.cases import messages, resolve
 from ..io.overrides import flat_overrides, load_overrides
@@ -196,6 +197,10 @@ def fingerprint_extra(*paths):
 
 def main(args):
     """Entry point of ``terra reports``; returns the exit status."""
+    out = Path(args.output)
+    inputs = [("cases file", args.cases), ("measured-data file", args.measured),
+              ("overrides file", args.overrides)]
+    check_out_dir(out, (), inputs)    # before reading: the folder and its tables, index
     overrides = load_overrides(args.overrides) if args.overrides else None
     if args.cases:
         jobs, refused = case_jobs(args.cases, overrides)
@@ -207,7 +212,6 @@ def main(args):
     if VALIDATION_NOTEBOOK.exists():
         jobs.append(validation_job(args.measured, args.overrides))
         extra_links.append(("Validation report", f"{VALIDATION_KEY}/{VALIDATION_KEY}.html"))
-    out = Path(args.output)
     no_wait = getattr(args, "no_wait", False)
     try:
         result = build(jobs, out, n_jobs=args.jobs, pdf=not args.no_pdf,
@@ -219,7 +223,7 @@ def main(args):
                                        matrix=INDEX_MATRIX),
                        version=__version__, lock_timeout=0 if no_wait else None,
                        preload=PRELOAD,
-                       scheduler=getattr(args, "scheduler", None))
+                       scheduler=getattr(args, "scheduler", None), inputs=inputs)
     except FolderBusy as err:  # only with --no-wait: otherwise build waits for the folder
         print(f"terra reports: {err} (--no-wait)", file=sys.stderr)
         return 1
