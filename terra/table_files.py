@@ -22,8 +22,10 @@ called by the input layer for its text columns).
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import numbers
+import os
 from pathlib import Path
 
 import numpy as np
@@ -181,6 +183,23 @@ def _save(book, path):
 
     book.properties.modified = datetime.datetime.now(tz=datetime.timezone.utc).replace(
         tzinfo=None)
-    with open(path, "wb") as handle, ZipFile(handle, "w", ZIP_DEFLATED,
-                                             allowZip64=True) as archive:
-        ExcelWriter(book, archive).save()
+    try:
+        with open(path, "wb") as handle, ZipFile(handle, "w", ZIP_DEFLATED,
+                                                 allowZip64=True) as archive:
+            ExcelWriter(book, archive).save()
+    except BaseException:
+        _discard(book)
+        raise
+
+
+def _discard(book):
+    """Close the sheets of a write-only *book* whose save failed, and remove their
+    temporary files: a sheet left open fails again when collected, and prints so."""
+    for ws in book.worksheets:
+        writer = getattr(ws, "_writer", None)
+        with contextlib.suppress(Exception):
+            if not ws.closed:
+                ws.close()
+        with contextlib.suppress(Exception):
+            if writer is not None and os.path.exists(writer.out):
+                writer.cleanup()

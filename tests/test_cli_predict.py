@@ -523,3 +523,103 @@ def test_derived_section_height_follows_the_rows_own_diameter(tmp_path):
     assert code == 0
     assert_allclose(out["section_height [cm]"], [(132.6 - 24 * 2.54) / 2, (150 - 24 * 2.54) / 2],
                     rtol=1e-12)
+
+
+# ---------------------------------------------------------------- an output that cannot be written
+# Refused before any reading or computing, with one line naming the -o path. Tests may run
+# as root, whom permissions do not stop: "may not write" is simulated by os.access (what
+# terra asks) for that folder only; a full disk by the writer's open (terra.table_files).
+
+def _never_computed(monkeypatch):
+    import terra.output
+    import terra.partitioned
+
+    def computed(*_, **__):
+        raise AssertionError("computed although the output cannot be written")
+
+    monkeypatch.setattr(terra.output, "predict_output", computed)
+    monkeypatch.setattr(terra.partitioned, "predict_output", computed)
+
+
+def _refused(capsys, *argv):
+    code = main(["predict", *map(str, argv)])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err, err
+    assert len(err.splitlines()) == 1 and err.startswith("terra predict: error: "), err
+    return err
+
+
+@pytest.mark.parametrize("parts", [(), ("--partition-rows", "1")])
+def test_folder_that_may_not_be_written_refused_before_computing(tmp_path, capsys, monkeypatch,
+                                                                 parts):
+    import os
+
+    from terra import files
+
+    src = _write(pd.DataFrame([_bundled()]), tmp_path / "cases.csv")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    real = os.access
+    monkeypatch.setattr(files.os, "access",
+                        lambda p, m, **k: False if Path(p) == locked else real(p, m, **k))
+    _never_computed(monkeypatch)
+    err = _refused(capsys, src, "-o", locked / "results.csv", *parts)
+    assert f"{locked}/results.csv: permission denied: cannot write in the folder" in err, err
+    assert os.listdir(locked) == []
+
+
+@pytest.mark.parametrize("output, message", [
+    ("cases.csv/results.csv", "is a file, not a folder"),
+    ("folder.csv", "folder.csv: is a folder, not a file"),
+])
+def test_output_under_a_file_or_onto_a_folder_refused_before_computing(tmp_path, capsys,
+                                                                      monkeypatch, output,
+                                                                      message):
+    src = _write(pd.DataFrame([_bundled()]), tmp_path / "cases.csv")
+    (tmp_path / "folder.csv").mkdir()
+    before = src.read_bytes()
+    _never_computed(monkeypatch)
+    err = _refused(capsys, src, "-o", tmp_path / output)
+    assert message in err and "Errno" not in err, err
+    assert src.read_bytes() == before and list((tmp_path / "folder.csv").iterdir()) == []
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".xlsx"])
+def test_full_disk_names_the_output_and_keeps_the_previous_one(tmp_path, capsys, monkeypatch,
+                                                               suffix):
+    import errno
+    import os
+
+    from terra import table_files
+
+    src = _write(pd.DataFrame([_bundled()]), tmp_path / "cases.csv")
+    out = tmp_path / f"results{suffix}"
+    out.write_bytes(b"previous")
+
+    def full(*_, **__):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(table_files, "open", full, raising=False)
+    err = _refused(capsys, src, "-o", out)
+    assert err == (f"terra predict: error: {out}: no space left on the device; nothing was "
+                   "written; allowed: free space on that disk, or an output on another one\n")
+    assert out.read_bytes() == b"previous"
+    assert sorted(os.listdir(tmp_path)) == ["cases.csv", out.name]
+
+
+def test_permission_denied_at_write_time_names_the_output(tmp_path, capsys, monkeypatch):
+    """The folder was writable when checked, and is not when written (e.g. changed meanwhile)."""
+    import errno
+
+    from terra import table_files
+
+    src = _write(pd.DataFrame([_bundled()]), tmp_path / "cases.csv")
+    out = tmp_path / "results.csv"
+
+    def denied(path, *_, **__):
+        raise PermissionError(errno.EACCES, "Permission denied", str(path))
+
+    monkeypatch.setattr(table_files, "open", denied, raising=False)
+    err = _refused(capsys, src, "-o", out)
+    assert f"{out}: permission denied" in err and ".tmp" not in err, err
+    assert not out.exists()
