@@ -460,3 +460,101 @@ def test_write_index_columns_and_links(reporting_built, tmp_path):
     page = path.read_text()
     assert "<th>Peak [kN]</th>" in page and ">2.500<" in page and 'data-sort="2.5"' in page
     assert 'href="validation/validation.html">Validation report</a>' in page
+
+
+# ---------------------------------------------------------------- refused before any work
+# A build that would overwrite one of its inputs, or a folder that cannot be written, is
+# refused before the folder is made, locked or written in: the folder is left as it was.
+
+GOOD_CASES = "case,tire,soil\ngood,14.00-24-10PR-FG,volcanic-clay-w98.2\n"
+
+
+def _tree(folder):
+    return {str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
+            for p in sorted(Path(folder).rglob("*"))}
+
+
+@pytest.mark.parametrize("written", ["a/a.html", "a/a.ipynb", "a/fingerprint.json",
+                                     "summary.csv", "index.html"])
+def test_build_refuses_an_input_it_would_write(tmp_path, written):
+    from terra.files import OutputError
+
+    out = tmp_path / "out"
+    (out / "a").mkdir(parents=True)
+    target = out / written
+    target.write_text("an input")
+    os.link(target, tmp_path / "input.csv")                  # the same file by another name
+    before = _tree(tmp_path)
+    with pytest.raises(OutputError) as caught:
+        build([Job("a", EMPTY, {}, "A")], out, progress=False,
+              inputs=[("cases file", tmp_path / "input.csv"), ("overrides file", None)])
+    assert str(caught.value).startswith(f"{target}: would overwrite the cases file "
+                                        f"{tmp_path / 'input.csv'}; allowed: a cases file "
+                                        f"that is none of the files written in {out}")
+    assert _tree(tmp_path) == before
+
+
+def _reports(capsys, *argv):
+    from terra.cli import main
+
+    code = main(["reports", "--no-pdf", *map(str, argv)])
+    err = capsys.readouterr().err
+    assert "Traceback" not in err, err
+    return code, err
+
+
+@pytest.mark.parametrize("name, option", [("summary.csv", "--cases"),
+                                          ("summary.xlsx", "--cases"),
+                                          ("index.html", "--measured"),
+                                          ("summary.csv", "--measured")])
+def test_reports_refuses_an_input_among_the_files_it_writes(tmp_path, capsys, name, option):
+    out = tmp_path / "reports"
+    out.mkdir()
+    given = out / name
+    given.write_text(GOOD_CASES)
+    before = _tree(tmp_path)
+    code, err = _reports(capsys, option, given, "-o", out)
+    what = "cases file" if option == "--cases" else "measured-data file"
+    assert code == 2, err
+    assert err.splitlines() == [f"terra reports: error: {given}: would overwrite the {what}; "
+                                f"allowed: a {what} that is none of the files written in "
+                                f"{out} (summary.csv, summary.xlsx, index.html and each "
+                                "report's files)"]
+    assert _tree(tmp_path) == before
+
+
+def test_reports_refuses_a_link_to_its_cases_file(tmp_path, capsys):
+    cases = tmp_path / "cases.csv"
+    cases.write_text(GOOD_CASES)
+    out = tmp_path / "reports"
+    out.mkdir()
+    os.symlink(cases, out / "summary.csv")
+    before = _tree(tmp_path)
+    code, err = _reports(capsys, "--cases", cases, "-o", out)
+    assert code == 2 and f"{out / 'summary.csv'}: would overwrite the cases file" in err, err
+    assert _tree(tmp_path) == before and cases.read_text() == GOOD_CASES
+
+
+@pytest.mark.parametrize("output, message", [("afile", "afile: is a file, not a folder"),
+                                             ("afile/reports", "'{tmp}/afile' is a file")])
+def test_reports_folder_that_cannot_be_made_is_refused_at_once(tmp_path, capsys, output,
+                                                               message):
+    (tmp_path / "afile").write_text("x")
+    code, err = _reports(capsys, "-o", tmp_path / output)
+    assert code == 2 and message.format(tmp=tmp_path) in err, err
+    assert "Errno" not in err and len(err.splitlines()) == 1
+    assert sorted(os.listdir(tmp_path)) == ["afile"] and (tmp_path / "afile").read_text() == "x"
+
+
+def test_reports_folder_that_may_not_be_written_is_refused_at_once(tmp_path, capsys,
+                                                                   monkeypatch):
+    """As root, permissions stop nobody: what terra asks (os.access) answers no here."""
+    from terra import files
+
+    real = os.access
+    monkeypatch.setattr(files.os, "access",
+                        lambda p, m, **k: False if Path(p) == tmp_path else real(p, m, **k))
+    code, err = _reports(capsys, "-o", tmp_path / "reports")
+    assert code == 2, err
+    assert f"{tmp_path / 'reports'}: permission denied: cannot write in the folder" in err
+    assert os.listdir(tmp_path) == []

@@ -412,3 +412,72 @@ def test_cli_calibrate_wired(tmp_path, capsys):
     path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
     assert cli.main(["calibrate", str(path), "--fit", "k", "-o", str(tmp_path / "o.json")]) == 2
     assert ".yaml or .yml" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- an output that is an input
+
+def _no_fit(monkeypatch):
+    def no_fit(*_, **__):
+        raise AssertionError("the output is checked before fitting")
+
+    monkeypatch.setattr(calibration, "calibrate", no_fit)
+
+
+def _measured_yaml(tmp_path):
+    path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
+    rows = pd.read_csv(path).to_dict("records")
+    out = tmp_path / "measured.yaml"
+    out.write_text(yaml.safe_dump({"measured": rows}, sort_keys=False), encoding="utf-8")
+    return out
+
+
+@pytest.mark.parametrize("how", ["same name", "symlink", "hard link"])
+def test_output_onto_the_measured_data_is_refused_and_the_data_kept(tmp_path, capsys,
+                                                                     monkeypatch, how):
+    import os
+
+    measured = _measured_yaml(tmp_path)
+    before = measured.read_bytes()
+    output = {"same name": measured, "symlink": tmp_path / "link.yaml",
+              "hard link": tmp_path / "hard.yaml"}[how]
+    if how == "symlink":
+        os.symlink(measured, output)
+    elif how == "hard link":
+        os.link(measured, output)
+    _no_fit(monkeypatch)
+    code = cli.main(["calibrate", str(measured), "--fit", "k", "-o", str(output)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.splitlines() == [f"terra calibrate: error: {output}: would overwrite the "
+                                f"measured-data file{'' if how == 'same name' else ' ' + str(measured)}; "
+                                "allowed: an output file other than the measured-data file"]
+    assert measured.read_bytes() == before
+
+
+def test_output_onto_the_other_inputs_is_refused(tmp_path, capsys, monkeypatch):
+    """The load–deflection file and the overrides file started from, as the output."""
+    measured = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
+    deflection = tmp_path / "deflection.yaml"
+    deflection.write_text("deflection: []\n")
+    start = tmp_path / "start.yaml"
+    start.write_text("all: {k: 1.2}\n")
+    _no_fit(monkeypatch)
+    for argv, what in ((["--deflection", str(deflection), "-o", str(deflection)],
+                        "load–deflection file"),
+                       (["--overrides", str(start), "-o", str(start)], "overrides file")):
+        code = cli.main(["calibrate", str(measured), "--fit", "k", *argv])
+        err = capsys.readouterr().err
+        assert code == 2 and f"would overwrite the {what}" in err, err
+    assert deflection.read_text() == "deflection: []\n"
+    assert start.read_text() == "all: {k: 1.2}\n"
+
+
+def test_output_that_cannot_be_written_is_refused_before_fitting(tmp_path, capsys,
+                                                                monkeypatch):
+    measured = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
+    _no_fit(monkeypatch)
+    code = cli.main(["calibrate", str(measured), "--fit", "k", "-o",
+                     str(measured / "o.yaml")])
+    err = capsys.readouterr().err
+    assert code == 2 and f"'{measured}' is a file, not a folder" in err, err
+    assert "Errno" not in err and len(err.splitlines()) == 1
