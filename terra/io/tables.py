@@ -98,11 +98,11 @@ def check_unit(unit, si, column):
         dimension_ok = same_dimension(unit.replace("alpha", "1"), si.replace("alpha", "1"))
     except ValueError:
         raise TableError("write the unit as pint does, e.g. kgf/cm**2, kN*m, deg",
-                         column=column, problem=f"unit {unit!r} is not understood") from None
+                         column=column, problem=f"unit {quoted(unit)} is not understood") from None
     if not dimension_ok:
         want = f"a unit of {si}" if si else "no unit ([-]) or a dimensionless one (%)"
         raise TableError(want, column=column,
-                         problem=f"unit {unit!r} is not a unit of this quantity")
+                         problem=f"unit {quoted(unit)} is not a unit of this quantity")
 
 
 def parse_headers(headers, kind="cases"):
@@ -134,10 +134,10 @@ def parse_headers(headers, kind="cases"):
             allowed = (f"{hint}" if hint else
                        (f"did you mean {close[0]!r}? " if close else "")
                        + "known columns: " + ", ".join(spec.allowed))
-            raise TableError(allowed, column=text, problem=f"unknown column {name!r}")
+            raise TableError(allowed, column=text, problem=f"unknown column {quoted(name)}")
         if name in seen:
             raise TableError("each input in one column only", column=text,
-                             problem=f"{name!r} appears twice (also as {seen[name]!r})")
+                             problem=f"{quoted(name)} appears twice (also as {quoted(seen[name])})")
         seen[name] = text
         f = FIELDS[name]
         if unit and f.kind != "quantity":
