@@ -104,8 +104,11 @@ class InputError(ValueError):
 
     def where(self):
         """``path: row N: column`` for the parts that are known."""
-        parts = [echo(p) for p in (self.path, self.row is not None and f"row {self.row}",
-                                   self.column) if p]
+        # the column comes from the file, and is cut as a value is; the path is the user's
+        parts = [str(self.path) if self.path else None,
+                 self.row is not None and f"row {self.row}",
+                 echo(self.column) if self.column else None]
+        parts = [p for p in parts if p]
         return ": ".join(parts)
 
     def _text(self):
