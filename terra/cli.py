@@ -15,16 +15,16 @@ def _predict(args):
     # lazy, as in every command: pandas, pint and the input layer stay off --help and
     # --version, and each command loads only what it runs
     from .crosscheck import parse_models
+    from .files import check_output
     from .io import cases, tables
     from .output import predict_output
 
-    if tables.same_file(args.cases, args.output):
-        raise tables.TableError("an output file other than the cases file",
-                                path=args.output, problem="would overwrite the cases file")
     suffix = Path(args.output).suffix.lower()
     if suffix not in tables.WRITE_SUFFIXES:
         raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
                                 problem=f"unknown output type {suffix or '(none)'!r}")
+    # before any reading or computing: not the cases file, and a folder that can be written
+    check_output(args.output, [("cases file", args.cases)])
     models = ()
     if args.models is not None:
         models = parse_models(args.models)
@@ -133,15 +133,20 @@ def calibrate(args):
     import pandas as pd
 
     from .analysis import calibration   # lazy: as for reports, off the predict path
-    from .io.overrides import check_output, write_overrides
+    from .files import check_output
+    from .io import overrides
 
     try:
-        check_output(args.output)
+        # before any fitting: the output is none of the inputs, and can be written
+        check_output(args.output, [("measured-data file", getattr(args, "measured", None)),
+                                   ("load–deflection file", getattr(args, "deflection", None)),
+                                   ("overrides file", getattr(args, "overrides", None))])
+        overrides.check_output(args.output)
         calibration.parse_fit(args.fit)
         result = calibration.calibrate(getattr(args, "measured", None), args.fit,
                                        overrides=getattr(args, "overrides", None),
                                        deflection=getattr(args, "deflection", None))
-        write_overrides(result, args.output)
+        overrides.write_overrides(result, args.output)
     except (ValueError, OSError) as err:
         print(f"terra calibrate: error: {err}", file=sys.stderr)
         return 2

@@ -12,6 +12,62 @@ In a notebook an :class:`InputError` shows as one line, not a traceback.
 'row 2: load: missing; allowed: a value, or a tire id that supplies it'
 """
 
+ECHO_LIMIT = 200
+"""Characters of a user's value that a message repeats; the rest is cut (a 50 MB line, a
+YAML alias bomb or a file of NUL bytes must not flood the terminal or an ``error`` cell)."""
+
+
+def echo(value, limit=ECHO_LIMIT):
+    r"""A value as a message may repeat it: its text, at most ``limit`` characters shown.
+
+    Characters that do not print (NUL, line breaks, tabs, ...) are shown escaped, as
+    Python writes them, and count as what they show.
+
+    >>> echo("abc"), echo("a\x00b\n")
+    ('abc', 'a\\x00b\\n')
+    >>> echo("x" * 205, limit=5)
+    'xxxxx… (200 characters cut)'
+    """
+    text = value if isinstance(value, str) else str(value)
+    shown, cut = _cut(text, limit, _printable)
+    return shown + _cut_note(cut)
+
+
+def quoted(value, limit=ECHO_LIMIT):
+    """``repr`` of a value's text, cut as :func:`echo` cuts it (the quotes not counted).
+
+    >>> print(quoted("2 600"), quoted("it's"), quoted("y" * 250)[-27:])
+    '2 600' "it's" yyyyy'… (50 characters cut)
+    """
+    text = value if isinstance(value, str) else str(value)
+    if len(text) <= limit:
+        whole = repr(text)
+        if len(whole) <= limit + 2:
+            return whole
+    shown, cut = _cut(text, limit, _printable)
+    return f"'{shown}'{_cut_note(cut)}"
+
+
+def _cut(text, limit, show):
+    """(what of ``text`` fits in ``limit`` characters once shown, how many are left out)."""
+    pieces, size = [], 0
+    for i, ch in enumerate(text):
+        piece = show(ch)
+        if size + len(piece) > limit:
+            return "".join(pieces), len(text) - i
+        pieces.append(piece)
+        size += len(piece)
+    return "".join(pieces), 0
+
+
+def _printable(ch):
+    return ch if ch.isprintable() else repr(ch)[1:-1]
+
+
+def _cut_note(cut):
+    return f"… ({cut} characters cut)" if cut else ""
+
+
 MISSING = type("Missing", (), {"__repr__": lambda self: "MISSING"})()
 """Marks a value that was not given at all (distinct from a zero or a blank string)."""
 
@@ -48,8 +104,11 @@ class InputError(ValueError):
 
     def where(self):
         """``path: row N: column`` for the parts that are known."""
-        parts = [str(p) for p in (self.path, self.row is not None and f"row {self.row}",
-                                  self.column) if p]
+        # the column comes from the file, and is cut as a value is; the path is the user's
+        parts = [str(self.path) if self.path else None,
+                 self.row is not None and f"row {self.row}",
+                 echo(self.column) if self.column else None]
+        parts = [p for p in parts if p]
         return ": ".join(parts)
 
     def _text(self):
@@ -58,7 +117,7 @@ class InputError(ValueError):
         elif self.value is MISSING:
             what = "missing"
         else:
-            what = f"{_written(self.value)!r} is not allowed"
+            what = f"{quoted(_written(self.value))} is not allowed"
         where = self.where()
         return f"{where + ': ' if where else ''}{what}; allowed: {self.allowed}"
 
@@ -81,3 +140,4 @@ def _written(value):
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e16:
         return str(int(value))
     return value if isinstance(value, str) else str(value)
+
