@@ -12,6 +12,25 @@ In a notebook an :class:`InputError` shows as one line, not a traceback.
 'row 2: load: missing; allowed: a value, or a tire id that supplies it'
 """
 
+ECHO_LIMIT = 200
+"""Characters of a user's value that a message repeats; the rest is cut (a 50 MB line, a
+YAML alias bomb or a file of NUL bytes must not flood the terminal or an ``error`` cell)."""
+
+
+def echo(value, limit=ECHO_LIMIT):
+    """A value as it may be repeated in a message: its text, cut to ``limit`` characters.
+
+    >>> echo("abc")
+    'abc'
+    >>> echo("x" * 205, limit=5)
+    'xxxxx… (200 characters cut)'
+    """
+    text = value if isinstance(value, str) else str(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}… ({len(text) - limit} characters cut)"
+
+
 MISSING = type("Missing", (), {"__repr__": lambda self: "MISSING"})()
 """Marks a value that was not given at all (distinct from a zero or a blank string)."""
 
@@ -58,7 +77,7 @@ class InputError(ValueError):
         elif self.value is MISSING:
             what = "missing"
         else:
-            what = f"{_written(self.value)!r} is not allowed"
+            what = f"{_quoted(self.value)} is not allowed"
         where = self.where()
         return f"{where + ': ' if where else ''}{what}; allowed: {self.allowed}"
 
@@ -81,3 +100,11 @@ def _written(value):
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e16:
         return str(int(value))
     return value if isinstance(value, str) else str(value)
+
+
+def _quoted(value):
+    """The value as written, quoted and cut to :data:`ECHO_LIMIT` characters."""
+    text = _written(value)
+    if len(text) <= ECHO_LIMIT:
+        return repr(text)
+    return repr(text[:ECHO_LIMIT]) + echo(text)[ECHO_LIMIT:]
