@@ -15,7 +15,7 @@ def _predict(args):
     # lazy, as in every command: pandas, pint and the input layer stay off --help and
     # --version, and each command loads only what it runs
     from .crosscheck import parse_models
-    from .io import cases, tables
+    from .io import cases, parameters, tables
     from .output import predict_output
 
     if tables.same_file(args.cases, args.output):
@@ -28,12 +28,11 @@ def _predict(args):
     models = ()
     if args.models is not None:
         models = parse_models(args.models)
-    if args.uncertainty is not None and args.uncertainty < 1:
-        raise ValueError(f"--uncertainty = {args.uncertainty} is not allowed; allowed: a "
-                         "number of samples ≥ 1 (e.g. 1000)")
-    if args.seed is not None and (args.uncertainty is None or not 0 <= args.seed < 2**32):
-        raise ValueError(f"--seed = {args.seed} is not allowed; allowed: an integer 0 to "
-                         f"{2**32 - 1}, with --uncertainty N")
+    if args.uncertainty is not None:
+        parameters.check_samples(args.uncertainty, "--uncertainty")
+    if args.seed is not None:
+        parameters.check_seed(args.seed, "--seed", ", with --uncertainty N",
+                              usable=args.uncertainty is not None)
     if args.scheduler or args.partition_rows is not None:
         return _predict_in_parts(args, models, suffix)
     table = cases.read_cases(args.cases)
@@ -169,6 +168,19 @@ def calibrate(args):
     return 0
 
 
+def _workers(text):
+    """``--jobs``: a whole number ≥ 1; argparse reports anything else as its own error,
+    ``argument --jobs: ...``, with status 2."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: a whole number of "
+                                         "parallel workers ≥ 1 (leave --jobs out for all cores)")
+    return n
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="terra", description="Pneumatic tires on yielding cohesive soil (Fujimoto 1977).")
@@ -204,7 +216,8 @@ def build_parser():
     r.add_argument("--cases", help="cases file (one report per row); default: every Table 1 "
                                    "tire on every Table 2 soil")
     r.add_argument("-o", "--output", default="reports", help="output folder (default: reports)")
-    r.add_argument("--jobs", type=int, default=None, help="parallel workers (default: all cores)")
+    r.add_argument("--jobs", type=_workers, default=None,
+                   help="parallel workers, ≥ 1 (default: all cores)")
     r.add_argument("--no-pdf", action="store_true", help="HTML only")
     r.add_argument("--measured", help="measured-data CSV for the validation report")
     r.add_argument("--overrides", help="overrides file (e.g. from terra calibrate)")

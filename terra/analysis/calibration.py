@@ -337,7 +337,15 @@ def _fit_tests(measured, names, overrides, result):
         result.condition_number = cond
         result.flat_directions = directions
         _judge(params, stderr, directions, n, bounds, hit_bound=fit.active_mask != 0)
-    after_results = predict(x)
+    # "after" is what the overrides written give: a constant not determined is not written,
+    # so it stays at its starting value here too
+    kept = [p for p in params if not p.determined]
+    after_results = predict([p.value if p.determined else p.initial for p in params])
+    if kept:
+        result.notes.append("the statistics after use the determined constants only; not "
+                            "determined, at their starting values: "
+                            + ", ".join(f"{_label(p)} = {p.initial:.4g} {p.unit}".rstrip()
+                                        for p in kept))
     after = validation.comparison(measured, table, *after_results)
     result.comparison_after = after
     # both grouped by the state with the fitted constants, so rows compare the same tests

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import multiprocessing
+import numbers
 import os
 import sys
 import time
@@ -86,9 +87,14 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     FolderBusy
         When another build still holds ``out_dir`` after *lock_timeout*.
     ValueError
-        When no Dask scheduler answers at *scheduler*, or it has no workers.
+        When no Dask scheduler answers at *scheduler*, or it has no workers; for an
+        *n_jobs* that is not a whole number ≥ 1, before anything is made.
     """
     out_dir = Path(out_dir)
+    if n_jobs is not None and (isinstance(n_jobs, bool) or not isinstance(n_jobs, numbers.Integral)
+                               or n_jobs < 1):
+        raise ValueError(f"n_jobs = {n_jobs!r} is not allowed; allowed: a whole number of "
+                         "workers ≥ 1, or None for all cores")
     check_jobs(jobs)
     out_dir.mkdir(parents=True, exist_ok=True)
     kw = dict(n_jobs=n_jobs, pdf=pdf, progress=progress, extra_fingerprint=extra_fingerprint,

@@ -26,7 +26,7 @@ from ..equations.elastic_tire import DEFAULT_EXPONENT, DEFAULT_LAW, LAWS
 from ..model import Result, Soil, Tire, predict, rigid_ground
 from ..units import KGF_CM2, paper_unit
 from . import paper
-from .errors import InputError
+from .errors import InputError, echo
 from .overrides import eq31_coefficients, override_values
 from .paper import Value
 from .schema import FIELDS, INPUTS, RANGE_BOUNDS, TEXT_INPUTS, unit_for
@@ -340,12 +340,12 @@ def _check(table):
         with np.errstate(invalid="ignore"):
             reversed_ = ~(v[low] < v[high]) & ~np.isnan(v[low]) & ~np.isnan(v[high])
         table.fail(np.flatnonzero(reversed_), lambda i, low=low, high=high: InputError(
-            f"> {low} ({table.written(low, i)}): a range's high end above its low end",
+            f"> {low} ({echo(table.written(low, i))}): a range's high end above its low end",
             column=table.column_name(high), value=table.written(high, i)))
     p = v["carcass_pressure"] + v["inflation_pressure"]
     table.fail(np.flatnonzero(~(p > 0) & ~np.isnan(p)), lambda i: InputError(
         "p0 + pi > 0 (carcass_pressure "
-        f"{table.written('carcass_pressure', i)} plus inflation_pressure)",
+        f"{echo(table.written('carcass_pressure', i))} plus inflation_pressure)",
         column=table.column_name("inflation_pressure"),
         value=table.written("inflation_pressure", i)))
     has = {k: ~np.isnan(v[k]) for k in INPUTS}
@@ -372,6 +372,8 @@ def _check(table):
             f"{shown(radius[i], 'deflection', 'cm')}; check load, pressures and the "
             "deflection constants)", column=table.column_name("load"),
             value=table.written("load", i)))
+    _section_height_check(table)
+    _own_ranges(table)
     column = table.columns.get("friction_angle")
     if column is not None:
         raw = table.extra["_raw"]["friction_angle"]
@@ -382,6 +384,54 @@ def _check(table):
         table.warn(small, lambda i: (
             f"friction_angle {phi[i]:.3g}° is implausibly small for soil on rubber "
             f"(radians meant? {phi[i]:.3g} rad = {np.degrees(phi[i]):.3g}°)"))
+
+
+def _section_height_check(table):
+    """h < D/2 (the section is part of the radius); h/b beyond Table 1's tires is flagged."""
+    v = table.values
+    h, radius = v["section_height"], 0.5 * v["diameter"]
+    column = table.columns.get("section_height")
+    unit = column.unit if column else "cm"
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # h = D/2 as written may differ from it in the last bit once in SI
+        table.fail(np.flatnonzero(h >= radius * (1 - 1e-12)), lambda i: InputError(
+            f"< D/2 = {shown(radius[i], 'section_height', unit or 'cm')} (the section height "
+            "is part of the tire's radius)", column=table.column_name("section_height"),
+            value=table.written("section_height", i)))
+        ratio = h / v["width"]
+        lo, hi = paper.section_height_ratios()
+        odd = np.flatnonzero(table.ok & ((ratio < lo) | (ratio > hi)))
+    table.warn(odd, lambda i: (
+        f"section_height/width h/b = {ratio[i]:.3g} is outside {lo:.2f}–{hi:.2f}, the range "
+        "of Table 1's tires (derived from Table 1, with h = (D − rim diameter)/2)"))
+
+
+def _own_ranges(table):
+    """Flag a value outside the case's own ``<name>_low``–``<name>_high`` range: the point
+    results use the value, the uncertainty bands sample only the range."""
+    v, given = table.values, {}
+    for name, (low, high) in RANGE_BOUNDS.items():
+        value = v[name]
+        hard_ground = ("deflection", "rigid_rolling_resistance_coefficient")
+        if name in hard_ground and np.isnan(value).any() and not np.isnan(v[low]).all():
+            tire, _, load, *_ = model_arguments(table)
+            computed = rigid_ground(tire, load)[hard_ground.index(name)]
+            value = np.where(np.isnan(value), computed, value)
+            given[name] = ~np.isnan(v[name])
+        with np.errstate(invalid="ignore"):
+            outside = np.flatnonzero(table.ok & ((value < v[low]) | (value > v[high])))
+        column = table.columns.get(low)
+        unit = column.unit if column else paper_unit(unit_for(name))
+
+        def text(i, name=name, low=low, high=high, value=value, unit=unit):
+            how = "" if given.get(name, np.ones(table.n, bool))[i] else \
+                " (computed on rigid ground)"
+            at = shown(value[i], name, unit)
+            return (f"{name} {at}{how} is outside the case's own range "
+                    f"{shown(v[low][i], name, unit)} to {shown(v[high][i], name, unit)} "
+                    f"({low}, {high}): the point results use {at}, the uncertainty bands "
+                    "sample the range only")
+        table.warn(outside, text)
 
 
 def rigid_deflection(table):

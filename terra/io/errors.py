@@ -68,7 +68,7 @@ class InputError(ValueError):
     def where(self):
         """``path: row N: column`` for the parts that are known."""
         parts = [str(p) for p in (self.path, self.row is not None and f"row {self.row}",
-                                  self.column) if p]
+                                  self.column and echo(self.column)) if p]
         return ": ".join(parts)
 
     def _text(self):
@@ -93,6 +93,15 @@ class InputError(ValueError):
 
 class TableError(InputError):
     """A file that cannot be read at all (no row can be used): type, sheet, header."""
+
+
+class ParameterError(InputError):
+    """A run's parameter not allowed (an option, a notebook parameter): one line,
+    ``name = value is not allowed; allowed: ...``, as the user set it."""
+
+    def _text(self):
+        return (f"{self.column} = {echo(_written(self.value))} is not allowed; "
+                f"allowed: {self.allowed}")
 
 
 def _written(value):

@@ -20,9 +20,10 @@ from .. import __version__
 from ..equations.cone_index import PAPER_INTERCEPT_KGF_CM2, PAPER_SLOPE
 from ..files import atomic_write
 from . import paper
-from .errors import InputError
+from .errors import InputError, echo
 from .schema import INPUTS
 from .values import to_si
+from .yamlfile import load_yaml
 
 SECTIONS = ("all", "soil", "tire", "eq31")
 #: The suffixes of an overrides file (it is YAML).
@@ -45,7 +46,10 @@ def load_overrides(path):
         raise OverridesError("an existing overrides file", path=str(path),
                              problem="no such file")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        data = load_yaml(path.read_text(encoding="utf-8")) or {}
+    except InputError as err:
+        raise OverridesError(err.allowed, path=str(path), column=err.column,
+                             problem=err.problem) from None
     except (yaml.YAMLError, UnicodeDecodeError):
         raise OverridesError("a YAML mapping with sections " + ", ".join(SECTIONS),
                              path=str(path), problem="not valid YAML") from None
@@ -100,7 +104,7 @@ def _entry(where, entry):
     for name, value in entry.items():
         if name not in OVERRIDABLE:
             raise OverridesError(", ".join(OVERRIDABLE), column=f"{where}.{name}",
-                                 problem=f"{name!r} is not an input an override may set")
+                                 problem=f"{echo(name)!r} is not an input an override may set")
         out[name] = to_si(name, value, alpha=alpha, column=f"{where}.{name}")
     return out
 

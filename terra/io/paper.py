@@ -16,6 +16,7 @@ from importlib import resources
 import numpy as np
 import pandas as pd
 
+from .errors import echo
 from .schema import unit_for
 from .tables import split_header
 from .values import factor
@@ -150,7 +151,7 @@ def _values(kind, ident):
     values, sources = bundled(kind)
     known = list(values.index)
     if ident not in known:
-        raise ValueError(f"{kind} = {ident!r} is not a bundled {kind} id; allowed: "
+        raise ValueError(f"{kind} = {echo(ident)!r} is not a bundled {kind} id; allowed: "
                          + ", ".join(known))
     out = {}
     for name in values.columns:
@@ -172,13 +173,32 @@ def soil_values(ident):
 
 
 def tire_label(ident):
-    row = _table(TABLE1)[0].loc[ident]
+    """``14.00-24 10PR FG (Bridgestone)`` for a Table 1 id; any other id as written.
+
+    A label names a report; an id that is not bundled is the input layer's to refuse.
+    """
+    frame = _table(TABLE1)[0]
+    if ident not in frame.index:
+        return str(ident)
+    row = frame.loc[ident]
     return f"{row['designation']} {row['tread']} ({row['maker']})"
 
 
 def soil_label(ident):
-    row = _table(TABLE2)[0].loc[ident]
+    """``volcanic clay, w = 98.2 %`` for a Table 2 id; any other id as written."""
+    frame = _table(TABLE2)[0]
+    if ident not in frame.index:
+        return str(ident)
+    row = frame.loc[ident]
     return f"{row['soil']}, w = {row['water_content']:g} %"
+
+
+@lru_cache(maxsize=None)
+def section_height_ratios():
+    """(lowest, highest) h/b of Table 1's tires, h derived as (D − rim diameter)/2."""
+    values = bundled("tire")[0]
+    ratio = (values["section_height"] / values["width"]).to_numpy()
+    return float(ratio.min()), float(ratio.max())
 
 
 def data_fingerprint():

@@ -27,9 +27,10 @@ import pandas as pd
 import yaml
 
 from ..files import atomic_file
-from .errors import InputError, TableError
+from .errors import InputError, TableError, echo
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
+from .yamlfile import load_yaml
 
 READ_SUFFIXES = (".csv", ".xlsx", ".yaml", ".yml")
 WRITE_SUFFIXES = (".csv", ".xlsx")
@@ -90,11 +91,11 @@ def check_unit(unit, si, column):
         dimension_ok = same_dimension(unit.replace("alpha", "1"), si.replace("alpha", "1"))
     except ValueError:
         raise TableError("write the unit as pint does, e.g. kgf/cm**2, kN*m, deg",
-                         column=column, problem=f"unit {unit!r} is not understood") from None
+                         column=column, problem=f"unit {echo(unit)!r} is not understood") from None
     if not dimension_ok:
         want = f"a unit of {si}" if si else "no unit ([-]) or a dimensionless one (%)"
         raise TableError(want, column=column,
-                         problem=f"unit {unit!r} is not a unit of this quantity")
+                         problem=f"unit {echo(unit)!r} is not a unit of this quantity")
 
 
 def parse_headers(headers, kind="cases"):
@@ -121,7 +122,7 @@ def parse_headers(headers, kind="cases"):
             allowed = (f"{hint}" if hint else
                        (f"did you mean {close[0]!r}? " if close else "")
                        + "known columns: " + ", ".join(spec.allowed))
-            raise TableError(allowed, column=text, problem=f"unknown column {name!r}")
+            raise TableError(allowed, column=text, problem=f"unknown column {echo(name)!r}")
         if name in seen:
             raise TableError("each input in one column only", column=text,
                              problem=f"{name!r} appears twice (also as {seen[name]!r})")
@@ -312,7 +313,9 @@ def _read_csv(path, kind, part=None):
     else:
         errors = {}
         if frame.shape[1] != len(header) or any(
-                issubclass(w.category, pd.errors.ParserWarning) for w in said):
+                issubclass(w.category, pd.errors.ParserWarning) for w in said) or \
+                _short_record(path.read_bytes().partition(b"\n")[2] if part is None
+                              else part.data, delimiter, _named_width(header)):
             frame, errors = _read_csv_by_line(text, delimiter, header, first)
     return frame, header, list(range(first, first + len(frame))), errors, delimiter
 
@@ -324,15 +327,40 @@ def split_header_safe(header):
         return header
 
 
+def _named_width(header):
+    """Columns up to the last one with a header: a row must reach that far."""
+    return max((i + 1 for i, h in enumerate(header) if h), default=0)
+
+
+def _short_record(data, delimiter, width):
+    """True when a record of *data* (CSV bytes after the header line) that is not blank
+    holds fewer than *width* fields. Fields are counted by their delimiters outside quotes,
+    vectorised: a file without short rows keeps pandas' fast path."""
+    b = np.frombuffer(data, dtype=np.uint8)
+    outside = True
+    if data.find(b'"') >= 0:
+        outside = (np.cumsum(b == 34, dtype=np.uint8) & 1) == 0     # ord('"'); as above
+    ends = np.flatnonzero((b == 10) & outside)
+    if not data.endswith(b"\n"):
+        ends = np.append(ends, len(b))
+    starts = np.concatenate(([0], ends[:-1] + 1))
+    delimiters = np.flatnonzero((b == ord(delimiter)) & outside)
+    fields = 1 + np.searchsorted(delimiters, ends) - np.searchsorted(delimiters, starts)
+    return any(data[starts[i]:ends[i]].strip(b' \t\r"' + delimiter.encode())
+               for i in np.flatnonzero(fields < width))
+
+
 def _read_csv_by_line(text, delimiter, header, first=1):
     """The slow path for rows whose field count is not the header's.
 
     ``text()`` opens the header and records; the first record is row *first*. Empty
     fields beyond the last column (trailing delimiters) are dropped; a row with more
-    values than columns is refused (in a comma-separated file, often a decimal comma),
-    the others are kept.
+    values than columns, or with fewer than reach the last named column, is refused (in
+    a comma-separated file, often a decimal comma; a value left out, where an empty cell
+    belongs), the others are kept.
     """
     width, rows, errors = len(header), [], {}
+    named = _named_width(header)
     hint = " (a decimal comma? write 1.5, not 1,5)" if delimiter == "," else ""
     with text() as f:
         reader = csv.reader(f, delimiter=delimiter, skipinitialspace=True)
@@ -345,6 +373,11 @@ def _read_csv_by_line(text, delimiter, header, first=1):
                     f"{width} values, one per column{hint}", row=number,
                     problem=f"{len(fields)} values in a row of {width} columns")
                 fields = fields[:width]           # kept for its labels; not computed
+            elif len(fields) < named and any(x.strip() for x in fields):
+                errors[number] = InputError(
+                    f"{named} values, one per column (an empty cell for a value left out, "
+                    "e.g. 'a,,c')", row=number,
+                    problem=f"{len(fields)} values in a row of {named} columns")
             rows.append([x if x.strip() else None for x in fields]
                         + [None] * (width - len(fields)))
     return pd.DataFrame(rows, columns=range(width), dtype=object), errors
@@ -378,7 +411,7 @@ def _read_xlsx(path, kind):
 
 def _read_yaml(path, kind):
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = load_yaml(path.read_text(encoding="utf-8"), kind)
     except (yaml.YAMLError, UnicodeDecodeError) as err:
         mark = getattr(err, "problem_mark", None)
         at = f" at line {mark.line + 1}" if mark else ""

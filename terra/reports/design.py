@@ -20,6 +20,7 @@ from .. import crosscheck, uncertainty
 from ..equations.elastic_tire import firm_load
 from ..io import cases
 from ..io.errors import InputError
+from ..io.parameters import check_slip_range
 from ..model import Result, predict, rigid_ground
 from ..units import KGF, KGF_CM2, to_paper
 
@@ -91,10 +92,7 @@ def _flattened(arguments, shape):
 
 def slip_sweep(d, slip_range=(0.0, 1.0), n=51):
     """P′, P′ − f′W, T′ and z′0 over a slip range, 0–1 by default (DataFrame in SI, index slip [-])."""
-    lo, hi = (float(s) for s in slip_range)
-    if not 0.0 <= lo < hi <= 1.0:
-        raise InputError("[low, high] with 0 ≤ low < high ≤ 1", column="slip_range",
-                         value=list(slip_range))
+    lo, hi = check_slip_range(slip_range)
     slip = np.linspace(lo, hi, n)
     r = _predict(d.arguments, slip=slip)
     return pd.DataFrame({"drawbar_pull": r.drawbar_pull,

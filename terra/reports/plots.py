@@ -18,6 +18,7 @@ from matplotlib.patches import Arc, Circle
 
 from .. import crosscheck
 from ..equations.cone_index_models import MODELS
+from ..io.parameters import check_slip_range
 from ..units import KGF, KGF_CM2, to_paper
 from . import design as D
 from .style import STATE_COLOURS
@@ -348,7 +349,7 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
     its source states no range the assumed one (terra.crosscheck.ASSUMED_FITTED_SLIP) is
     used and the legend says so.
     """
-    lo, hi = (float(s) for s in slip_range)
+    lo, hi = check_slip_range(slip_range)
     slip = np.linspace(lo, hi, 101)
     frame, _ = D.cross_check(d, slip)
     s = slip * 100

@@ -32,6 +32,7 @@ import pandas as pd
 
 from ..io import cases
 from ..io.paper import Value
+from ..io.parameters import check_slip_range
 from ..io.schema import FIELDS
 from ..model import Result, predict
 from ..uncertainty import case_ranges, declared_ranges
@@ -136,10 +137,7 @@ class WhatIf:
     def __init__(self, d, case=None, slip_range=(0.0, 1.0)):
         import ipywidgets as widgets
 
-        lo, hi = (float(s) for s in slip_range)
-        if not 0.0 <= lo < hi <= 1.0:
-            raise ValueError(f"slip_range = {list(slip_range)!r} is not allowed; allowed: "
-                             "[low, high] with 0 ≤ low < high ≤ 1")
+        lo, hi = check_slip_range(slip_range)
         self.base = d
         self.case = case
         self.slip = np.linspace(lo, hi, SWEEP_POINTS)

@@ -1,0 +1,70 @@
+"""The rules for a run's parameters that are not inputs of a case: samples, seed, slip range.
+
+One home for ``terra predict`` (``--uncertainty``, ``--seed``), the design notebook's
+parameters (``uncertainty_samples``, ``uncertainty_seed``, ``slip_range``, checked by
+:func:`check_report` in the cell after the parameters cell) and the what-if panel: the
+same value is refused everywhere with the same allowed text.
+
+>>> check_samples(0, "uncertainty_samples")
+Traceback (most recent call last):
+...
+terra.io.errors.ParameterError: uncertainty_samples = 0 is not allowed; allowed: a number of samples ≥ 1 (e.g. 1000)
+>>> check_slip_range([0, "50 %"])
+(0.0, 0.5)
+"""
+
+import numbers
+
+from .errors import InputError, ParameterError
+from .values import to_si
+
+SAMPLES = "a number of samples ≥ 1 (e.g. 1000)"
+SEED_MAX = 2**32 - 1
+SLIP_RANGE = "[low, high] with 0 ≤ low < high ≤ 1"
+
+
+def _integer(value):
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def check_samples(value, name="uncertainty_samples"):
+    """A number of uncertainty samples (an integer ≥ 1), or a ParameterError."""
+    if not _integer(value) or value < 1:
+        raise ParameterError(SAMPLES, column=name, value=value)
+    return int(value)
+
+
+def check_seed(value, name="uncertainty_seed", condition="", usable=True):
+    """A seed of the uncertainty sample (an integer 0 to 2³² − 1), or a ParameterError.
+
+    ``condition`` is added to the allowed text (``terra predict``: ", with --uncertainty N");
+    ``usable`` False, when that condition does not hold, refuses any seed.
+    """
+    if not usable or not _integer(value) or not 0 <= value <= SEED_MAX:
+        raise ParameterError(f"an integer 0 to {SEED_MAX}{condition}", column=name,
+                             value=value)
+    return int(value)
+
+
+def check_slip_range(value, name="slip_range"):
+    """``(low, high)`` slips [-] of a slip plot, 0 ≤ low < high ≤ 1, or a ParameterError.
+
+    Each end is a number or a text with a unit of slip (``"50 %"``).
+    """
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise ParameterError(SLIP_RANGE, column=name, value=value)
+    try:
+        lo, hi = (to_si("slip", v) for v in value)
+    except InputError:
+        raise ParameterError(SLIP_RANGE, column=name, value=list(value)) from None
+    if not 0.0 <= lo < hi <= 1.0:
+        raise ParameterError(SLIP_RANGE, column=name, value=list(value))
+    return lo, hi
+
+
+def check_report(slip_range=(0.0, 1.0), uncertainty_samples=4000, uncertainty_seed=1977):
+    """Check the design notebook's run parameters; the case's inputs are checked when the
+    case is resolved (:func:`terra.io.cases.resolve_case`). Raises ParameterError."""
+    check_slip_range(slip_range, "slip_range")
+    check_samples(uncertainty_samples, "uncertainty_samples")
+    check_seed(uncertainty_seed, "uncertainty_seed")
