@@ -294,6 +294,155 @@ def _check_section_height_with_models(frame, err, tmp_path):
     assert np.isnan(float(by_label(models, "bad")["wismer_luth_numeric [-]"]))
 
 
+
+# ---- YAML as written (anchors, aliases, merge keys), and what aliases may stand for
+
+def yaml_row(r, indent="  "):
+    """One block-style YAML mapping of a row, keys and values as written."""
+    lines = [f"{k}: {v}" for k, v in r.items()]
+    return f"- {lines[0]}\n" + "".join(f"{indent}{line}\n" for line in lines[1:])
+
+
+def _list_of(level, per):
+    """An anchored list of ``per`` aliases of the level below (l0: of numbers)."""
+    items = ", ".join(["7"] * per if level == 0 else [f"*l{level - 1}"] * per)
+    return f"  l{level}: &l{level} [{items}]\n"
+
+
+def nested_aliases(levels, per=9, cell="load [kgf]"):
+    """``levels`` lists of ``per`` aliases of the one below, the last in row 2's ``cell``."""
+    parts = "".join(_list_of(i, per) for i in range(levels))
+    return ("parts:\n" + parts + "cases:\n" + yaml_row(GOOD, "    ").replace("- ", "  - ", 1)
+            + yaml_row(row("bad", drop=(cell,)), "    ").replace("- ", "  - ", 1)
+            + f"    {cell}: *l{levels - 1}\n")
+
+
+def merge_bomb(levels, per=9):
+    """Mappings that merge ``per`` copies of the one below, ``levels`` deep."""
+    keys = ", ".join(f"x{i}: {i}" for i in range(per))
+    parts = f"  m0: &m0 {{{keys}}}\n" + "".join(
+        f"  m{i}: &m{i} {{<<: [{', '.join([f'*m{i - 1}'] * per)}]}}\n" for i in range(1, levels))
+    return "parts:\n" + parts + "cases:\n" + yaml_row(GOOD, "    ").replace("- ", "  - ", 1)
+
+
+SPIN = row("spin", {"slip [-]": "1.0"})
+YAML_MERGE = (yaml_row(GOOD).replace("- case", "- &base\n  case", 1)
+              + "- <<: *base\n  case: good2\n  load [kgf]: 3000\n"
+              + '- {<<: *base, case: spin, "slip [-]": 1.0}\n')
+YAML_MERGE_LIST = f"""parts:
+  tire: &tire
+    tire: {TIRE}
+    inflation_pressure [kgf/cm**2]: 1.2
+  soil: &soil
+    soil: {SOIL}
+cases:
+  - <<: [*tire, *soil]
+    case: good
+    load [kgf]: 2600
+  - <<: [*tire, *soil]
+    case: good2
+    load [kgf]: 3000
+"""
+YAML_MERGE_CHAIN = (yaml_row(GOOD).replace("- case", "- &base\n  case", 1)
+                    + "- &spin\n  <<: *base\n  case: spin\n  slip [-]: 1.0\n"
+                    + "- <<: *spin\n  case: spin-heavy\n  load [kgf]: 3000\n")
+YAML_SCALAR_ALIASES = f"""- case: good
+  tire: &t {TIRE}
+  soil: &s {SOIL}
+  load [kgf]: 2600
+  inflation_pressure [kgf/cm**2]: &p 1.2
+- case: good2
+  tire: *t
+  soil: *s
+  load [kgf]: 3000
+  inflation_pressure [kgf/cm**2]: *p
+"""
+YAML_RECURSIVE_CELL = yaml_row(GOOD) + yaml_row(bad(drop=("load [kgf]",))) + \
+    "  load [kgf]: &r [*r]\n"
+YAML_DUPLICATE_KEY = yaml_row(GOOD) + yaml_row(bad({"load [kgf]": "2600"})) + \
+    "  load [kgf]: 3000\n"
+YAML_DUPLICATE_QUOTED_KEY = yaml_row(GOOD) + yaml_row(bad({"load [kgf]": "2600"})) + \
+    '  "load [kgf]": 3000\n'
+YAML_DUPLICATE_FLOW = yaml_row(GOOD) + yaml_row(GOOD2) + \
+    f"- {{case: bad, tire: {TIRE}, soil: {SOIL}, case: bad2}}\n"
+YAML_DUPLICATE_IN_ANCHOR = (yaml_row(GOOD).replace("- case", "- &base\n  case", 1)
+                            + "  case: again\n" + "- <<: *base\n  case: good2\n")
+YAML_DUPLICATE_CASES_KEY = ("cases:\n" + yaml_row(GOOD, "    ").replace("- ", "  - ", 1)
+                            + "cases:\n" + yaml_row(GOOD2, "    ").replace("- ", "  - ", 1))
+YAML_TWO_UNITS = yaml_row(GOOD) + yaml_row(bad()) + "  load [N]: 25497\n"
+LONG = "x" * 5000
+
+
+def _check_merges(frame, err, tmp_path):
+    if (frame["case [-]"] == "good2").any():
+        assert_allclose(_load_si(frame, "good2"), 3000 * KGF, rtol=1e-12)  # own key wins
+    for label in ("spin", "spin-heavy"):
+        if (frame["case [-]"] == label).any():
+            assert float(by_label(frame, label)["slip [-]"]) == 1.0
+            assert by_label(frame, label)["tire"] == TIRE                   # from the anchor
+    assert float(by_label(frame, "good")["slip [-]"]) == 0.0
+
+
+def _check_capped(frame, err, tmp_path):
+    """Message and ``error`` cell repeat at most 200 characters of the value."""
+    line = message_line(err, ("characters cut",))
+    assert len(line) < 600, len(line)
+    cell = by_label(frame, "bad")["error [-]"]
+    assert "characters cut" in cell and len(cell) < 600, len(cell)
+
+
+def _check_capped_unreadable(frame, err, tmp_path):
+    """No run of the long value's character longer than the 200 a message repeats."""
+    line = message_line(err, ("characters cut",))
+    assert max(len(m[0]) for m in re.finditer(r"(.)\1*", line)) <= 200, len(line)
+
+
+def _check_models_skip_refused_height(frame, err, tmp_path):
+    """With the cone-index models, too: the refused row has no model cells."""
+    out = tmp_path / "models.csv"
+    assert main(["predict", str(tmp_path / "cases.csv"), "-o", str(out), "--models",
+                 "all"]) == 1
+    models = read_output(out)
+    assert np.isfinite(float(by_label(models, "good")["brixius_numeric [-]"]))
+    assert np.isnan(float(by_label(models, "bad")["brixius_numeric [-]"]))
+    assert np.isnan(float(by_label(models, "bad")["turnage_numeric [-]"]))
+
+
+def _check_recursive(frame, err, tmp_path):
+    assert "[[...]]" in by_label(frame, "bad")["error [-]"]
+
+
+# ---- rows with fewer values than columns
+
+SHORT_HEADER = "case,tire,soil,load [kgf],inflation_pressure [kgf/cm**2]"
+SHORT = (f"{SHORT_HEADER}\ngood,{TIRE},{SOIL},2600,1.2\nbad,{TIRE},{SOIL},2600\n"
+         f"good2,{TIRE},{SOIL},3000,1.2\n")
+SHORT_QUOTED = (f'{SHORT_HEADER}\n"good",{TIRE},{SOIL},2600,1.2\n"bad, quoted",{TIRE},{SOIL},2600\n'
+                f'"good2",{TIRE},{SOIL},3000,1.2\n')
+SHORT_LABEL_ONLY = f"{SHORT_HEADER}\ngood,{TIRE},{SOIL},2600,1.2\nbad\n"
+SHORT_HEADER_TRAILING = (f"{SHORT_HEADER},\ngood,{TIRE},{SOIL},2600,1.2\n"
+                         f"good2,{TIRE},{SOIL},3000,1.2\n")
+BLANK_LINE_INSIDE = f"{SHORT_HEADER}\ngood,{TIRE},{SOIL},2600,1.2\n   \ngood2,{TIRE},{SOIL},3000,1.2\n"
+
+
+def _check_short_in_parts(frame, err, tmp_path):
+    """Read in parts of one row, the short row is refused alike and the output the same."""
+    out = tmp_path / "parts.csv"
+    assert main(["predict", str(tmp_path / "cases.csv"), "-o", str(out),
+                 "--partition-rows", "1"]) == 1
+    assert out.read_bytes() == (tmp_path / "results.csv").read_bytes()
+
+
+RANGE_UNITS = {"shear_modulus": "cm", "deflection": "cm", "carcass_pressure": "kgf/cm**2",
+               "q": "kgf/cm**2"}
+
+
+def ranged(label, **cells):
+    """A row with inputs and ranges (``shear_modulus_low=...``) in the paper's units."""
+    return row(label, {f"{name} [{RANGE_UNITS[name.rpartition('_')[0] or name]}]"
+                       if name not in RANGE_UNITS else f"{name} [{RANGE_UNITS[name]}]": value
+                       for name, value in cells.items()})
+
 TEXT_LOAD_KGF_DOT_1 = ("case,tire,soil,load [kgf].1\n"
                        f"good,{TIRE},{SOIL},2600\ngood2,{TIRE},{SOIL},3000\n")
 TEXT_DUPLICATE = ("case,tire,soil,load [kgf],load [kgf]\n"
@@ -499,6 +648,153 @@ CATALOGUE = [
     pytest.param(refused([GOOD, {"case": ""}, GOOD2], "cxc", "row 2", "mapping", fmt="yaml",
                          name="cases.yaml", content=[GOOD, "just a text", GOOD2]),
                  id="yaml-row-not-a-mapping"),
+    # ---- YAML anchors, aliases and merge keys: they work; an alias bomb is refused
+    pytest.param(computes([GOOD, GOOD2, SPIN], fmt="text", name="cases.yaml",
+                          content=YAML_MERGE, check=_check_merges), id="yaml-merge-key"),
+    pytest.param(computes([GOOD, GOOD2], fmt="text", name="cases.yaml",
+                          content=YAML_MERGE_LIST, check=_check_merges),
+                 id="yaml-merge-key-list"),
+    pytest.param(computes([GOOD, SPIN, row("spin-heavy", {"slip [-]": "1.0",
+                                                          "load [kgf]": "3000"})],
+                          fmt="text", name="cases.yaml", content=YAML_MERGE_CHAIN,
+                          check=_check_merges), id="yaml-merge-of-a-merge"),
+    pytest.param(computes([GOOD, GOOD2], fmt="text", name="cases.yaml",
+                          content=YAML_SCALAR_ALIASES), id="yaml-scalar-aliases"),
+    pytest.param(refused([GOOD, bad()], "cx", "row 2", "load [kgf]", "characters cut",
+                         "a single value", fmt="text", name="cases.yaml",
+                         content=nested_aliases(3), check=_check_capped),
+                 id="yaml-nested-aliases-in-a-cell-capped"),
+    pytest.param(refused([GOOD, bad()], "cx", "row 2", "load [kgf]", "'[[...]]'",
+                         "a single value", fmt="text", name="cases.yaml",
+                         content=YAML_RECURSIVE_CELL, check=_check_recursive),
+                 id="yaml-alias-inside-its-own-anchor"),
+    pytest.param(unreadable("cases.yaml", "stand for more than 10,000 nodes", "by line",
+                            "write the values out", fmt="text", name="cases.yaml",
+                            content=nested_aliases(9)), id="yaml-alias-bomb-nine-levels"),
+    pytest.param(unreadable("cases.yaml", "stand for more than 10,000 nodes", fmt="text",
+                            name="cases.yaml", content=nested_aliases(5, per=10)),
+                 id="yaml-alias-bomb-five-levels-of-ten"),
+    pytest.param(unreadable("cases.yaml", "stand for more than 10,000 nodes", fmt="text",
+                            name="cases.yaml", content=merge_bomb(9)),
+                 id="yaml-merge-key-bomb"),
+    # ---- YAML keys written twice (a CSV column written twice is refused too)
+    pytest.param(unreadable("cases.yaml", "row 2", "load [kgf]", "written twice (lines",
+                            "each key once", fmt="text", name="cases.yaml",
+                            content=YAML_DUPLICATE_KEY), id="yaml-duplicate-key"),
+    pytest.param(unreadable("cases.yaml", "row 2", "load [kgf]", "written twice", fmt="text",
+                            name="cases.yaml", content=YAML_DUPLICATE_QUOTED_KEY),
+                 id="yaml-duplicate-key-quoted-once"),
+    pytest.param(unreadable("cases.yaml", "row 3", "case", "written twice (lines 11 and 11)",
+                            fmt="text", name="cases.yaml", content=YAML_DUPLICATE_FLOW),
+                 id="yaml-duplicate-key-flow-mapping"),
+    pytest.param(unreadable("cases.yaml", "row 1", "case", "written twice (lines 2 and 7)",
+                            fmt="text", name="cases.yaml", content=YAML_DUPLICATE_IN_ANCHOR),
+                 id="yaml-duplicate-key-in-an-anchor"),
+    pytest.param(unreadable("cases.yaml", "cases", "written twice (lines 1 and 7)",
+                            fmt="text", name="cases.yaml", content=YAML_DUPLICATE_CASES_KEY),
+                 id="yaml-duplicate-cases-key"),
+    pytest.param(unreadable("cases.yaml", "load [N]", "appears twice", fmt="text",
+                            name="cases.yaml", content=YAML_TWO_UNITS),
+                 id="yaml-one-input-in-two-units"),
+    # ---- long values: a message repeats at most 200 characters of one
+    pytest.param(refused([GOOD, bad({"load [kgf]": LONG})], "cx", "row 2", "load [kgf]",
+                         "(4800 characters cut)", "a number", check=_check_capped),
+                 id="long-cell-capped"),
+    pytest.param(refused([GOOD, bad({"load [kgf]": LONG})], "cx", "row 2", "load [kgf]",
+                         "(4800 characters cut)", fmt="yaml", name="cases.yaml",
+                         check=_check_capped), id="yaml-long-cell-capped"),
+    pytest.param(unreadable("unknown column", "characters cut", fmt="text", name="cases.yaml",
+                            content=yaml_row(GOOD) + f"  ? {'z' * 3000} [-]\n  : 1\n",
+                            check=_check_capped_unreadable), id="yaml-long-unknown-key-capped"),
+    pytest.param(unreadable("is not understood", "characters cut",
+                            rows=[row("good", {f"load [{'k' * 300}]": "2600"},
+                                      drop=("load [kgf]",))],
+                            check=_check_capped_unreadable), id="long-unit-capped"),
+    # ---- section height: part of the radius; h/b beside Table 1's tires
+    pytest.param(refused([row("good", {"section_height [cm]": "35.8"}),
+                          bad({"section_height [cm]": "500"})], "cx",
+                         "row 2", "section_height [cm]", "'500'", "< D/2 = 66.3 cm",
+                         warnings={"good": ""}, check=_check_models_skip_refused_height),
+                 id="section-height-500-cm"),
+    pytest.param(refused([row("good", {"section_height [cm]": "35.8"}),
+                          bad({"section_height [cm]": "66.3"})], "cx",
+                         "row 2", "section_height [cm]", "'66.3'", "< D/2 = 66.3 cm"),
+                 id="section-height-half-the-diameter"),
+    pytest.param(refused([bad({"section_height [mm]": "663"}),
+                          row("good", {"section_height [mm]": "358"})], "xc",
+                         "row 1", "section_height [mm]", "'663'", "< D/2 = 663 mm"),
+                 id="section-height-half-the-diameter-in-mm"),
+    pytest.param(refused([GOOD, bad({"section_height": "0.7 m"})], "cx",
+                         "row 2", "section_height", "'0.7 m'", "< D/2 = 66.3 cm"),
+                 id="section-height-unit-in-cell"),
+    pytest.param(refused([GOOD, bad({"diameter [cm]": "100", "section_height [cm]": "50"})],
+                         "cx", "row 2", "section_height [cm]", "'50'", "< D/2 = 50 cm"),
+                 id="section-height-half-the-rows-own-diameter"),
+    pytest.param(computes([row("good", {"section_height [cm]": "35.8"}),
+                           row("tall", {"section_height [cm]": "66.2"})],
+                          warnings={"good": "", "tall": "h/b = 1.8 is outside 0.48–1.00"}),
+                 id="section-height-just-below-half-the-diameter"),
+    pytest.param(computes([row("good", {"section_height [cm]": "35.8"}),
+                           row("flat", {"section_height [cm]": "10"})],
+                          warnings={"good": "", "flat": "derived from Table 1"}),
+                 id="section-height-low-ratio-warning"),
+    pytest.param(computes([GOOD, row("big", {"diameter [cm]": "200"})],
+                          warnings={"good": "", "big": "h/b = 1.89 is outside"}),
+                 id="section-height-derived-from-the-rows-own-diameter"),
+    # ---- rows with fewer values than columns: refused, as rows with more are
+    pytest.param(refused([GOOD, bad(), GOOD2], "cxc", "row 2", "4 values in a row of 5 columns",
+                         "an empty cell for a value left out", fmt="text", content=SHORT,
+                         check=_check_short_in_parts), id="short-row"),
+    pytest.param(refused([GOOD, bad(), GOOD2], "cxc", "row 2", "4 values in a row of 5",
+                         fmt="text", content=SHORT.replace(",", ";")), id="short-row-semicolon"),
+    pytest.param(refused([GOOD, bad(), GOOD2], "cxc", "row 2", "4 values in a row of 5",
+                         fmt="text", content=SHORT.replace(",", "\t")), id="short-row-tab"),
+    pytest.param(refused([GOOD, row("bad, quoted"), GOOD2], "cxc",
+                         "row 2", "4 values in a row of 5", fmt="text", content=SHORT_QUOTED),
+                 id="short-row-quoted-delimiter"),
+    pytest.param(refused([GOOD, bad()], "cx", "row 2", "1 values in a row of 5", fmt="text",
+                         content=SHORT_LABEL_ONLY), id="short-row-label-only"),
+    pytest.param(computes([GOOD, GOOD2], fmt="text", content=SHORT_HEADER_TRAILING),
+                 id="header-trailing-delimiter-rows-without"),
+    pytest.param(computes([GOOD, GOOD2], fmt="text", content=BLANK_LINE_INSIDE),
+                 id="blank-line-between-rows"),
+    # ---- a value and the case's own range for it: outside it, flagged
+    pytest.param(computes([ranged("inside", shear_modulus="1.5", shear_modulus_low="1",
+                                  shear_modulus_high="2"),
+                           ranged("outside", shear_modulus="5", shear_modulus_low="1",
+                                  shear_modulus_high="2")],
+                          warnings={"inside": "", "outside": "shear_modulus 5 cm is outside "
+                                    "the case's own range 1 cm to 2 cm"}),
+                 id="shear-modulus-outside-its-own-range"),
+    pytest.param(computes([ranged("end", shear_modulus="2", shear_modulus_low="1",
+                                  shear_modulus_high="2"),
+                           ranged("assumed", shear_modulus_low="2", shear_modulus_high="3")],
+                          warnings={"end": "", "assumed": "shear_modulus 1.5 cm is outside"}),
+                 id="assumed-shear-modulus-outside-its-own-range"),
+    pytest.param(computes([GOOD, ranged("p0", carcass_pressure_low="0.6",
+                                        carcass_pressure_high="0.8")],
+                          warnings={"good": "", "p0": "carcass_pressure 0.5 kgf/cm**2 is "
+                                    "outside"}), id="carcass-pressure-outside-its-own-range"),
+    pytest.param(computes([GOOD, row("k", {"k_low": "1.6", "k_high": "2"})],
+                          warnings={"k": "k 1.5 is outside the case's own range 1.6 to 2"}),
+                 id="k-outside-its-own-range"),
+    pytest.param(computes([GOOD, ranged("delta", deflection_low="0.1", deflection_high="0.2")],
+                          warnings={"delta": "(computed on rigid ground) is outside"}),
+                 id="computed-deflection-outside-its-own-range"),
+    pytest.param(computes([ranged("given", deflection="4", deflection_low="1",
+                                  deflection_high="2"), GOOD],
+                          warnings={"given": "deflection 4 cm is outside the case's own range "
+                                    "1 cm to 2 cm (deflection_low, deflection_high)"}),
+                 id="given-deflection-outside-its-own-range"),
+    pytest.param(computes([GOOD, row("r0", {
+        "rigid_rolling_resistance_coefficient [-]": "0.03",
+        "rigid_rolling_resistance_coefficient_low [-]": "0.04",
+        "rigid_rolling_resistance_coefficient_high [-]": "0.05"})],
+        warnings={"r0": "rigid_rolling_resistance_coefficient 0.03 is outside"}),
+        id="rigid-rolling-resistance-outside-its-own-range"),
+    pytest.param(computes([GOOD, ranged("q", q_low="1", q_high="2")],
+                          warnings={"good": "", "q": "q 2.1 kgf/cm**2 is outside"}),
+                 id="q-outside-its-own-range"),
 ]
 
 
@@ -550,7 +846,7 @@ def test_input(case, tmp_path, capsys, alone):
 
 
 def test_catalogue_is_large_enough():
-    assert len(CATALOGUE) >= 45
+    assert len(CATALOGUE) >= 111
 
 
 # --------------------------------------------------------------------------- warnings as errors
@@ -600,3 +896,46 @@ def test_an_all_blank_column_means_not_given(tmp_path):
     assert main(["predict", str(src), "-o", str(out)]) == 0
     from terra.units import KGF
     assert pd.read_csv(out)["load [N]"].tolist() == pytest.approx([2600 * KGF] * 2, rel=1e-12)
+
+
+def test_notebook_section_height_half_the_diameter_is_refused():
+    with pytest.raises(InputError) as caught:
+        resolve_case({"tire": TIRE, "soil": SOIL, "section_height": "66.3 cm"})
+    assert caught.value.column == "section_height" and caught.value.value == "66.3 cm"
+    assert "< D/2 = 66.3 cm" in str(caught.value)
+    assert not resolve_case({"tire": TIRE, "soil": SOIL, "section_height": "66.2 cm"}).errors
+
+
+def test_every_table1_tire_is_inside_table1s_h_over_b():
+    """The range is Table 1's own: none of its tires is flagged."""
+    from terra.io import paper
+
+    for tire in paper.tire_ids():
+        table = resolve_case({"tire": tire, "soil": SOIL})
+        assert not table.warnings, (tire, table.warnings)
+    lo, hi = paper.section_height_ratios()
+    assert_allclose([lo, hi], [0.4822, 1.0], atol=5e-5)    # 66×43-25; the 10.00-20 tires
+
+
+def test_refused_yaml_leaves_an_existing_output_untouched(tmp_path, capsys):
+    """An alias bomb is refused before anything is written: the old results stay."""
+    src = tmp_path / "cases.yaml"
+    src.write_text(nested_aliases(9), encoding="utf-8")
+    out = tmp_path / "results.csv"
+    out.write_text("old results\n", encoding="utf-8")
+    code, err, _ = run(src, out, capsys)
+    assert code == 2 and "stand for more than 10,000 nodes" in err
+    assert out.read_text(encoding="utf-8") == "old results\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cases.yaml", "results.csv"]
+
+
+def test_a_quoted_line_break_is_not_a_short_row(tmp_path):
+    """Fields are counted per record, and a record may span lines inside quotes."""
+    from terra.io.tables import read_table
+
+    src = tmp_path / "cases.csv"
+    src.write_text(f'{SHORT_HEADER}\n"two\nlines",{TIRE},{SOIL},2600,1.2\n'
+                   f"good2,{TIRE},{SOIL},3000,1.2\n", encoding="utf-8")
+    raw = read_table(src)
+    assert raw.errors == {} and raw.rows.tolist() == [1, 2]
+    assert raw.frame.iat[0, 0] == "two\nlines"
