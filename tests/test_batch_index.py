@@ -227,6 +227,34 @@ def test_cases_share_cells_and_show_their_labels(tmp_path):
     assert "InputError: synthetic" in text
 
 
+def test_unknown_ids_get_their_jobs_named_as_written(tmp_path):
+    """A row with an unknown tire or soil id gets its job (titled by the id as written),
+    which fails with the input layer's message; the others are planned as usual."""
+    cases = tmp_path / "cases.csv"
+    cases.write_text("case,tire,soil\ngood,10.00-20-10PR-FG,sandy-loam-w6.9\n"
+                     "badtire,14.00-24-99PR-XX,sandy-loam-w6.9\n"
+                     "badsoil,10.00-20-10PR-FG,clay\n")
+    jobs, refused = case_jobs(cases)
+    assert [j.key for j in jobs] == ["001-good", "002-badtire", "003-badsoil"]
+    assert [m.split(": ")[:3] for m in refused] == [
+        ["row 2", "tire", "'14.00-24-99PR-XX' is not allowed; allowed"],
+        ["row 3", "soil", "'clay' is not allowed; allowed"]]
+    assert jobs[0].title == paper.tire_label("10.00-20-10PR-FG") != "10.00-20-10PR-FG"
+    assert jobs[1].title == "14.00-24-99PR-XX" and jobs[1].parameters["tire"] == "14.00-24-99PR-XX"
+    assert split_case(jobs[2].subtitle) == ("clay", "badsoil")
+    assert jobs[2].parameters["soil"] == "clay"
+    out = tmp_path / "reports"
+    results = [JobResult(j.key, j.title, j.subtitle, "failed", f"InputError: {m}",
+                         html=fake_outputs(out, j)) for j, m in zip(jobs[1:], refused)]
+    results.insert(0, JobResult(jobs[0].key, jobs[0].title, jobs[0].subtitle, "built",
+                                html=fake_outputs(out, jobs[0]),
+                                summary=synthetic_summary("10.00-20-10PR-FG",
+                                                          "sandy-loam-w6.9", 0)))
+    page, text = parse(write_index(BuildResult(out, results, pdf=False), out, INDEX_COLUMNS))
+    assert "14.00-24-99PR-XX" in text and "&#x27;clay&#x27; is not allowed" in text
+    assert [e["data-status"] for e in page.entries] == ["built", "failed", "failed"]
+
+
 def test_no_overview_without_tire_or_soil(tmp_path):
     result = BuildResult(tmp_path, [JobResult("a", "A", "", "built", summary={"x": 1.0}),
                                     JobResult("b", "B", "", "failed", "boom")], pdf=False)

@@ -284,3 +284,29 @@ def test_report_fits_a_1366px_window(built, tmp_path):
               'r.setAttribute("data-inner-width", window.innerWidth); });</script>')
     attrs = probe_attributes(CHROMIUM, page, script, tmp_path)
     assert int(attrs["scroll-width"]) <= int(attrs["inner-width"]) <= 1366, attrs
+
+
+def test_unknown_ids_fail_alone_through_terra_reports(tmp_path, capsys, monkeypatch):
+    """``terra reports --cases`` with unknown tire and soil ids: each of those rows gets its
+    report, which fails with the input layer's message; the good row is built; status 1."""
+    from terra import cli
+
+    monkeypatch.setattr(reports, "VALIDATION_NOTEBOOK", tmp_path / "absent.ipynb")  # cases only
+    cases = tmp_path / "cases.csv"
+    text = ("case,tire,soil\ngood,64x31-25-12PR-G29,volcanic-clay-w115.5\n"
+            "badtire,14.00-24-99PR-XX,volcanic-clay-w115.5\nbadsoil,64x31-25-12PR-G29,clay\n")
+    cases.write_text(text)
+    out = tmp_path / "out"
+    code = cli.main(["reports", "--cases", str(cases), "-o", str(out), "--no-pdf",
+                     "--jobs", "1"])
+    err = capsys.readouterr().err
+    assert code == 1 and "Traceback" not in err and "KeyError" not in err, err
+    for key, message in (("002-badtire", "tire: '14.00-24-99PR-XX' is not allowed"),
+                         ("003-badsoil", "soil: 'clay' is not allowed")):
+        assert f"failed: {key}: InputError: {message}" in err, err
+        assert (out / key / f"{key}.html").is_file()         # the error stays readable
+    assert "row 2: tire: '14.00-24-99PR-XX'" in err and "row 3: soil: 'clay'" in err
+    assert (out / "001-good" / "001-good.html").is_file()
+    index = _text(out / "index.html")
+    assert "14.00-24-99PR-XX" in index and "failed" in index
+    assert cases.read_text() == text                          # the cases file untouched
