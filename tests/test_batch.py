@@ -460,3 +460,13 @@ def test_write_index_columns_and_links(reporting_built, tmp_path):
     page = path.read_text()
     assert "<th>Peak [kN]</th>" in page and ">2.500<" in page and 'data-sort="2.5"' in page
     assert 'href="validation/validation.html">Validation report</a>' in page
+
+
+@pytest.mark.parametrize("n_jobs", [0, -3, 1.5, True, "2"])
+def test_n_jobs_below_one_is_refused_before_anything_is_made(n_jobs, tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(ValueError) as caught:
+        build(make_jobs(), out, n_jobs=n_jobs, pdf=False, progress=False)
+    assert str(caught.value) == (f"n_jobs = {n_jobs!r} is not allowed; allowed: a whole "
+                                 "number of workers ≥ 1, or None for all cores")
+    assert not out.exists()
