@@ -412,3 +412,52 @@ def test_cli_calibrate_wired(tmp_path, capsys):
     path = synthetic_tests(tmp_path, {}, tires=TIRES[:1], soils=SOILS[:2])
     assert cli.main(["calibrate", str(path), "--fit", "k", "-o", str(tmp_path / "o.json")]) == 2
     assert ".yaml or .yml" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- the statistics after
+
+def test_after_is_what_the_written_overrides_give(tmp_path, monkeypatch, capsys):
+    """A constant judged not determined is not written, so the statistics after use its
+    starting value, as a run with the written overrides does; a note says so."""
+    path = synthetic_tests(tmp_path, {"shear_modulus": "2.2 cm", "k": 1.2}, tires=TIRES[:3])
+    real = calibration._judge
+
+    def k_not_determined(params, *args, **kwargs):    # as if the data could not tell k
+        real(params, *args, **kwargs)
+        for p in params:
+            if p.constant == "k":
+                p.determined, p.reason = False, "standard error as large as the value"
+
+    monkeypatch.setattr(calibration, "_judge", k_not_determined)
+    code = cli.calibrate(args(path, "shear_modulus_shared,k", tmp_path / "o.yaml"))
+    out = capsys.readouterr().out
+    assert code == 0
+    assert ("note: the statistics after use the determined constants only; not determined, "
+            "at their starting values: k = 1.5") in out
+    result = calibrate(path, "shear_modulus_shared,k")
+    got = by_constant(result)
+    k, shear = got[("k", "k", "all")], got[("shear_modulus_shared", "shear_modulus", "all")]
+    assert shear.determined and not k.determined and abs(k.value - 1.2) < 0.05
+    written = write_overrides(result, tmp_path / "overrides.yaml")
+    assert set(load_overrides(written)["all"]) == {"shear_modulus"}
+    comp = validation.predict_for_tests(read_measured(path), written)
+    for column in ("predicted_sinkage", "predicted_max_torque", "predicted_max_drawbar_pull"):
+        assert_allclose(comp[column], result.comparison_after[column], rtol=1e-6)  # 6 digits
+    with_fitted_k = validation.predict_for_tests(
+        read_measured(path), {"all": {"shear_modulus": f"{shear.value} cm", "k": k.value}})
+    assert not np.allclose(with_fitted_k["predicted_max_torque"],
+                           result.comparison_after["predicted_max_torque"], rtol=1e-6)
+
+
+def test_after_equals_before_when_nothing_is_determined(tmp_path):
+    # towed data only: neither K nor k is determined (flat directions), so nothing is
+    # written and nothing changes, whatever values the least-squares run ended at
+    path = synthetic_tests(tmp_path, {"shear_modulus": "2.2 cm", "k": 1.2},
+                           quantities=("sinkage", "rolling_resistance"), tires=TIRES[:3])
+    result = calibrate(path, "shear_modulus_shared,k")
+    assert not any(p.determined for p in result.parameters)
+    assert any(p.value != p.initial for p in result.parameters)     # the raw fit moved
+    assert result.overrides() == {}
+    pd.testing.assert_frame_equal(result.after, result.before)
+    assert any(n.startswith("the statistics after use the determined constants only")
+               for n in result.notes)
