@@ -558,3 +558,11 @@ def test_reports_folder_that_may_not_be_written_is_refused_at_once(tmp_path, cap
     assert code == 2, err
     assert f"{tmp_path / 'reports'}: permission denied: cannot write in the folder" in err
     assert os.listdir(tmp_path) == []
+@pytest.mark.parametrize("n_jobs", [0, -3, 1.5, True, "2"])
+def test_n_jobs_below_one_is_refused_before_anything_is_made(n_jobs, tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(ValueError) as caught:
+        build(make_jobs(), out, n_jobs=n_jobs, pdf=False, progress=False)
+    assert str(caught.value) == (f"n_jobs = {n_jobs!r} is not allowed; allowed: a whole "
+                                 "number of workers ≥ 1, or None for all cores")
+    assert not out.exists()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import numbers
 import os
 import sys
 import time
@@ -90,11 +91,16 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     FolderBusy
         When another build still holds ``out_dir`` after *lock_timeout*.
     ValueError
-        When no Dask scheduler answers at *scheduler*, or it has no workers.
+        When no Dask scheduler answers at *scheduler*, or it has no workers; for an
+        *n_jobs* that is not a whole number ≥ 1, before anything is made.
     terra.files.OutputError
         Before any work, when *out_dir* cannot be written or would overwrite an input.
     """
     out_dir = Path(out_dir)
+    if n_jobs is not None and (isinstance(n_jobs, bool) or not isinstance(n_jobs, numbers.Integral)
+                               or n_jobs < 1):
+        raise ValueError(f"n_jobs = {n_jobs!r} is not allowed; allowed: a whole number of "
+                         "workers ≥ 1, or None for all cores")
     check_jobs(jobs)
     check_out_dir(out_dir, jobs, inputs)
     out_dir.mkdir(parents=True, exist_ok=True)

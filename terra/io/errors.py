@@ -135,6 +135,15 @@ class TableError(InputError):
     """A file that cannot be read at all (no row can be used): type, sheet, header."""
 
 
+class ParameterError(InputError):
+    """A run's parameter not allowed (an option, a notebook parameter): one line,
+    ``name = value is not allowed; allowed: ...``, as the user set it."""
+
+    def _text(self):
+        return (f"{self.column} = {echo(_written(self.value))} is not allowed; "
+                f"allowed: {self.allowed}")
+
+
 def _written(value):
     """A value as the user wrote it: text as is, numbers without a trailing '.0'."""
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e16:
