@@ -1,5 +1,6 @@
 """Shared helpers for the physics, solver, property and benchmark suites; the session's
-Dask cluster; xdist groups as pytest 9 reads them (process helpers: support.py).
+Dask cluster; xdist groups as pytest 9 reads them; the check that no test leaves a
+process running (leaks.py; process helpers: support.py).
 
 Unit factors are the exact definitions of the paper's units: 1 kgf = 9.80665 N,
 1 kgf/cm² = 98.0665 kPa.
@@ -85,6 +86,14 @@ def random_cases_file(path, n, seed, bad_every=0):
 @pytest.fixture
 def rng():
     return np.random.default_rng(19770191)
+
+
+def pytest_configure(config):
+    """Every process started by a test is stopped by it: a run that leaves one fails
+    (leaks.py)."""
+    import leaks
+
+    config.pluginmanager.register(leaks.LeakPlugin(config), "terra-leaked-processes")
 
 
 def pytest_sessionfinish(session):
