@@ -206,6 +206,26 @@ def browser() -> Browser:
     return _BROWSER
 
 
+def _forget_after_fork() -> None:
+    """In a forked child (a report's kernel): let go of the parent's Chromium pipe.
+
+    A child holding the pipe's ends would keep that Chromium running after its owner
+    died (it exits when its pipe closes); the child never prints with it.
+    """
+    global _BROWSER
+    if _BROWSER is not None:
+        for fd in (_BROWSER._to_browser, _BROWSER._from_browser):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        _BROWSER._closed = True  # the child's copy: its close at exit must not stop it
+        _BROWSER = None
+
+
+os.register_at_fork(after_in_child=_forget_after_fork)
+
+
 def print_pdf(html: str, header: str = "", footer: str = "") -> bytes:
     """PDF bytes of the HTML page *html* (a complete, self-contained document)."""
     with tempfile.TemporaryDirectory(prefix="terra-print-") as tmp:

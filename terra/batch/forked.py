@@ -6,7 +6,8 @@ imports them once (``preload``) and forks a child per report; the child becomes 
 kernel. Each report still runs in its own new process with a new interpreter state for
 everything it executes: only modules that were imported, and not run, are shared.
 
-The child resets what a fork would otherwise share with the worker: its session and
+The child dies with the worker (``PR_SET_PDEATHSIG``) and resets what a fork would
+otherwise share with the worker: its session and
 process group (so the kernel manager's kill reaches it alone), stdin, the asyncio event
 loop and the signal wake-up fd, the environment and working directory the kernel was
 asked for, and matplotlib's backend choice. IPython's history database is off: kernels
@@ -107,11 +108,13 @@ def fork_kernel(connection_file: str, env: dict[str, str], cwd: str | None) -> F
     """Fork a child that serves an IPython kernel on *connection_file*; return its handle."""
     sys.stdout.flush()
     sys.stderr.flush()
+    parent = os.getpid()
     pid = os.fork()
     if pid:
         return ForkedProcess(pid)
     status = 1
     try:
+        _die_with(parent)
         _become_kernel(connection_file, env, cwd)
         status = 0
     except SystemExit as exc:
@@ -122,6 +125,26 @@ def fork_kernel(connection_file: str, env: dict[str, str], cwd: str | None) -> F
         traceback.print_exc()
     finally:
         os._exit(status)  # no atexit handlers of the worker, no return into its code
+
+
+def _die_with(parent: int) -> None:
+    """Linux: have the kernel killed when the worker that forked it dies, from now on.
+
+    ipykernel's own watch (``parent_handle``) misses a parent that dies before the
+    kernel's poller starts whenever the orphan's new parent is not PID 1 (a subreaper:
+    a container's init, systemd, a test run); the kernel would then serve nobody for
+    ever, holding what it inherited (the worker's Chromium pipe, say). The signal comes
+    when the forking thread ends: the thread that runs the report, which shuts the
+    kernel down before it is done anyway.
+    """
+    import ctypes
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the poller alone
+        return
+    if os.getppid() != parent:  # it died before prctl
+        os._exit(1)
 
 
 def _become_kernel(connection_file: str, env: dict[str, str], cwd: str | None) -> None:
