@@ -234,7 +234,8 @@ def predict_on_dask(address, cases, output, options, rows, progress=None, say=No
 
     Each part is a task; twice as many parts as the cluster has threads are in flight,
     so the workers never wait for the client, and the client holds at most that many
-    parts' results. A part whose worker dies is computed again elsewhere by Dask.
+    parts' results. A part whose worker dies is computed again elsewhere by Dask; a
+    cluster left without workers for ``cluster.timeout()`` seconds stops the command.
     """
     with cluster.client(address) as dask_client:
         workers = cluster.wait_for_workers(dask_client, address)
@@ -243,12 +244,17 @@ def predict_on_dask(address, cases, output, options, rows, progress=None, say=No
                      f"worker{'s' * (workers != 1)}, {threads} thread{'s' * (threads != 1)}, "
                      f"{rows:,} rows a part")
 
+        watch = cluster.Watch(dask_client, address)  # a cluster left without workers ends it
+
         def submit(fn, *args):
-            return dask_client.submit(fn, *args, pure=False, retries=cluster.RETRIES)
+            future = dask_client.submit(fn, *args, pure=False, retries=cluster.RETRIES)
+            return watch.bounded(future)
 
         try:
             return predict_file(cases, output, options, submit, in_flight=2 * threads,
                                 rows=rows, progress=progress, say=say)
+        except cluster.Unavailable as err:  # no worker left: said here, with the outcome
+            raise cluster.Unavailable(f"{err}; nothing was written") from None
         except (ValueError, OSError):       # the input's own errors, raised on a worker
             raise
         except Exception as err:            # noqa: BLE001 - e.g. KilledWorker, no terra there

@@ -82,12 +82,16 @@ def stage_key(task: Task, build: str) -> str:
 
 
 def run_on_dask(client, tasks: list[Task], n_jobs: int | None, progress: bool, total: int,
-                done: int, preload: tuple[str, ...] = ()):
+                done: int, preload: tuple[str, ...] = (), address: str | None = None):
     """Yield an Outcome per task, each made by a task on *client*'s cluster and committed
     here, in the order they complete: the contract of ``run._run_all``, but for
-    *n_jobs*, unused (the cluster's worker threads set how many run at once)."""
-    from distributed import as_completed  # Dask: not in the report processes, which need none
+    *n_jobs*, unused (the cluster's worker threads set how many run at once).
 
+    When the cluster has had no worker for ``cluster.timeout()`` seconds, the tasks not
+    done fail, each with that reason (naming *address*, the ``--scheduler`` given), and
+    the build goes on to its tables and index with the reports already made.
+    """
+    address = address or client.scheduler.address
     browser = any(t.pdf for t in tasks)
     sources: dict[Path, bytes] = {}
     build = uuid.uuid4().hex[:8]  # two builds of one report never share a task
@@ -101,14 +105,18 @@ def run_on_dask(client, tasks: list[Task], n_jobs: int | None, progress: bool, t
         futures[future] = task
     try:
         with progress_bar(total, done, progress) as advance:
-            # on *client*'s loop: the default client may be another one (a notebook's, a
-            # test's), whose loop stops when it is closed, and the build would wait forever
-            for future in as_completed(futures, loop=client.loop):
-                task = futures.pop(future)
-                outcome = _collect(task, future)
-                future.release()  # the files are written: free the worker's copy
-                advance(outcome)
-                yield outcome
+            try:
+                for future in cluster.Watch(client, address).completed(list(futures)):
+                    task = futures.pop(future)
+                    outcome = _collect(task, future)
+                    future.release()  # the files are written: free the worker's copy
+                    advance(outcome)
+                    yield outcome
+            except cluster.Unavailable as gone:  # no worker: the rest fail, the built stay
+                for task in list(futures.values()):
+                    outcome = Outcome(task.key, ok=False, reason=f"on Dask: {gone}")
+                    advance(outcome)
+                    yield outcome
     finally:
         if futures:  # left early (an interrupt): nothing more is wanted
             client.cancel(list(futures))

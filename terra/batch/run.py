@@ -101,12 +101,12 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
 
     with remote.connect(scheduler, progress) as client:  # a bad address fails before the lock
         with folder_lock(out_dir, lock_timeout):
-            return _build_locked(jobs, out_dir, **kw, dask_client=client)
+            return _build_locked(jobs, out_dir, **kw, dask_client=client, scheduler=scheduler)
 
 
 def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, index, version,
                   kernel_name, cell_timeout, template_dir, preload=(),
-                  dask_client=None) -> BuildResult:
+                  dask_client=None, scheduler=None) -> BuildResult:
     """``build``, once it holds the folder's lock (``seconds`` counts from here).
 
     With *dask_client*, the reports are made on its cluster (``remote.run_on_dask``) and
@@ -121,7 +121,7 @@ def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, in
     if dask_client is not None:
         from . import remote  # lazy: Dask only with a scheduler
 
-        run_all = functools.partial(remote.run_on_dask, dask_client)
+        run_all = functools.partial(remote.run_on_dask, dask_client, address=scheduler)
     if pdf:
         if dask_client is None:
             no_pdf = None if render.pdf_available() else render.pdf_unavailable_message()
