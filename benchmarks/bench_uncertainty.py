@@ -3,6 +3,12 @@
 Run from the repository root::
 
     .venv/bin/python benchmarks/bench_uncertainty.py [--repeat 5]
+    .venv/bin/python benchmarks/bench_uncertainty.py --memory
+
+``--memory`` prints instead the peak memory of ``terra predict --uncertainty N`` (its
+propagation, ``terra.uncertainty.propagate``) for N up to the limit and tables of one
+case to several chunks: each in a fresh process, its peak resident size (``ru_maxrss``)
+beside the size after the imports and a small warm-up run.
 
 The target's workload: the 5–95 % spread with N = 4,000 samples over 50 slip points
 (target under 0.3 s of CPU). Beside it, for information, everything a report draws:
@@ -16,6 +22,7 @@ are not counted.
 """
 
 import argparse
+import subprocess
 import sys
 import time
 
@@ -84,10 +91,52 @@ def _cpu(fn, d, repeat):
     return best
 
 
+#: (cases, samples per case) measured by --memory: N up to the limit on one case, then
+#: tables that fill one chunk (a million pairs) and two.
+MEMORY_RUNS = ((1, 1_000), (1, 10_000), (1, 100_000), (1, 1_000_000), (10, 100_000),
+               (1_000, 1_000), (2_000, 1_000))
+
+_MEASURE = """
+import resource, sys, tempfile, time
+from pathlib import Path
+from terra import uncertainty as U
+from terra.io.cases import read_cases
+m, n = int(sys.argv[1]), int(sys.argv[2])
+path = Path(tempfile.mkdtemp()) / "cases.csv"
+path.write_text("tire,soil,load [kgf]\\n" + "".join(
+    f"14.00-24-10PR-FG,volcanic-clay-w98.2,{2000 + i % 1000}\\n" for i in range(m)))
+table = read_cases(path)
+U.propagate(read_cases(path), n=10, seed=1)             # imports and one-off allocations
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+start = time.perf_counter()
+U.propagate(table, n=n, seed=1)
+print(before, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, time.perf_counter() - start)
+"""
+
+
+def memory():
+    """Peak memory of the propagation by cases and samples, each in a fresh process."""
+    print("terra predict --uncertainty N: peak memory of the propagation (fresh process "
+          "each; MB)")
+    print(f"  {'cases':>6} {'N':>10} {'pairs':>11}  {'before':>7} {'peak':>7} {'added':>7}"
+          f"  {'time':>7}")
+    for m, n in MEMORY_RUNS:
+        done = subprocess.run([sys.executable, "-c", _MEASURE, str(m), str(n)],
+                              capture_output=True, text=True, check=True)
+        before, peak, seconds = (float(v) for v in done.stdout.split())
+        print(f"  {m:>6,} {n:>10,} {m * n:>11,}  {before / 1024:>7.0f} {peak / 1024:>7.0f} "
+              f"{(peak - before) / 1024:>7.0f}  {seconds:>6.1f}s")
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--memory", action="store_true",
+                        help="peak memory of --uncertainty N instead of the CPU cost")
     args = parser.parse_args(argv)
+    if args.memory:
+        return memory()
 
     print(f"terra report-uncertainty benchmark (CPU seconds per report, best of "
           f"{args.repeat}; numba installed: {model_has_numba()})")

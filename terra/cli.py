@@ -5,18 +5,45 @@
 ('predict', 'out.csv', 'paper')"""
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from . import __version__
+
+
+class Terminated(BaseException):
+    """SIGTERM (``timeout``, Slurm, Kubernetes): unwinds like Ctrl-C, so that every
+    ``finally`` runs and no temporary file is left."""
+
+
+@contextlib.contextmanager
+def _sigterm_unwinds():
+    """In the block, SIGTERM raises :class:`Terminated` (once: a second is ignored, so it
+    cannot cut the clean-up short). Only in the main thread, where signals are handled."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminated(signum, frame):
+        signal.signal(signum, signal.SIG_IGN)
+        raise Terminated
+
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _predict(args):
     # lazy, as in every command: pandas, pint and the input layer stay off --help and
     # --version, and each command loads only what it runs
     from .crosscheck import parse_models
-    from .io import cases, tables
-    from .output import predict_output
+    from .files import remove_stale_temps
+    from .io import tables
 
     if tables.same_file(args.cases, args.output):
         raise tables.TableError("an output file other than the cases file",
@@ -28,14 +55,27 @@ def _predict(args):
     models = ()
     if args.models is not None:
         models = parse_models(args.models)
-    if args.uncertainty is not None and args.uncertainty < 1:
-        raise ValueError(f"--uncertainty = {args.uncertainty} is not allowed; allowed: a "
-                         "number of samples ≥ 1 (e.g. 1000)")
+    if args.uncertainty is not None:
+        from .uncertainty import check_samples  # lazy: as above
+
+        check_samples(args.uncertainty)
     if args.seed is not None and (args.uncertainty is None or not 0 <= args.seed < 2**32):
         raise ValueError(f"--seed = {args.seed} is not allowed; allowed: an integer 0 to "
                          f"{2**32 - 1}, with --uncertainty N")
-    if args.scheduler or args.partition_rows is not None:
-        return _predict_in_parts(args, models, suffix)
+    output = Path(args.output)
+    # those of this output left by killed runs (of processes provably gone)
+    remove_stale_temps(output.parent, output.name)
+    with _sigterm_unwinds():
+        if args.scheduler is not None or args.partition_rows is not None:
+            return _predict_in_parts(args, models, suffix)
+        return _predict_whole(args, models)
+
+
+def _predict_whole(args, models):
+    """``terra predict`` in one pass."""
+    from .io import cases, tables           # lazy: as in _predict
+    from .output import predict_output
+
     table = cases.read_cases(args.cases)
     progress = None
     bar = _bar(args, total=int(table.ok.sum()), unit="case", desc="uncertainty") \
@@ -78,13 +118,16 @@ def _bar(args, **options):
 
 def _predict_in_parts(args, models, suffix):
     """``terra predict`` part by part: here with --partition-rows, or on Dask."""
-    from . import partitioned               # lazy: as in _predict
+    from . import cluster, partitioned      # lazy: as in _predict
     from .uncertainty import fresh_seed
 
     rows = partitioned.PART_ROWS if args.partition_rows is None else args.partition_rows
     if rows < 1:
         raise ValueError(f"--partition-rows = {rows} is not allowed; allowed: a number of "
                          f"rows ≥ 1 (default {partitioned.PART_ROWS})")
+    if args.scheduler is not None:                  # a bad address: refused before any work
+        cluster.check_address(args.scheduler)
+        cluster.timeout()
     partitioned.check(args.cases, rows)             # a bad header: refused before any work
     seed = None
     if args.uncertainty:
@@ -108,7 +151,7 @@ def _predict_in_parts(args, models, suffix):
             print(message, file=sys.stderr)
 
     try:
-        if args.scheduler:
+        if args.scheduler is not None:
             summary = partitioned.predict_on_dask(args.scheduler, args.cases, args.output,
                                                   options, rows, progress, say)
         else:
@@ -245,6 +288,10 @@ def main(argv=None):
     except KeyboardInterrupt:
         print(f"terra {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"terra {args.command}: terminated (SIGTERM); nothing written to "
+              f"{args.output}", file=sys.stderr)
+        return 128 + signal.SIGTERM
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import glob
 import hashlib
 import os
 import re
@@ -155,14 +156,17 @@ def is_stale_temp(path: Path, now: float | None = None) -> bool:
     return pid != os.getpid() and owner_gone(pid, st.st_mtime)
 
 
-def remove_stale_temps(directory: Path) -> list[Path]:
+def remove_stale_temps(directory: Path, name: str | None = None) -> list[Path]:
     """Delete the temporary files in *directory* left by killed runs; return them.
 
-    Temporary files of live runs are left alone (``is_stale_temp``).
+    Temporary files of live runs are left alone (``is_stale_temp``). With *name*, only
+    those of the file *name* (``temp_sibling``'s of ``directory / name``): in a folder
+    that is not terra's own, another program's files are not looked at.
     """
     removed = []
     now = time.time()
-    for tmp in Path(directory).glob(f".*{TEMP_SUFFIX}*"):
+    pattern = f".{glob.escape(name)}.*{TEMP_SUFFIX}*" if name else f".*{TEMP_SUFFIX}*"
+    for tmp in Path(directory).glob(pattern):
         if is_stale_temp(tmp, now):
             tmp.unlink(missing_ok=True)
             removed.append(tmp)

@@ -45,8 +45,12 @@ PERCENTILES = (5.0, 50.0, 95.0)
 #: case does not give them directly.
 GOVERNED_BY = {"deflection": "deflection_coefficient",
                "rigid_rolling_resistance_coefficient": "hysteresis"}
-#: Samples per case in one model call at most: bounds the memory of a large table.
+#: Case × sample pairs in one model call at most: bounds the memory of a large table
+#: (about 0.6 KB a pair: some 650 MB a chunk, docs/uncertainty.md).
 CHUNK = 1_000_000
+#: Samples per case at most. Percentiles are exact: every sample of a case is computed
+#: at once, so one case must fit in one chunk.
+MAX_SAMPLES = CHUNK
 #: The seed of the reports' samples (design and validation), printed where used.
 DEFAULT_SEED = 1977
 
@@ -287,6 +291,32 @@ class Propagation:
     excluded: np.ndarray = None  #: (m,) share of samples outside the model (δ ≥ r, R0/W ≥ 1)
 
 
+def check_samples(n, name="--uncertainty"):
+    """*n* as a number of samples per case, or a ``ValueError`` naming *name*: the one
+    rule for the command line, the notebooks and the library.
+
+    >>> check_samples(1000)
+    1000
+    >>> check_samples(10**9)
+    Traceback (most recent call last):
+    ...
+    ValueError: --uncertainty = 1000000000 is not allowed; allowed: a number of samples from 1 to 1,000,000 (e.g. 1000): a case's samples are computed together, for exact percentiles
+    """
+    whole = isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_))
+    if not whole or not 1 <= n <= MAX_SAMPLES:
+        raise ValueError(f"{name} = {n if whole else repr(n)} is not allowed; allowed: a "
+                         "number of samples from "
+                         f"1 to {MAX_SAMPLES:,} (e.g. 1000): a case's samples are computed "
+                         "together, for exact percentiles")
+    return int(n)
+
+
+def _chunks(m, n):
+    """Slices of m cases, each with at most :data:`CHUNK` case × sample pairs."""
+    step = max(1, CHUNK // max(n, 1))
+    return [slice(start, start + step) for start in range(0, m, step)]
+
+
 def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
     """Latin-hypercube propagation of every row's uncertain inputs through :func:`terra.predict`.
 
@@ -296,6 +326,7 @@ def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
     Rows are run in chunks of at most :data:`CHUNK` case × sample pairs; ``progress``,
     if given, is called with the number of rows done after each chunk.
     """
+    n = check_samples(n, "samples")
     seed = fresh_seed() if seed is None else int(seed)
     ranges = case_ranges(table)
     ok = table.ok if mask is None else table.ok & mask
@@ -304,13 +335,13 @@ def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
     probabilities = {state: np.full(table.n, np.nan) for state in STATES}
     excluded = np.full(table.n, np.nan)
     rows = np.flatnonzero(ok)
-    step = max(1, CHUNK // max(n, 1))
-    for start in range(0, len(rows), step):
-        part = rows[start:start + step]
+    u = _hypercube(ranges.names, n, seed)
+    for chunk in _chunks(len(rows), n):
+        part = rows[chunk]
         chosen = np.zeros(table.n, dtype=bool)
         chosen[part] = True
         arguments = replaced(model_arguments(table, chosen), chosen, **si_values)
-        spread = propagate_arguments(arguments, ranges.take(part), n, seed)
+        spread = _propagate_chunk(arguments, ranges.take(part), u, seed)
         for name in OUTPUTS:
             percentiles[name][part] = spread.percentiles[name]
         for state in STATES:
@@ -326,10 +357,46 @@ def propagate_arguments(arguments, ranges, n, seed):
 
     The same ``n`` Latin-hypercube points (seed ``seed``) serve every case, so the
     cases of a sweep share their samples and a band drawn over the sweep is smooth.
+    Cases are run in chunks of at most :data:`CHUNK` case × sample pairs.
     """
+    n = check_samples(n, "samples")
+    u = _hypercube(ranges.names, n, seed)
+    m = len(np.atleast_1d(arguments[2]))
+    chunks = _chunks(m, n)
+    if len(chunks) == 1:
+        return _propagate_chunk(arguments, ranges, u, seed)
+    parts = [_propagate_chunk(_take_arguments(arguments, c), ranges.take(c), u, seed)
+             for c in chunks]
+    return Propagation(
+        n, int(seed), {k: np.concatenate([p.percentiles[k] for p in parts]) for k in OUTPUTS},
+        {k: np.concatenate([p.probabilities[k] for p in parts]) for k in STATES},
+        tuple(k for k in ranges.names if ranges.active[k].any()),
+        np.concatenate([p.excluded for p in parts]))
+
+
+def _hypercube(names, n, seed):
+    """The n Latin-hypercube points (n × one column per name) that every case shares."""
     from scipy.stats import qmc
 
-    u = qmc.LatinHypercube(d=max(len(ranges.names), 1), seed=int(seed)).random(n)
+    return qmc.LatinHypercube(d=max(len(names), 1), seed=int(seed)).random(n)
+
+
+def _take_arguments(arguments, chunk):
+    """The model's arguments (arrays of shape (m,), or scalars) of the cases *chunk*."""
+    tire, soil, load, slip, law, k = arguments
+    m = len(np.atleast_1d(load))
+
+    def pick(a):     # a value of every case, or one for all (a scalar, shape (1,))
+        return a[chunk] if np.ndim(a) and np.shape(a)[0] == m else a
+
+    return (replace(tire, **{f.name: pick(getattr(tire, f.name)) for f in fields(tire)}),
+            replace(soil, **{f.name: pick(getattr(soil, f.name)) for f in fields(soil)}),
+            pick(load), pick(slip), pick(law), pick(k))
+
+
+def _propagate_chunk(arguments, ranges, u, seed):
+    """:func:`propagate_arguments` of cases that fit one chunk, at the points *u*."""
+    n = len(u)
     result, bad = _run(sample_arguments(arguments, ranges, u))
     percentiles = {}
     with warnings.catch_warnings(), np.errstate(all="ignore"):

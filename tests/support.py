@@ -1,6 +1,7 @@
 """What the tests share for real processes: waiting on a condition, starting and
 finishing Python subprocesses, telling a live process from a dead one, a short $TMPDIR
-for kernels, a gated notebook, a fake clock, and files' identities (rewritten or not).
+for kernels, a gated notebook, a fake clock, files' identities (rewritten or not), and
+the peak memory of a call.
 
 Every wait here is bounded and fails the test with what it was waiting for; nothing
 sleeps for a fixed time where a condition can be watched instead.
@@ -182,6 +183,19 @@ class FakeClock:
 
     def __getattr__(self, name):
         return getattr(time, name)
+
+
+def peak_memory(fn) -> int:
+    """The peak of the memory Python and numpy allocate while ``fn()`` runs [bytes]
+    (tracemalloc: it slows every allocation, so keep *fn* small)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
 
 
 def file_identities(folder: Path, pattern: str = "*") -> dict[Path, tuple[int, int]]:

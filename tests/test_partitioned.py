@@ -1,11 +1,12 @@
-"""``terra predict`` in partitions: the same bytes and messages as one pass, in bounded memory.
+"""``terra predict`` in partitions: the same bytes and messages as one pass, in bounded
+memory; and what a killed run leaves (nothing, on SIGTERM; stale files the next run removes).
 
 Every test compares a partitioned run with the one-pass ``terra predict`` of the same
 file (prediction against prediction: the model is the same, the question is whether
 cutting the file changes anything). Cases files are synthetic, written here.
 """
 
-import tracemalloc
+import signal
 
 import pandas as pd
 import pytest
@@ -16,6 +17,7 @@ from terra.io import tables
 from terra.io.errors import TableError
 
 from conftest import random_cases_file
+from support import dead_pid, finish, peak_memory, start, wait_until
 
 TIRE, SOIL = "14.00-24-10PR-FG", "volcanic-clay-w98.2"
 
@@ -157,15 +159,6 @@ def test_bad_partition_rows(capsys, tmp_path):
         capsys.readouterr().err
 
 
-def _peak(fn):
-    tracemalloc.start()
-    try:
-        fn()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-
-
 @pytest.mark.slow
 def test_memory_is_bounded_by_the_part_not_the_file(tmp_path):
     # 12,000 rows (tracemalloc slows every allocation: 60,000 took 60-80 s), both runs
@@ -175,10 +168,10 @@ def test_memory_is_bounded_by_the_part_not_the_file(tmp_path):
                              rows=50)
     cases = _random_cases(tmp_path / "cases.csv", 12_000)
     options = partitioned.Options(str(cases))
-    whole = _peak(lambda: partitioned.predict_file(cases, tmp_path / "a.csv", options,
-                                                   rows=12_000))
-    parts = _peak(lambda: partitioned.predict_file(cases, tmp_path / "b.csv", options,
-                                                   rows=600))
+    whole = peak_memory(lambda: partitioned.predict_file(cases, tmp_path / "a.csv", options,
+                                                         rows=12_000))
+    parts = peak_memory(lambda: partitioned.predict_file(cases, tmp_path / "b.csv", options,
+                                                         rows=600))
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
     # allocations scale with the part: 20 times fewer rows at a time, well under a third
     assert parts < whole / 3, (parts, whole)
@@ -197,3 +190,67 @@ def test_a_row_with_an_extra_value_is_refused_wherever_it_is(tmp_path, position)
     assert str(raw.errors[row]).endswith(
         f"row {row}: 4 values in a row of 3 columns; allowed: 3 values, one per column "
         "(a decimal comma? write 1.5, not 1,5)")
+
+
+# --- killed runs: their own temporary file removed on SIGTERM, stale ones by the next run
+
+
+def _temps(folder, name="out.csv"):
+    return sorted(p.name for p in folder.glob(f".{name}.*.tmp*"))
+
+
+@pytest.mark.slow
+def test_sigterm_mid_run_removes_its_temporary_file_and_keeps_the_output(tmp_path):
+    # parts of 20 cases of 2,000 samples: a part about a tenth of a second, 60 of them
+    cases = _random_cases(tmp_path / "cases.csv", 1_200)
+    out = tmp_path / "out.csv"
+    out.write_bytes(b"an earlier output\n")
+    proc = start("import sys; from terra.cli import main; sys.exit(main(sys.argv[1:]))",
+                 ["predict", cases, "-o", out, "--partition-rows", "20", "--uncertainty",
+                  "2000", "--seed", "1"], cwd=tmp_path)
+    try:
+        # a first part is in the temporary file: the run is under way
+        wait_until(lambda: any(p.stat().st_size for p in tmp_path.glob(".out.csv.*")),
+                   120, "the run's temporary file to grow", proc)
+        proc.send_signal(signal.SIGTERM)
+        _, err = finish(proc, 60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(30)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert err.splitlines()[-1] == f"terra predict: terminated (SIGTERM); nothing written to {out}"
+    assert "Traceback" not in err
+    assert _temps(tmp_path) == [] and out.read_bytes() == b"an earlier output\n"
+
+
+@pytest.mark.parametrize("parts", [(), ("--partition-rows", "2")])
+def test_a_later_run_removes_the_stale_temporary_files_of_its_output_only(
+        capsys, tmp_path, parts):
+    from terra.files import host_tag
+
+    cases = _random_cases(tmp_path / "cases.csv", 3)
+    out = tmp_path / "out.csv"
+    live = start("import sys; sys.stdin.read()")         # a run still writing
+    try:
+        def temp(name, pid, tag=host_tag()):
+            path = tmp_path / f".{name}.{pid}.{tag}.0badf00d.tmp.csv"
+            path.write_bytes(b"partial")
+            return path
+
+        dead = dead_pid()
+        stale = [temp("out.csv", dead), tmp_path / ".out.csv.0badf00d.tmp.csv"]  # older name
+        stale[1].write_bytes(b"partial")
+        kept = [temp("out.csv", live.pid),                  # a live process's
+                temp("out.csv", dead, "0123abcd"),         # another host's, recent
+                temp("other.csv", dead),                   # another output's
+                tmp_path / ".notes.0badf00d.tmp"]          # not terra's
+        kept[-1].write_bytes(b"someone else's")
+        assert main(["predict", str(cases), "-o", str(out), *parts]) == 0
+        assert "3 cases: 3 computed" in capsys.readouterr().err
+        assert not any(p.exists() for p in stale)
+        assert all(p.read_bytes() in (b"partial", b"someone else's") for p in kept)
+        assert len(pd.read_csv(out)) == 3
+    finally:
+        live.stdin.close()
+        live.wait(30)

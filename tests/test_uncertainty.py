@@ -1,4 +1,5 @@
-"""Uncertainty propagation: declared ranges, percentiles, state probabilities, seeds."""
+"""Uncertainty propagation: declared ranges, percentiles, state probabilities, seeds, and
+the sample count's limit with memory bounded up to it."""
 
 import numpy as np
 import pandas as pd
@@ -6,10 +7,12 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy import stats
 
+from support import peak_memory
 from terra import uncertainty as U
 from terra.cli import main
 from terra.io import paper
-from terra.io.cases import predict_case, predict_table, resolve_case
+from terra.io.cases import (model_arguments, predict_case, predict_table, read_cases,
+                            replaced, resolve_case)
 from terra.units import KGF, KGF_CM2
 
 CASE = {"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2",
@@ -207,3 +210,81 @@ def test_a_seed_needs_uncertainty_and_a_non_negative_value(tmp_path, capsys, arg
     err = capsys.readouterr().err
     assert "--seed = " in err and "allowed: an integer 0 to 4294967295" in err
     assert not out.exists()
+
+
+# --- the sample count: one rule, and memory bounded up to its limit -------------------
+
+
+@pytest.mark.parametrize("n", [U.MAX_SAMPLES + 1, 10**8, 10**9])
+@pytest.mark.parametrize("parts", [(), ("--partition-rows", "1")])
+def test_more_samples_than_the_limit_are_refused_before_anything_is_computed(
+        tmp_path, capsys, n, parts):
+    src = _write(tmp_path, [{"tire": CASE["tire"], "soil": CASE["soil"]}])
+    out = tmp_path / "out.csv"
+    out.write_bytes(b"an earlier output\n")
+    assert main(["predict", str(src), "-o", str(out), "--uncertainty", str(n), *parts]) == 2
+    assert capsys.readouterr().err == (
+        f"terra predict: error: --uncertainty = {n} is not allowed; allowed: a number of "
+        "samples from 1 to 1,000,000 (e.g. 1000): a case's samples are computed together, "
+        "for exact percentiles\n")
+    assert out.read_bytes() == b"an earlier output\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cases.csv", "out.csv"]
+
+
+@pytest.mark.parametrize("n", [0, -1, U.MAX_SAMPLES + 1, 2.5, True, "100", None])
+def test_the_library_refuses_the_same_counts(n):
+    table = resolve_case(CASE)
+    with pytest.raises(ValueError, match=r"^samples = .* is not allowed; allowed: a number of "
+                                         r"samples from 1 to 1,000,000"):
+        U.propagate(table, n=n, seed=1)
+    arguments = model_arguments(table)
+    with pytest.raises(ValueError, match=r"^samples = "):
+        U.propagate_arguments(arguments, U.case_ranges(table), n, 1)
+    assert U.check_samples(U.MAX_SAMPLES) == U.MAX_SAMPLES == U.CHUNK
+
+
+def _cases(tmp_path, loads):
+    path = tmp_path / f"cases{len(loads)}.csv"
+    path.write_text("tire,soil,load [kgf]\n" + "".join(
+        f"{CASE['tire']},{CASE['soil']},{load}\n" for load in loads))
+    return read_cases(path)
+
+
+@pytest.mark.slow
+def test_memory_is_bounded_by_the_chunk_not_the_cases_or_the_samples(monkeypatch, tmp_path):
+    # At small scale: chunks of 2,000 pairs, and N up to that limit. 20 cases of 2,000
+    # samples run a case at a time and take about what one case takes; computed at once
+    # (a chunk of 40,000 pairs) they take far more. The numbers are the same either way.
+    table = _cases(tmp_path, [2000 + 50 * i for i in range(20)])
+    one = _cases(tmp_path, [2000])
+    U.propagate(one, n=50, seed=3)                     # warm: one-off allocations
+    monkeypatch.setattr(U, "CHUNK", 2_000)
+    monkeypatch.setattr(U, "MAX_SAMPLES", 2_000)
+    single = peak_memory(lambda: U.propagate(one, n=2_000, seed=3))
+    held = {}
+    chunked = peak_memory(lambda: held.setdefault("p", U.propagate(table, n=2_000, seed=3)))
+    with pytest.raises(ValueError, match="from 1 to 2,000"):
+        U.propagate(one, n=2_001, seed=3)
+    monkeypatch.setattr(U, "CHUNK", 40_000)
+    whole = peak_memory(lambda: held.setdefault("w", U.propagate(table, n=2_000, seed=3)))
+    assert chunked < 1.5 * single, (chunked, single)
+    assert chunked < whole / 5, (chunked, whole)
+    for name in U.OUTPUTS:
+        assert_allclose(held["p"].percentiles[name], held["w"].percentiles[name], rtol=1e-12)
+    assert np.ptp(held["p"].percentiles["sinkage"][:, 1]) > 0   # 40 different cases
+
+
+def test_a_sweep_of_many_points_runs_in_chunks_with_the_same_numbers(monkeypatch):
+    table = resolve_case(CASE)
+    load = float(model_arguments(table)[2][0])         # a load sweep of 30 points
+    arguments = replaced(model_arguments(table), load=np.linspace(0.5, 1.5, 30) * load)
+    ranges = U.case_ranges(table).repeat(30)
+    whole = U.propagate_arguments(arguments, ranges, 500, 9)
+    monkeypatch.setattr(U, "CHUNK", 2_000)              # 4 points a chunk
+    chunked = U.propagate_arguments(arguments, ranges, 500, 9)
+    for name in U.OUTPUTS:
+        assert_allclose(chunked.percentiles[name], whole.percentiles[name], rtol=1e-12)
+    for state in chunked.probabilities:
+        assert_allclose(chunked.probabilities[state], whole.probabilities[state], rtol=1e-12)
+    assert_allclose(chunked.excluded, whole.excluded)
+    assert chunked.names == whole.names and chunked.percentiles["sinkage"].shape == (30, 3)
