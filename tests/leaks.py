@@ -15,6 +15,7 @@ as it would be at exit. A worker passes what it found to the controller in its
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -24,8 +25,9 @@ import pytest
 #: and is not followed by a scan (a scan costs about 2 ms); the end-of-session check
 #: sees every process anyway, only without the test's name.
 SCAN_AFTER = 0.02
-#: How long a process that is ending may take to be gone at the final check [s].
-GRACE = 10.0
+#: How long a process that is ending may take to be gone at the final check [s]
+#: (``TERRA_TESTS_LEAK_GRACE`` sets it: test_leaks.py's own sessions wait less).
+GRACE = float(os.environ.get("TERRA_TESTS_LEAK_GRACE", 10.0))
 _PR_SET_CHILD_SUBREAPER = 36
 
 

@@ -105,6 +105,9 @@ def test_terra_reports_refuses_the_same_values_and_builds_nothing(capsys, tmp_pa
         assert code == 2 and line.endswith(ALLOWED), line
         assert sorted(p.name for p in out.iterdir()) == ["index.html"]
         assert (out / "index.html").read_bytes() == b"an earlier build"
+    assert main(["reports", "--scheduler", "", "-o", str(tmp_path / "new"), "--no-pdf"]) == 2
+    assert _one_line(capsys.readouterr().err, "reports").endswith(ALLOWED)
+    assert not (tmp_path / "new").exists()
 
 
 @pytest.mark.parametrize("value", ["x", "0", "-1", "nan", "inf"])

@@ -21,6 +21,7 @@ from datetime import date
 from pathlib import Path
 
 from . import render
+from .. import cluster
 from ..files import remove_stale_temps
 from .cache import cached_result, fingerprint, other_reports, static_fingerprint
 from .index import IndexSpec, write_index
@@ -90,6 +91,9 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     """
     out_dir = Path(out_dir)
     check_jobs(jobs)
+    if scheduler is not None:  # one that names no scheduler: refused before anything is made
+        cluster.check_address(scheduler)
+        cluster.timeout()
     out_dir.mkdir(parents=True, exist_ok=True)
     kw = dict(n_jobs=n_jobs, pdf=pdf, progress=progress, extra_fingerprint=extra_fingerprint,
               index=index, version=version, kernel_name=kernel_name,
