@@ -278,8 +278,8 @@ class Watch:
             try:
                 return future.result(timeout=POLL)
             except TimeoutError:
-                if future.done():
-                    raise             # the task's own TimeoutError
+                if future.done():     # done meanwhile (or it raised a TimeoutError itself)
+                    return future.result()
                 self.check()
 
     def bounded(self, future):
