@@ -1028,7 +1028,7 @@ def test_input(case, tmp_path, capsys, alone):
 
 
 def test_catalogue_is_large_enough():
-    assert len(CATALOGUE) >= 111
+    assert len(CATALOGUE) >= 137
 
 
 # --------------------------------------------------------------------------- warnings as errors

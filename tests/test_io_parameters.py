@@ -56,7 +56,7 @@ def test_a_bad_notebook_parameter_is_one_line(name, value, shown):
     with pytest.raises(ParameterError) as caught:
         parameters.check_report(**given)
     err = caught.value
-    allowed = {"uncertainty_samples": "a number of samples ≥ 1 (e.g. 1000)",
+    allowed = {"uncertainty_samples": parameters.SAMPLES,
                "uncertainty_seed": "an integer 0 to 4294967295",
                "slip_range": "[low, high] with 0 ≤ low < high ≤ 1"}[name]
     assert str(err) == f"{name} = {shown} is not allowed; allowed: {allowed}"
@@ -110,7 +110,8 @@ def test_the_notebook_stops_at_its_second_cell(tmp_path):
     err = caught.value
     assert err.ename == "ParameterError"
     assert err.evalue == ("uncertainty_samples = 0 is not allowed; allowed: a number of "
-                          "samples ≥ 1 (e.g. 1000)")
+                          "samples from 1 to 1,000,000 (e.g. 1000): a case's samples are "
+                          "computed together, for exact percentiles")
     cells = [c for c in json.loads(out.read_text(encoding="utf-8"))["cells"]    # papermill's
              if "papermill-error-cell-tag" not in c["metadata"].get("tags", [])]  # banners out
     tags = [c["metadata"].get("tags", []) for c in cells]

@@ -21,6 +21,7 @@ from datetime import date
 from pathlib import Path
 
 from . import render
+from .. import cluster
 from ..files import check_output, refuse_inputs, remove_stale_temps
 from .cache import cached_result, fingerprint, other_reports, static_fingerprint
 from .index import IndexSpec, write_index
@@ -102,7 +103,9 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
         raise ValueError(f"n_jobs = {n_jobs!r} is not allowed; allowed: a whole number of "
                          "workers ≥ 1, or None for all cores")
     check_jobs(jobs)
-    check_out_dir(out_dir, jobs, inputs)
+    if scheduler is not None:  # one that names no scheduler: refused before anything is made
+        cluster.check_address(scheduler)
+        cluster.timeout()
     out_dir.mkdir(parents=True, exist_ok=True)
     kw = dict(n_jobs=n_jobs, pdf=pdf, progress=progress, extra_fingerprint=extra_fingerprint,
               index=index, version=version, kernel_name=kernel_name,
@@ -114,7 +117,7 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
 
     with remote.connect(scheduler, progress) as client:  # a bad address fails before the lock
         with folder_lock(out_dir, lock_timeout):
-            return _build_locked(jobs, out_dir, **kw, dask_client=client)
+            return _build_locked(jobs, out_dir, **kw, dask_client=client, scheduler=scheduler)
 
 
 TABLES_AND_INDEX = ("summary.csv", "summary.xlsx", "index.html")
@@ -142,7 +145,7 @@ def check_out_dir(out_dir: Path, jobs: Sequence[Job] = (),
 
 def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, index, version,
                   kernel_name, cell_timeout, template_dir, preload=(),
-                  dask_client=None) -> BuildResult:
+                  dask_client=None, scheduler=None) -> BuildResult:
     """``build``, once it holds the folder's lock (``seconds`` counts from here).
 
     With *dask_client*, the reports are made on its cluster (``remote.run_on_dask``) and
@@ -157,7 +160,7 @@ def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, in
     if dask_client is not None:
         from . import remote  # lazy: Dask only with a scheduler
 
-        run_all = functools.partial(remote.run_on_dask, dask_client)
+        run_all = functools.partial(remote.run_on_dask, dask_client, address=scheduler)
     if pdf:
         if dask_client is None:
             no_pdf = None if render.pdf_available() else render.pdf_unavailable_message()

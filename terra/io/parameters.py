@@ -8,7 +8,7 @@ same value is refused everywhere with the same allowed text.
 >>> check_samples(0, "uncertainty_samples")
 Traceback (most recent call last):
 ...
-terra.io.errors.ParameterError: uncertainty_samples = 0 is not allowed; allowed: a number of samples ≥ 1 (e.g. 1000)
+terra.io.errors.ParameterError: uncertainty_samples = 0 is not allowed; allowed: a number of samples from 1 to 1,000,000 (e.g. 1000): a case's samples are computed together, for exact percentiles
 >>> check_slip_range([0, "50 %"])
 (0.0, 0.5)
 """
@@ -18,7 +18,11 @@ import numbers
 from .errors import InputError, ParameterError
 from .values import to_si
 
-SAMPLES = "a number of samples ≥ 1 (e.g. 1000)"
+#: Samples per case at most. Percentiles are exact: every sample of a case is computed at
+#: once (terra.uncertainty's chunks of case × sample pairs hold one case at least).
+MAX_SAMPLES = 1_000_000
+SAMPLES = (f"a number of samples from 1 to {MAX_SAMPLES:,} (e.g. 1000): a case's samples are "
+           "computed together, for exact percentiles")
 SEED_MAX = 2**32 - 1
 SLIP_RANGE = "[low, high] with 0 ≤ low < high ≤ 1"
 
@@ -28,8 +32,9 @@ def _integer(value):
 
 
 def check_samples(value, name="uncertainty_samples"):
-    """A number of uncertainty samples (an integer ≥ 1), or a ParameterError."""
-    if not _integer(value) or value < 1:
+    """A number of uncertainty samples (an integer, 1 to :data:`MAX_SAMPLES`), or a
+    ParameterError: the one rule for the command line, the notebooks and the library."""
+    if not _integer(value) or not 1 <= value <= MAX_SAMPLES:
         raise ParameterError(SAMPLES, column=name, value=value)
     return int(value)
 
