@@ -106,6 +106,7 @@ def build(jobs: Sequence[Job], out_dir: Path, n_jobs: int | None = None, pdf: bo
     if scheduler is not None:  # one that names no scheduler: refused before anything is made
         cluster.check_address(scheduler)
         cluster.timeout()
+    check_out_dir(out_dir, jobs, inputs)
     out_dir.mkdir(parents=True, exist_ok=True)
     kw = dict(n_jobs=n_jobs, pdf=pdf, progress=progress, extra_fingerprint=extra_fingerprint,
               index=index, version=version, kernel_name=kernel_name,
