@@ -145,10 +145,14 @@ def _probe(address, connect_to, seconds):
 
     outcome = {}
 
+    # Dask gives up on a peer that refuses at *seconds* (OSError); the bound of its
+    # handshake comes later, so that a refusal is never taken for a silent peer.
+    margin = max(1.0, 0.25 * seconds)
+
     async def attempt():
         comm = await asyncio.wait_for(
             connect(connect_to, timeout=seconds, **Security().get_connection_args("client")),
-            seconds)
+            seconds + margin)
         await comm.close()
 
     def run():
@@ -160,7 +164,7 @@ def _probe(address, connect_to, seconds):
 
     thread = threading.Thread(target=run, name="terra-scheduler-probe", daemon=True)
     thread.start()
-    thread.join(seconds + 5.0)         # the loop's own bound, and a margin to unwind
+    thread.join(seconds + margin + 5.0)  # the loop's own bound, and a margin to unwind
     err = outcome.get("error")
     if outcome.get("ok"):
         return

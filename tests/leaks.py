@@ -8,8 +8,8 @@ start one, the process's descendants are recorded with the test's id; at the end
 the session, after every fixture has been torn down, a descendant still running fails
 the run, named with the test after which it was first seen, and is killed. Not counted:
 the xdist workers (the controller's), this process's multiprocessing resource tracker
-(it ends with this process), and terra's process-wide Chromium, which is stopped first
-as it would be at exit. A worker passes what it found to the controller in its
+(it ends with this process), and terra's process-wide Chromium and the fork server of
+its report builds, which are stopped first as they would be at exit. A worker passes what it found to the controller in its
 ``workeroutput``, and the controller fails the run.
 """
 
@@ -121,10 +121,14 @@ class Recorder:
 
 
 def _stop_shared() -> None:
-    """Stop what this process keeps for its lifetime and stops at exit: terra's Chromium."""
+    """Stop what this process keeps for its lifetime and stops at exit: terra's Chromium,
+    and the fork server its report builds fork their workers from."""
     chromium = sys.modules.get("terra.batch.chromium")
     if chromium is not None and chromium._BROWSER is not None:
         chromium._BROWSER.close()
+    forkserver = sys.modules.get("multiprocessing.forkserver")
+    if forkserver is not None and forkserver._forkserver._forkserver_pid is not None:
+        forkserver._forkserver._stop()    # what would end it at exit: its pipe closed
 
 
 def _own_helpers() -> set[int]:

@@ -56,7 +56,7 @@ def test_a_bad_notebook_parameter_is_one_line(name, value, shown):
     with pytest.raises(ParameterError) as caught:
         parameters.check_report(**given)
     err = caught.value
-    allowed = {"uncertainty_samples": parameters.SAMPLES,
+    allowed = {"uncertainty_samples": parameters.samples_allowed(),
                "uncertainty_seed": "an integer 0 to 4294967295",
                "slip_range": "[low, high] with 0 ≤ low < high ≤ 1"}[name]
     assert str(err) == f"{name} = {shown} is not allowed; allowed: {allowed}"

@@ -10,7 +10,7 @@ from scipy import stats
 from support import peak_memory
 from terra import uncertainty as U
 from terra.cli import main
-from terra.io import paper
+from terra.io import paper, parameters
 from terra.io.parameters import MAX_SAMPLES
 from terra.io.cases import (model_arguments, predict_case, predict_table, read_cases,
                             replaced, resolve_case)
@@ -260,7 +260,7 @@ def test_memory_is_bounded_by_the_chunk_not_the_cases_or_the_samples(monkeypatch
     one = _cases(tmp_path, [2000])
     U.propagate(one, n=50, seed=3)                     # warm: one-off allocations
     monkeypatch.setattr(U, "CHUNK", 2_000)
-    monkeypatch.setattr(U, "MAX_SAMPLES", 2_000)
+    monkeypatch.setattr(parameters, "MAX_SAMPLES", 2_000)
     single = peak_memory(lambda: U.propagate(one, n=2_000, seed=3))
     held = {}
     chunked = peak_memory(lambda: held.setdefault("p", U.propagate(table, n=2_000, seed=3)))

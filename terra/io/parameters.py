@@ -21,8 +21,12 @@ from .values import to_si
 #: Samples per case at most. Percentiles are exact: every sample of a case is computed at
 #: once (terra.uncertainty's chunks of case × sample pairs hold one case at least).
 MAX_SAMPLES = 1_000_000
-SAMPLES = (f"a number of samples from 1 to {MAX_SAMPLES:,} (e.g. 1000): a case's samples are "
-           "computed together, for exact percentiles")
+
+
+def samples_allowed():
+    """What a number of samples may be (the text of the refusal)."""
+    return (f"a number of samples from 1 to {MAX_SAMPLES:,} (e.g. 1000): a case's samples "
+            "are computed together, for exact percentiles")
 SEED_MAX = 2**32 - 1
 SLIP_RANGE = "[low, high] with 0 ≤ low < high ≤ 1"
 
@@ -35,7 +39,7 @@ def check_samples(value, name="uncertainty_samples"):
     """A number of uncertainty samples (an integer, 1 to :data:`MAX_SAMPLES`), or a
     ParameterError: the one rule for the command line, the notebooks and the library."""
     if not _integer(value) or not 1 <= value <= MAX_SAMPLES:
-        raise ParameterError(SAMPLES, column=name, value=value)
+        raise ParameterError(samples_allowed(), column=name, value=value)
     return int(value)
 
 
