@@ -215,3 +215,47 @@ def test_number_format():
     assert style.number(9999.7) == "10,000" and style.number(-0.0123456) == "-0.01235"
     assert style.percent(0.0) == "0 %" and style.percent(0.004) == "<1 %"
     assert style.percent(0.996) == ">99 %" and style.percent(1.0) == "100 %"
+
+
+STUCK = {"tire": "10.00-20-10PR-FG", "soil": "volcanic-clay-w115.5"}  # at its 2,600 kgf
+
+
+def test_immobilised_towed_at_every_pressure_names_those_that_carry_it_at_full_slip():
+    """No pressure carries the load towed, some do at 100 % slip: the recommendation
+    says which, with the numbers of the box's own "Pressures that carry it" rows."""
+    case, d = _case(**STUCK)
+    facts = text.summary_facts(d)
+    m = facts["mobility"]
+    (low, high), = m["pressures"][1]
+    assert m["pressures"][0] == [] and low == m["range"][0]
+    assert high < d.value("inflation_pressure")         # lowering it is the move
+    shown = _shown(page_one.summary_box(d, case, facts=facts))
+    assert f"Pressures that carry it, at s = 1 pi ≤ {high / KGF_CM2:.3g} kgf/cm²" in shown
+    sentence = text.recommendation(d, facts)
+    assert sentence in shown
+    assert sentence.startswith("Immobilised towed at every inflation pressure in ")
+    assert f"lower the load to at most {style.number(m['max_load'][0] / KGF)} kgf" in sentence
+    assert sentence.endswith(
+        f"; at 100 % slip the soil carries {style.number(d.value('load') / KGF)} kgf if you "
+        f"lower the inflation pressure to {high / KGF_CM2:.3g} kgf/cm² or less.")
+
+
+def test_carried_at_full_slip_at_its_own_pressure_says_so():
+    _, d = _case(**STUCK)
+    facts = text.summary_facts(d)
+    scanned = facts["mobility"]["range"]
+    facts["mobility"] = dict(facts["mobility"], pressures=([], [scanned]))
+    assert text.recommendation(d, facts).endswith(
+        "; at 100 % slip the soil carries 2,600 kgf at this inflation pressure.")
+
+
+def test_immobilised_at_every_pressure_at_both_slips_keeps_the_advice():
+    _, d = _case(**STUCK, load="4000 kgf")
+    facts = text.summary_facts(d)
+    m = facts["mobility"]
+    assert m["pressures"] == ([], []) and d.spinning.state == "immobilised"
+    low, high = (p / KGF_CM2 for p in m["range"])
+    assert text.recommendation(d, facts) == (
+        f"Immobilised towed at every inflation pressure in {low:.3g}–{high:.3g} kgf/cm²: "
+        f"lower the load to at most {style.number(m['max_load'][0] / KGF)} kgf, or use a "
+        "wider or larger tire.")

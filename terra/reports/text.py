@@ -513,9 +513,16 @@ def recommendation(d, facts):
             return (f"Immobilised {label}: lower the load to at most {limit} kgf (δ and R0/W "
                     "were given directly, so no other inflation pressure was tried).")
         low, high = (kgf_cm2(v) for v in m["range"])
-        return (f"Immobilised {label} at every inflation pressure in {low:.3g}–{high:.3g} "
-                f"kgf/cm²: lower the load to at most {limit} kgf, or use a wider or larger "
-                "tire.")
+        advice = (f"Immobilised {label} at every inflation pressure in {low:.3g}–{high:.3g} "
+                  f"kgf/cm²: lower the load to at most {limit} kgf, or use a wider or larger "
+                  "tire")
+        full = m["pressures"][1]
+        if i == 0 and full:  # the box's "Pressures that carry it, at s = 1" is not empty
+            move = _pressure_move(full, m["range"], pi)
+            advice += (f"; at 100 % slip the soil carries {number(kgf(load))} kgf "
+                       + ("at this inflation pressure" if move.startswith("keep")
+                          else f"if you {move}"))
+        return advice + "."
     worst = int(np.argmax(stuck))
     if stuck[worst] >= HIGH_STUCK_RISK:
         label = ("towed", "at 100 % slip")[worst]
