@@ -24,6 +24,7 @@ import pytest
 from support import file_identities
 
 from terra.batch import Job, build, pdf_available, render, write_index
+from terra.batch.jobs import KEY_MAX, key_for
 from terra.batch.kernel import INLINE_BACKEND, IsolatedKernelManager, kernel_env
 from terra.batch.notebook import SUMMARY_MIME, summary_bundle, table_bundle
 from terra.batch.summary import read_summary
@@ -450,6 +451,24 @@ def test_job_validation(tmp_path):
         build([Job("a", EMPTY, {"x": object()}, "A")], tmp_path, progress=False)
     with pytest.raises(FileNotFoundError):
         build([Job("a", tmp_path / "missing.ipynb", {}, "A")], tmp_path, progress=False)
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match=f"has {KEY_MAX + 1} characters; allowed: at most "
+                                         f"{KEY_MAX}"):
+        build([Job("a" * (KEY_MAX + 1), EMPTY, {}, "A")], out, progress=False)
+    assert not out.exists()                              # refused before anything was made
+
+
+def test_a_long_text_gets_a_short_key_of_its_own_and_a_short_one_keeps_its_slug():
+    """Past KEY_MAX characters a key is a readable prefix and a hash of the whole text:
+    two texts that differ only at their end get two keys, and the same text always the
+    same one (so its report is found again, cached). Up to KEY_MAX, the slug as before."""
+    a, b = (f"001-{'L' * 299}{end}" for end in "ab")
+    assert key_for(a) != key_for(b) and key_for(a) == key_for(a)
+    assert key_for(a).startswith("001-LLLL") and len(key_for(a)) < KEY_MAX
+    old_slug = lambda text: re.sub(r"[^A-Za-z0-9._-]+", "-", text).strip("-") or "case"  # noqa: E731
+    for text in ("001-wet run", "002-Ü ber/alles?", "003-" + "x" * (KEY_MAX - 4), "004-!!!",
+                 "005-" + "y. " * 65, "", "é"):
+        assert key_for(text) == old_slug(text) and len(key_for(text)) <= KEY_MAX, text
 
 
 @pytest.mark.slow

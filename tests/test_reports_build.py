@@ -5,6 +5,7 @@ input that must fail alone. Slow (about a minute on two cores); everything else 
 suite stays independent of it.
 """
 
+import csv
 import re
 import shutil
 import subprocess
@@ -310,3 +311,34 @@ def test_unknown_ids_fail_alone_through_terra_reports(tmp_path, capsys, monkeypa
     index = _text(out / "index.html")
     assert "14.00-24-99PR-XX" in index and "failed" in index
     assert cases.read_text() == text                          # the cases file untouched
+
+
+def test_long_labels_build_in_folders_of_their_own_and_keep_their_text(tmp_path, capsys,
+                                                                       monkeypatch):
+    """Two 300-character labels that differ only at their end, and one whose key is
+    KEY_MAX long: each is built in its own folder (a prefix and a hash of the label past
+    KEY_MAX, today's name up to it), shows its whole label, and is cached when rebuilt."""
+    from terra import cli
+    from terra.batch.index import split_case
+    from terra.batch.jobs import KEY_MAX, key_for
+
+    monkeypatch.setattr(reports, "VALIDATION_NOTEBOOK", tmp_path / "absent.ipynb")  # cases only
+    labels = ["L" * 299 + "a", "L" * 299 + "b", "E" * (KEY_MAX - 4)]
+    cases = tmp_path / "cases.csv"
+    cases.write_text("case,tire,soil\n" + "".join(f"{label},10.00-20-10PR-FG,volcanic-clay-w115.5\n"
+                                                  for label in labels))
+    out = tmp_path / "out"
+    args = ["reports", "--cases", str(cases), "-o", str(out), "--no-pdf", "--jobs", "2"]
+    assert cli.main(args) == 0
+    assert "3 reports: 3 built, 0 cached, 0 failed" in capsys.readouterr().err
+    keys = [key_for(f"{row:03d}-{label}") for row, label in enumerate(labels, start=1)]
+    assert keys[2] == f"003-{labels[2]}" and len(keys[2]) == KEY_MAX     # as named before
+    assert len(set(keys)) == 3 and keys[0].startswith("001-LLL") and len(keys[0]) < 100
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == sorted(keys)
+    summary = {row["key"]: row for row in csv.DictReader((out / "summary.csv").open())}
+    for key, label in zip(keys, labels):
+        page = (out / key / f"{key}.html").read_text(encoding="utf-8")
+        assert f"<p class=\"subtitle\">volcanic clay, w = 115.5 % · case {label}</p>" in page
+        assert split_case(summary[key]["subtitle"])[1] == label
+    assert cli.main(args) == 0
+    assert "3 reports: 0 built, 3 cached, 0 failed" in capsys.readouterr().err

@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -22,6 +23,31 @@ from pathlib import Path
 
 #: What a job key may be: it names the report's folder and files.
 KEY = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+#: The longest key: its longest file name, a temporary sibling of ``<key>.ipynb``
+#: (``terra.files.temp_sibling``, 43 characters more), stays within the 255 bytes a file
+#: name may have.
+KEY_MAX = 200
+#: A longer text's key: this many characters of its slug, "-" and this many hex digits
+#: of the text's sha256.
+KEY_PREFIX, KEY_HASH = 64, 12
+
+
+def key_for(text: str) -> str:
+    """A job key for any *text*: its slug, or, past ``KEY_MAX`` characters, a readable
+    prefix of the slug and a short hash of the whole text (so two long texts that differ
+    anywhere get two keys, and the same text always the same one).
+
+    >>> key_for("007-wet run (2 kgf/cm²)")
+    '007-wet-run-2-kgf-cm'
+    >>> long = key_for("001-" + "x" * 300)
+    >>> len(long), long[:8], long[-13:-12], long == key_for("001-" + "x" * 300)
+    (77, '001-xxxx', '-', True)
+    """
+    slug = re.sub(r"[^A-Za-z0-9._-]+", "-", str(text)).strip("-") or "case"
+    if len(slug) <= KEY_MAX:
+        return slug
+    digest = hashlib.sha256(str(text).encode("utf-8", "surrogatepass")).hexdigest()
+    return f"{slug[:KEY_PREFIX].rstrip('-._')}-{digest[:KEY_HASH]}"
 
 
 @dataclass(frozen=True)
@@ -115,6 +141,10 @@ def check_jobs(jobs: Sequence[Job]) -> None:
         if not KEY.match(job.key):
             raise ValueError(f"job key {job.key!r} must be letters, digits, '.', '_' or '-' "
                              "(it names the report's folder and files)")
+        if len(job.key) > KEY_MAX:
+            raise ValueError(f"job key {job.key[:40]!r}… has {len(job.key)} characters; "
+                             f"allowed: at most {KEY_MAX} (it names the report's folder and "
+                             "files; key_for makes one from any text)")
         if job.key in seen:
             raise ValueError(f"job key {job.key!r} appears twice; keys must be unique")
         seen.add(job.key)

@@ -7,7 +7,6 @@ and the index — the glue between the bundled data or a cases file and the batc
 """
 
 import hashlib
-import re
 import sys
 from pathlib import Path
 
@@ -15,6 +14,7 @@ from .. import __version__, model
 from ..batch import (Category, Figure, FolderBusy, IndexSpec, Job, MatrixSpec, build,
                      write_index as write_batch_index)
 from ..batch.index import case_subtitle
+from ..batch.jobs import key_for
 from ..batch.run import check_out_dir
 from ..io import paper
 from ..io.cases import messages, resolve
@@ -108,10 +108,6 @@ def write_index(result, out_dir, columns=INDEX_COLUMNS, title="Reports", extra_l
     return write_batch_index(result, out_dir, columns, title, extra_links, INDEX_MATRIX)
 
 
-def _slug(text):
-    return re.sub(r"[^A-Za-z0-9._-]+", "-", str(text)).strip("-") or "case"
-
-
 def default_jobs(overrides=None, law=None, k=None):
     """Every Table 1 tire on every Table 2 soil at the tire's Table 1 load and pressure."""
     jobs = []
@@ -149,7 +145,7 @@ def case_jobs(path, overrides=None):
                 inputs[column.name] = f"{text} {column.unit}".strip() if column.unit and \
                     _is_number(text) else text
         label = ids.pop("case", None) or f"row {row}"
-        key = _slug(f"{row:03d}-{label}")
+        key = key_for(f"{row:03d}-{label}")  # a long label: a prefix and its hash
         if key in seen:
             key = f"{key}-{row}"
         seen.add(key)
