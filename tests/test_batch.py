@@ -455,6 +455,9 @@ def test_job_validation(tmp_path):
     with pytest.raises(ValueError, match=f"has {KEY_MAX + 1} characters; allowed: at most "
                                          f"{KEY_MAX}"):
         build([Job("a" * (KEY_MAX + 1), EMPTY, {}, "A")], out, progress=False)
+    for budget in (0, 2.5, True, "5"):
+        with pytest.raises(ValueError, match=f"page_budget = {budget!r} is not allowed"):
+            build([Job("a", EMPTY, {}, "A", page_budget=budget)], out, progress=False)
     assert not out.exists()                              # refused before anything was made
 
 
@@ -585,3 +588,46 @@ def test_n_jobs_below_one_is_refused_before_anything_is_made(n_jobs, tmp_path):
     assert str(caught.value) == (f"n_jobs = {n_jobs!r} is not allowed; allowed: a whole "
                                  "number of workers ≥ 1, or None for all cores")
     assert not out.exists()
+
+
+def pdf_page_count(path: Path) -> int:
+    """The pages of a PDF as poppler counts them (not as terra does)."""
+    info = subprocess.run(["pdfinfo", str(path)], capture_output=True, text=True,
+                          check=True).stdout
+    return int(re.search(r"^Pages:\s+(\d+)", info, flags=re.M)[1])
+
+
+@pytest.mark.slow
+@pytest.mark.browser
+@needs_pdf
+@needs_pdftools
+def test_a_pdf_over_its_page_budget_is_named_in_the_last_line_and_the_index(tmp_path,
+                                                                            capsys):
+    """A report of several pages of text with a budget of one page: no tighter print
+    fits it, so the build names it with its pages (counted by the build, as poppler
+    counts them) in its last line and in the index, again when it is cached. A report
+    within its budget and one without a budget are not named."""
+    nb = nbformat.v4.new_notebook()
+    nb.cells.append(nbformat.v4.new_markdown_cell(
+        "\n\n".join(f"Paragraph {i} of a long report." for i in range(100))))
+    long = tmp_path / "long.ipynb"
+    nbformat.write(nb, long)
+    nb.cells[0].source = "One paragraph."
+    short = tmp_path / "short.ipynb"
+    nbformat.write(nb, short)
+    jobs = [Job("long", long, {}, "Long", page_budget=1),
+            Job("short", short, {}, "Short", page_budget=1), Job("free", long, {}, "Free")]
+    out = tmp_path / "out"
+    for status in ("built", "cached"):
+        result = build(jobs, out, n_jobs=2, pdf=True, progress=True)
+        last = capsys.readouterr().err.strip().splitlines()[-1]
+        pages = {j.key: pdf_page_count(j.pdf) for j in result.jobs}
+        assert {j.key: j.pages for j in result.jobs} == pages
+        assert pages["long"] == pages["free"] > 1 and pages["short"] == 1
+        assert [j.status for j in result.jobs] == [status] * 3
+        assert [j.key for j in result.over_budget] == ["long"]
+        named = f"1 PDF over its page budget: long ({pages['long']} pages > 1)"
+        assert last.startswith(f"3 reports: {3 * (status == 'built')} built") and \
+            last.endswith(f"; {named} (see {out / 'index.html'})"), last
+        index = re.sub(r"\s+", " ", html_text(out / "index.html"))
+        assert named in index and "short (" not in index and "free (" not in index

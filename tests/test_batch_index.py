@@ -303,3 +303,23 @@ def test_index_fits_a_1366px_window(tmp_path):
     # the figure selector is CSS: z′0 shown by default, P′ after choosing it
     assert attrs["f0"] != "none" and attrs["f2"] == "none"
     assert attrs["f0-after"] == "none" and attrs["f2-after"] != "none"
+
+
+def test_pdfs_over_their_page_budget_are_named_with_their_pages(tmp_path):
+    """Each report whose PDF is over its job's page budget: named in a line under the
+    counts, linked to its row, and marked in its Files cell; none over budget, no line."""
+    result = synthetic_default_build(tmp_path)
+    within = write_index(result, tmp_path).read_text(encoding="utf-8")
+    assert 'class="meta over-budget"' not in within and 'class="over"' not in within
+    jobs = result.jobs
+    for job, pages in zip(jobs[:3], (6, 5, 7)):
+        job.pages, job.page_budget = pages, 5
+    jobs[3].pages = 9                                        # no budget: never over it
+    text = write_index(result, tmp_path).read_text(encoding="utf-8")
+    line = re.search(r'<p class="meta over-budget">(.*?)</p>', text)[1]
+    shown = re.sub(r"<[^>]+>", "", line).replace("&gt;", ">")
+    assert shown == (f"2 PDFs over their page budget: {jobs[0].key} (6 pages > 5), "
+                     f"{jobs[2].key} (7 pages > 5)")
+    assert f'href="#{jobs[0].key}"' in line and f'<tr id="{jobs[0].key}">' in text
+    assert text.count('<span class="over" title="6 pages; its budget is 5">6 pp</span>') == 1
+    assert text.count('class="over"') == 2

@@ -1,8 +1,9 @@
 """The design reports through the real machinery: papermill, nbconvert, Chromium.
 
 Three cases from a cases file: an elastic tire, an immobilised one, and a row with a bad
-input that must fail alone. Slow (about a minute on two cores); everything else in the
-suite stays independent of it.
+input that must fail alone; two reports that printed over their page budget as designed;
+cases files with odd rows (unknown ids, long labels). Slow (about a minute on two cores);
+everything else in the suite stays independent of it.
 """
 
 import csv
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 from support import file_identities
 
+import terra
 from terra.reports import build as reports
 from terra.io import paper
 from terra.io.cases import predict_case
@@ -272,6 +274,33 @@ def test_pdf_page_one_answers_and_no_heading_is_left_alone(built):
         for i, page in enumerate(pages[:-1]):
             body = [ln for ln in page if not ln.startswith("terra ")]
             assert body[-1] not in HEADINGS, (label, i + 1, body[-1])
+
+
+#: Two of the ten design reports whose PDF printed six pages as designed (a build of all
+#: 104: its Assumptions section spilled onto a sixth page), each of another tire and soil.
+SPILLED = ("23.5-25-12PR-Y103__sandy-loam-w6.9", "66x43-25-6PR-SupTG__volcanic-clay-w103.7")
+
+
+@pytest.fixture(scope="module")
+def spilled(tmp_path_factory):
+    jobs = [j for j in reports.default_jobs() if j.key in SPILLED]
+    assert [j.page_budget for j in jobs] == [MAX_PDF_PAGES] * len(SPILLED)
+    return build(jobs, tmp_path_factory.mktemp("spilled"), n_jobs=2, pdf=pdf_available(),
+                 progress=False, index=None, version=terra.__version__)  # as terra reports
+
+
+@pytest.mark.skipif(not pdf_available(), reason="Chromium missing (apt-get install chromium)")
+def test_reports_that_spilled_hold_their_page_budget_whole(spilled):
+    """Within five pages, as the build counts them and as poppler does, with every
+    section there to its last line."""
+    assert [j.status for j in spilled.jobs] == ["built"] * len(SPILLED)
+    assert not spilled.over_budget and "over" not in spilled.summary_line()
+    for job in spilled.jobs:
+        pages = _pdf_pages(job.pdf)
+        assert job.pages == len(pages) <= MAX_PDF_PAGES, (job.key, job.pages, len(pages))
+        text = " ".join(" ".join(page) for page in pages)
+        assert all(heading in text for heading in HEADINGS), job.key
+        assert "and the tire's lateral deformation." in " ".join(pages[-1]), job.key  # its end
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium missing (apt-get install chromium)")

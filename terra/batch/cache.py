@@ -59,7 +59,7 @@ def fingerprint(job: Job, extra: str, static: str, pdf: bool, version: str) -> s
                          f"(str, numbers, bool, None, lists, dicts): {exc}") from None
     doc = {"format": FORMAT, "notebook": _notebook_hash(Path(job.notebook)), "parameters": params,
            "title": job.title, "subtitle": job.subtitle, "extra": extra, "static": static,
-           "pdf": pdf, "version": version}
+           "pdf": pdf, "version": version, "page_budget": job.page_budget}
     return _sha256(json.dumps(doc, sort_keys=True).encode())
 
 
@@ -80,6 +80,12 @@ def _summary(manifest: dict) -> dict:
     return summary if isinstance(summary, dict) else {}
 
 
+def _count(manifest: dict, name: str) -> int | None:
+    """A whole number of the manifest (``pages``, ``page_budget``), or None."""
+    value = manifest.get(name)
+    return value if isinstance(value, int) and not isinstance(value, bool) else None
+
+
 def cached_result(job: Job, job_dir: Path, fp: str) -> JobResult | None:
     """The job's JobResult if its report is complete and current, else None."""
     manifest = read_manifest(job_dir)
@@ -92,7 +98,8 @@ def cached_result(job: Job, job_dir: Path, fp: str) -> JobResult | None:
         manifest.update(title=job.title, subtitle=job.subtitle)
         atomic_write(job_dir / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
     return JobResult(job.key, job.title, job.subtitle, "cached", "", paths.get("ipynb"),
-                     paths.get("html"), paths.get("pdf"), _summary(manifest))
+                     paths.get("html"), paths.get("pdf"), _summary(manifest),
+                     pages=_count(manifest, "pages"), page_budget=job.page_budget)
 
 
 def other_reports(out_dir: Path, keys) -> list[JobResult]:
@@ -116,5 +123,6 @@ def other_reports(out_dir: Path, keys) -> list[JobResult]:
         others.append(JobResult(key, str(manifest.get("title") or key),
                                 str(manifest.get("subtitle") or ""), "kept", "",
                                 paths.get("ipynb"), paths.get("html"), paths.get("pdf"),
-                                _summary(manifest)))
+                                _summary(manifest), pages=_count(manifest, "pages"),
+                                page_budget=_count(manifest, "page_budget")))
     return others

@@ -42,6 +42,7 @@ from typing import NamedTuple
 
 from ..files import atomic_write
 from ..resources import templates_dir
+from .jobs import over_budget_words
 from .summary import summary_fields
 
 #: Between a subtitle's column part and its case label (see ``case_subtitle``).
@@ -387,6 +388,17 @@ def _th(label: str, title: str = "", cls: str = "") -> str:
     return f"<th{attrs}>{_e(label.replace(' = ', chr(0xA0) + '=' + chr(0xA0)))}</th>"
 
 
+def _over_budget(jobs) -> str:
+    """A line naming each report whose PDF is over its page budget, or ""."""
+    over = [j for j in jobs if j.over_budget]
+    if not over:
+        return ""
+    names = ", ".join(f'<a href="#{_e(j.key)}">{_e(j.key)}</a> ({j.pages} pages &gt; '
+                      f"{j.page_budget})" for j in over)
+    return (f'<p class="meta over-budget"><span class="n">{len(over)}</span> '
+            f"{over_budget_words(len(over))}: {names}</p>")
+
+
 def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
                 title: str = "Reports",
                 extra_links: Sequence[tuple[str, str]] = (),
@@ -454,6 +466,9 @@ def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
             cells += [_value_cell(j, c, matrix, known_states) for c in cols]
         files = " ".join(x for x in (_link(j.html, out_dir, "HTML"),
                                      _link(j.pdf, out_dir, "PDF")) if x)
+        if j.over_budget:
+            files += (f' <span class="over" title="{j.pages} pages; its budget is '
+                      f'{j.page_budget}">{j.pages} pp</span>')
         cells.append(f'<td class="files">{files}</td>')
         cls = ' class="failed"' if j.status == "failed" else ""
         rows.append(f'<tr{cls} id="{_e(j.key)}">{"".join(cells)}</tr>')
@@ -468,6 +483,7 @@ def write_index(result, out_dir: Path, columns: Sequence[tuple] | None = None,
     counts = '<span class="sep">·</span>'.join(count(s) for s in shown)
     links = "".join(f'<a href="{_e(href)}">{_e(label)}</a>' for label, href in extra_links)
     links_html = f'<p class="links">{links}</p>' if links else ""
+    links_html += _over_budget(jobs)
     stamp = datetime.now().strftime("%Y-%m-%d %H:%M")
     meta = (f'{len(jobs)} reports<span class="sep">—</span>{counts}'
             f'<span class="sep">—</span>updated {stamp}')

@@ -11,6 +11,9 @@
 ...                          pdf=False)
 ...     print(result.summary_line(), result.ok)
 2 reports: 1 built, 0 cached, 1 failed False
+>>> big = JobResult("c", "C", "", "built", pages=6, page_budget=5)
+>>> BuildResult(Path("nowhere"), [big], pdf=True).summary_line()
+'1 reports: 1 built, 0 cached, 0 failed; 1 PDF over its page budget: c (6 pages > 5)'
 """
 
 from __future__ import annotations
@@ -67,6 +70,10 @@ class Job:
     cost : float
         Relative running time, for scheduling only: the costliest jobs start first, so
         that a long one does not run alone at the end of a build.
+    page_budget : int, optional
+        Most pages its PDF may have: one over it is printed again, tighter
+        (``terra.batch.render.PRINT_FIT``), and one still over it is named in the build's
+        last line and in the index. None: no budget.
     """
 
     key: str
@@ -75,6 +82,7 @@ class Job:
     title: str
     subtitle: str = ""
     cost: float = 1.0
+    page_budget: int | None = None
 
 
 @dataclass
@@ -91,6 +99,13 @@ class JobResult:
     pdf: Path | None = None
     summary: dict = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds (built jobs)
+    pages: int | None = None  # of its PDF; None without one (or not counted)
+    page_budget: int | None = None
+
+    @property
+    def over_budget(self) -> bool:
+        """True when its PDF has more pages than its job's ``page_budget``."""
+        return bool(self.pages and self.page_budget and self.pages > self.page_budget)
 
 
 @dataclass
@@ -125,13 +140,38 @@ class BuildResult:
         """True when no job failed (the CLI exits non-zero otherwise)."""
         return not self.failed
 
+    @property
+    def over_budget(self) -> list[JobResult]:
+        """This build's jobs whose PDF has more pages than their page budget."""
+        return [j for j in self.jobs if j.over_budget]
+
     def summary_line(self) -> str:
         counts = ", ".join(f"{len(self.by_status(s))} {s}" for s in ("built", "cached", "failed"))
         index = self.out_dir / "index.html"
         where = f" (see {index})" if index.exists() else ""
         n = len(self.others)
         kept = f"; {n} other report{'s' * (n != 1)} kept in the folder" if n else ""
-        return f"{len(self.jobs)} reports: {counts}{kept}{where}"
+        return f"{len(self.jobs)} reports: {counts}{kept}{over_budget(self.over_budget)}{where}"
+
+
+#: How many PDFs over their budget the last line names (the index names them all).
+NAMED_OVER_BUDGET = 10
+
+
+def over_budget(jobs: Sequence[JobResult]) -> str:
+    """"; 2 PDFs over their page budget: a (6 pages > 5), b (7 pages > 5)", or ""."""
+    if not jobs:
+        return ""
+    named = ", ".join(f"{j.key} ({j.pages} pages > {j.page_budget})"
+                      for j in jobs[:NAMED_OVER_BUDGET])
+    more = len(jobs) - NAMED_OVER_BUDGET
+    named += f" and {more} more" if more > 0 else ""
+    return f"; {len(jobs)} {over_budget_words(len(jobs))}: {named}"
+
+
+def over_budget_words(n: int) -> str:
+    """What follows the count *n*: "PDF over its page budget" or "PDFs over their …"."""
+    return "PDF over its page budget" if n == 1 else "PDFs over their page budget"
 
 
 def check_jobs(jobs: Sequence[Job]) -> None:
@@ -148,5 +188,10 @@ def check_jobs(jobs: Sequence[Job]) -> None:
         if job.key in seen:
             raise ValueError(f"job key {job.key!r} appears twice; keys must be unique")
         seen.add(job.key)
+        budget = job.page_budget
+        if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int)
+                                   or budget < 1):
+            raise ValueError(f"job {job.key!r}: page_budget = {budget!r} is not allowed; "
+                             "allowed: a whole number of pages ≥ 1, or None for no budget")
         if not Path(job.notebook).is_file():
             raise FileNotFoundError(f"job {job.key!r}: notebook {job.notebook} does not exist")

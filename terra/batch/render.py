@@ -169,6 +169,34 @@ class PdfRenderError(RuntimeError):
     """Chromium could not print the report; the message says why."""
 
 
+#: Values of the CSS variable ``--print-fit`` tried in turn while a PDF is over its page
+#: budget. The page's print rules may tighten their layout by it (the report template
+#: narrows its figures); 1 is the page as designed, printed without the variable.
+PRINT_FIT = (1.0, 0.9, 0.8)
+
+_PAGE_OBJECT = re.compile(rb"/Type\s*/Page(?![A-Za-z])")
+
+
+def pdf_pages(pdf: bytes | None) -> int | None:
+    """How many pages the PDF *pdf* has: its page objects, which Chromium writes in the
+    clear; None for no PDF, or one that hides them (in compressed object streams).
+
+    >>> pdf_pages(b"<</Type /Pages /Count 2 /Kids [3 0 R 4 0 R]>> <</Type /Page>> "
+    ...           b"<</Type/Page /Parent 2 0 R>>")
+    2
+    >>> pdf_pages(b"%PDF-1.7 (object streams only)") is None
+    True
+    """
+    return (len(_PAGE_OBJECT.findall(pdf)) or None) if pdf else None
+
+
+def _with_fit(page: str, fit: float) -> str:
+    """*page* with ``--print-fit: fit`` set on its root element."""
+    style = f"<style>:root {{ --print-fit: {fit:g}; }}</style>"
+    head, sep, rest = page.partition("</head>")
+    return f"{head}{style}{sep}{rest}" if sep else style + page
+
+
 def _running_texts(nb) -> tuple[str, str]:
     t = nb.metadata.get("terra", {})
     esc = _html.escape
@@ -182,10 +210,13 @@ def _running_texts(nb) -> tuple[str, str]:
 
 
 def render_pdf(nb, name: str = "report", template_dir: Path = TEMPLATES_DIR,
-               html: str | None = None) -> bytes:
+               html: str | None = None, page_budget: int | None = None) -> bytes:
     """Return the PDF bytes of the executed notebook *nb*: its HTML printed by Chromium.
 
     Pass *html* when it has been rendered already (``render_html``), to render it once.
+    With a *page_budget*, a PDF over it is printed again at each tighter ``PRINT_FIT``
+    until one is within it; when none is, the one with the fewest pages is returned
+    (the build names it: see ``JobResult.over_budget``).
 
     Raises
     ------
@@ -194,7 +225,15 @@ def render_pdf(nb, name: str = "report", template_dir: Path = TEMPLATES_DIR,
     """
     page = html if html is not None else render_html(nb, name, template_dir)
     header, footer = _running_texts(nb)
+    best = None
     try:
-        return print_pdf(page, header, footer)
+        for fit in PRINT_FIT if page_budget else PRINT_FIT[:1]:
+            pdf = print_pdf(page if fit == 1 else _with_fit(page, fit), header, footer)
+            pages = pdf_pages(pdf)
+            if pages is None or not page_budget or pages <= page_budget:
+                return pdf
+            if best is None or pages < best[1]:
+                best = pdf, pages
     except ChromiumError as exc:
         raise PdfRenderError(str(exc)) from exc
+    return best[0]

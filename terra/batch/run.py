@@ -181,7 +181,8 @@ def _build_locked(jobs, out_dir, *, n_jobs, pdf, progress, extra_fingerprint, in
         meta = {"title": job.title, "subtitle": job.subtitle, "version": version,
                 "date": date.today().isoformat()}
         tasks.append(Task(job.key, Path(job.notebook).resolve(), dict(job.parameters), job_dir,
-                          meta, fp, pdf, Path(template_dir), kernel_name, cell_timeout))
+                          meta, fp, pdf, Path(template_dir), kernel_name, cell_timeout,
+                          page_budget=job.page_budget))
 
     if tasks:
         jobs_by_key = {j.key: j for j in jobs}
@@ -208,7 +209,7 @@ def _from_outcome(job: Job, out_dir: Path, outcome: Outcome) -> JobResult:
     paths = {kind: final[kind] for kind in outcome.outputs}
     return JobResult(job.key, job.title, job.subtitle, "built" if outcome.ok else "failed",
                      outcome.reason, paths.get("ipynb"), paths.get("html"), paths.get("pdf"),
-                     outcome.summary, outcome.timings)
+                     outcome.summary, outcome.timings, outcome.pages, job.page_budget)
 
 
 def _run_all(tasks: list[Task], n_jobs: int | None, progress: bool, total: int, done: int,

@@ -49,6 +49,7 @@ class Task:
     kernel_name: str | None
     cell_timeout: float | None
     cwd: Path | None = None  # where the notebook runs; default its own folder, as in Jupyter
+    page_budget: int | None = None  # the job's (see Job): a PDF over it is printed tighter
 
 
 @dataclass
@@ -61,6 +62,7 @@ class Outcome:
     outputs: dict[str, str | None] = field(default_factory=dict)  # kind -> file name
     summary: dict = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds
+    pages: int | None = None  # of the PDF made (render.pdf_pages)
 
 
 def worker_context():
@@ -278,12 +280,13 @@ def make_report(task: Task, executed_path: Path) -> tuple[Outcome, dict]:
     if task.pdf and not reason:
         start = time.perf_counter()
         try:
-            pdf = render.render_pdf(executed, task.key, task.template_dir, html=page)
+            pdf = render.render_pdf(executed, task.key, task.template_dir, html=page,
+                                    page_budget=task.page_budget)
         except Exception as exc:  # noqa: BLE001 - keep the HTML, report the PDF failure
             reason = f"PDF: {one_line(str(exc))}"
         timings["pdf"] = time.perf_counter() - start
     outcome = Outcome(task.key, ok=not reason, reason=reason, summary=read_summary(executed),
-                      timings=timings)
+                      timings=timings, pages=render.pdf_pages(pdf))
     return outcome, {"ipynb": executed_path, "html": page, "pdf": pdf}
 
 
@@ -335,6 +338,8 @@ def write_manifest(task: Task, outcome: Outcome) -> None:
         "outputs": outcome.outputs,
         "summary": outcome.summary,
         "timings": outcome.timings,
+        "pages": outcome.pages,              # of the PDF, and what it was allowed
+        "page_budget": task.page_budget,
         "built": task.metadata.get("date", ""),
         # so that a later build of other jobs into the same folder can list this report
         "title": task.metadata.get("title", task.key),

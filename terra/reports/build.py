@@ -56,6 +56,8 @@ def warm_up():
                            (plots.load_curve, ()), (plots.cross_check_curves, ())):
             plots.compact_png(plot(d, *args))
             plt.close("all")
+#: The design report's PDF: page one the answer, five pages in all (see Job.page_budget).
+DESIGN_PAGE_BUDGET = 5
 VALIDATION_NOTEBOOK = notebook("validation.ipynb")
 VALIDATION_KEY = "validation"
 VALIDATION_COST = 8.0  # about 8 design reports' time: started first, beside them
@@ -117,7 +119,8 @@ def default_jobs(overrides=None, law=None, k=None):
                       "overrides": flat_overrides(overrides, tire, soil)}
             params.update({n: v for n, v in (("law", law), ("k", k)) if v is not None})
             jobs.append(Job(f"{tire}__{soil}", DESIGN_NOTEBOOK, params,
-                            title=paper.tire_label(tire), subtitle=paper.soil_label(soil)))
+                            title=paper.tire_label(tire), subtitle=paper.soil_label(soil),
+                            page_budget=DESIGN_PAGE_BUDGET))
     return jobs
 
 
@@ -157,7 +160,8 @@ def case_jobs(path, overrides=None):
         title = paper.tire_label(tire) if tire else label
         where = paper.soil_label(soil) if soil else f"soil as given in {Path(path).name}"
         subtitle = case_subtitle(where, label)  # the index reads the case label back
-        jobs.append(Job(key, DESIGN_NOTEBOOK, params, title=title, subtitle=subtitle))
+        jobs.append(Job(key, DESIGN_NOTEBOOK, params, title=title, subtitle=subtitle,
+                        page_budget=DESIGN_PAGE_BUDGET))
     return jobs, messages(table)
 
 
