@@ -1,10 +1,12 @@
 """The design reports through the real machinery: papermill, nbconvert, Chromium.
 
 Three cases from a cases file: an elastic tire, an immobilised one, and a row with a bad
-input that must fail alone. Slow (about a minute on two cores); everything else in the
-suite stays independent of it.
+input that must fail alone; two reports that printed over their page budget as designed;
+cases files with odd rows (unknown ids, long labels). Slow (about a minute on two cores);
+everything else in the suite stays independent of it.
 """
 
+import csv
 import re
 import shutil
 import subprocess
@@ -13,6 +15,7 @@ import numpy as np
 import pytest
 from support import file_identities
 
+import terra
 from terra.reports import build as reports
 from terra.io import paper
 from terra.io.cases import predict_case
@@ -273,6 +276,33 @@ def test_pdf_page_one_answers_and_no_heading_is_left_alone(built):
             assert body[-1] not in HEADINGS, (label, i + 1, body[-1])
 
 
+#: Two of the ten design reports whose PDF printed six pages as designed (a build of all
+#: 104: its Assumptions section spilled onto a sixth page), each of another tire and soil.
+SPILLED = ("23.5-25-12PR-Y103__sandy-loam-w6.9", "66x43-25-6PR-SupTG__volcanic-clay-w103.7")
+
+
+@pytest.fixture(scope="module")
+def spilled(tmp_path_factory):
+    jobs = [j for j in reports.default_jobs() if j.key in SPILLED]
+    assert [j.page_budget for j in jobs] == [MAX_PDF_PAGES] * len(SPILLED)
+    return build(jobs, tmp_path_factory.mktemp("spilled"), n_jobs=2, pdf=pdf_available(),
+                 progress=False, index=None, version=terra.__version__)  # as terra reports
+
+
+@pytest.mark.skipif(not pdf_available(), reason="Chromium missing (apt-get install chromium)")
+def test_reports_that_spilled_hold_their_page_budget_whole(spilled):
+    """Within five pages, as the build counts them and as poppler does, with every
+    section there to its last line."""
+    assert [j.status for j in spilled.jobs] == ["built"] * len(SPILLED)
+    assert not spilled.over_budget and "over" not in spilled.summary_line()
+    for job in spilled.jobs:
+        pages = _pdf_pages(job.pdf)
+        assert job.pages == len(pages) <= MAX_PDF_PAGES, (job.key, job.pages, len(pages))
+        text = " ".join(" ".join(page) for page in pages)
+        assert all(heading in text for heading in HEADINGS), job.key
+        assert "and the tire's lateral deformation." in " ".join(pages[-1]), job.key  # its end
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium missing (apt-get install chromium)")
 def test_report_fits_a_1366px_window(built, tmp_path):
     result, *_ = built
@@ -310,3 +340,34 @@ def test_unknown_ids_fail_alone_through_terra_reports(tmp_path, capsys, monkeypa
     index = _text(out / "index.html")
     assert "14.00-24-99PR-XX" in index and "failed" in index
     assert cases.read_text() == text                          # the cases file untouched
+
+
+def test_long_labels_build_in_folders_of_their_own_and_keep_their_text(tmp_path, capsys,
+                                                                       monkeypatch):
+    """Two 300-character labels that differ only at their end, and one whose key is
+    KEY_MAX long: each is built in its own folder (a prefix and a hash of the label past
+    KEY_MAX, today's name up to it), shows its whole label, and is cached when rebuilt."""
+    from terra import cli
+    from terra.batch.index import split_case
+    from terra.batch.jobs import KEY_MAX, key_for
+
+    monkeypatch.setattr(reports, "VALIDATION_NOTEBOOK", tmp_path / "absent.ipynb")  # cases only
+    labels = ["L" * 299 + "a", "L" * 299 + "b", "E" * (KEY_MAX - 4)]
+    cases = tmp_path / "cases.csv"
+    cases.write_text("case,tire,soil\n" + "".join(f"{label},10.00-20-10PR-FG,volcanic-clay-w115.5\n"
+                                                  for label in labels))
+    out = tmp_path / "out"
+    args = ["reports", "--cases", str(cases), "-o", str(out), "--no-pdf", "--jobs", "2"]
+    assert cli.main(args) == 0
+    assert "3 reports: 3 built, 0 cached, 0 failed" in capsys.readouterr().err
+    keys = [key_for(f"{row:03d}-{label}") for row, label in enumerate(labels, start=1)]
+    assert keys[2] == f"003-{labels[2]}" and len(keys[2]) == KEY_MAX     # as named before
+    assert len(set(keys)) == 3 and keys[0].startswith("001-LLL") and len(keys[0]) < 100
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == sorted(keys)
+    summary = {row["key"]: row for row in csv.DictReader((out / "summary.csv").open())}
+    for key, label in zip(keys, labels):
+        page = (out / key / f"{key}.html").read_text(encoding="utf-8")
+        assert f"<p class=\"subtitle\">volcanic clay, w = 115.5 % · case {label}</p>" in page
+        assert split_case(summary[key]["subtitle"])[1] == label
+    assert cli.main(args) == 0
+    assert "3 reports: 0 built, 3 cached, 0 failed" in capsys.readouterr().err

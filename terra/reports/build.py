@@ -7,7 +7,6 @@ and the index — the glue between the bundled data or a cases file and the batc
 """
 
 import hashlib
-import re
 import sys
 from pathlib import Path
 
@@ -15,6 +14,7 @@ from .. import __version__, model
 from ..batch import (Category, Figure, FolderBusy, IndexSpec, Job, MatrixSpec, build,
                      write_index as write_batch_index)
 from ..batch.index import case_subtitle
+from ..batch.jobs import key_for
 from ..batch.run import check_out_dir
 from ..io import paper
 from ..io.cases import messages, resolve
@@ -56,6 +56,8 @@ def warm_up():
                            (plots.load_curve, ()), (plots.cross_check_curves, ())):
             plots.compact_png(plot(d, *args))
             plt.close("all")
+#: The design report's PDF: page one the answer, five pages in all (see Job.page_budget).
+DESIGN_PAGE_BUDGET = 5
 VALIDATION_NOTEBOOK = notebook("validation.ipynb")
 VALIDATION_KEY = "validation"
 VALIDATION_COST = 8.0  # about 8 design reports' time: started first, beside them
@@ -108,10 +110,6 @@ def write_index(result, out_dir, columns=INDEX_COLUMNS, title="Reports", extra_l
     return write_batch_index(result, out_dir, columns, title, extra_links, INDEX_MATRIX)
 
 
-def _slug(text):
-    return re.sub(r"[^A-Za-z0-9._-]+", "-", str(text)).strip("-") or "case"
-
-
 def default_jobs(overrides=None, law=None, k=None):
     """Every Table 1 tire on every Table 2 soil at the tire's Table 1 load and pressure."""
     jobs = []
@@ -121,7 +119,8 @@ def default_jobs(overrides=None, law=None, k=None):
                       "overrides": flat_overrides(overrides, tire, soil)}
             params.update({n: v for n, v in (("law", law), ("k", k)) if v is not None})
             jobs.append(Job(f"{tire}__{soil}", DESIGN_NOTEBOOK, params,
-                            title=paper.tire_label(tire), subtitle=paper.soil_label(soil)))
+                            title=paper.tire_label(tire), subtitle=paper.soil_label(soil),
+                            page_budget=DESIGN_PAGE_BUDGET))
     return jobs
 
 
@@ -149,7 +148,7 @@ def case_jobs(path, overrides=None):
                 inputs[column.name] = f"{text} {column.unit}".strip() if column.unit and \
                     _is_number(text) else text
         label = ids.pop("case", None) or f"row {row}"
-        key = _slug(f"{row:03d}-{label}")
+        key = key_for(f"{row:03d}-{label}")  # a long label: a prefix and its hash
         if key in seen:
             key = f"{key}-{row}"
         seen.add(key)
@@ -161,7 +160,8 @@ def case_jobs(path, overrides=None):
         title = paper.tire_label(tire) if tire else label
         where = paper.soil_label(soil) if soil else f"soil as given in {Path(path).name}"
         subtitle = case_subtitle(where, label)  # the index reads the case label back
-        jobs.append(Job(key, DESIGN_NOTEBOOK, params, title=title, subtitle=subtitle))
+        jobs.append(Job(key, DESIGN_NOTEBOOK, params, title=title, subtitle=subtitle,
+                        page_budget=DESIGN_PAGE_BUDGET))
     return jobs, messages(table)
 
 
