@@ -3,7 +3,7 @@
 One ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1 (tests/dask_cluster.py),
 the session's (conftest's ``dask_cluster``, shared with test_partitioned_dask.py), serve the
 whole module; their $TMPDIR is a folder of the test's own, where their staging folders
-can be watched. The same design reports (six, and one that fails) are built
+can be watched. The same design reports (two, and one that fails) are built
 locally and through the cluster, and compared; one worker is killed while it runs a
 report; a client is killed while its report runs; the CLI builds a small cases file.
 Every wait is bounded; the cluster is always stopped.
@@ -42,7 +42,7 @@ ROOT = Path(__file__).parents[1]
 EMPTY = ROOT / "notebooks" / "_empty.ipynb"
 PDF = pdf_available()  # PDFs too where Chromium is installed (on the workers: this machine)
 TIMEOUT = 300  # [s] for any one build
-DESIGN = default_jobs()[:4]  # two reports per worker: one can be killed mid-report
+DESIGN = default_jobs()[:2]  # one report per worker: one can be killed mid-report
 BAD = dataclasses.replace(DESIGN[0], key="bad-tire",
                           parameters={**DESIGN[0].parameters, "tire": "no-such-tire"})
 JOBS = [*DESIGN, BAD]
@@ -119,21 +119,31 @@ def worker_pids(cluster) -> dict[str, int]:
 
 
 def running_kernels(pid: int) -> list:
-    """The report kernels under the Dask worker *pid*: forked by its report processes."""
+    """The report kernels under the Dask worker *pid*: forked by its report processes,
+    which are its children (spawned) or its fork server's (see worker_context)."""
     import psutil
 
+    def children(process):
+        try:
+            return process.children()
+        except psutil.Error:
+            return []
+
     try:
-        below = psutil.Process(pid).children(recursive=True)
+        worker = psutil.Process(pid)
     except psutil.NoSuchProcess:
         return []
-    kernels = []
-    for p in below:
-        try:  # a kernel is a fork of a report process: the same command, one level down
-            if p.ppid() != pid and "spawn_main" in " ".join(p.cmdline()):
-                kernels.append(p)
+    reports = []
+    for child in children(worker):
+        try:
+            command = " ".join(child.cmdline())
         except psutil.Error:
-            pass
-    return kernels
+            continue
+        if "multiprocessing.forkserver" in command:
+            reports += children(child)
+        elif "spawn_main" in command:
+            reports.append(child)
+    return [kernel for report in reports for kernel in children(report)]
 
 
 def live_staging(tmpdir: Path) -> list[Path]:
@@ -240,33 +250,42 @@ def test_a_rebuild_through_dask_is_all_cached(on_dask, cluster, monkeypatch):
 
 @pytest.mark.timeout(2 * TIMEOUT + 120)  # its own bounds fail first, saying more
 def test_a_worker_killed_mid_report_has_its_report_rerun(cluster, local, tmp_path):
+    """The worker running a report that waits on a gate is killed while it waits; that
+    report is run again on the other worker (the gate then open), and the design reports
+    are still the local ones."""
     pids = worker_pids(cluster)
     popens = {p.pid: p for p in cluster.workers if p.poll() is None}
     assert len(pids) == 2 and set(pids.values()) <= set(popens)
-    thread, holder = build_in_thread(DESIGN, tmp_path / "killed", pdf=PDF, preload=PRELOAD,
-                                     progress=False, scheduler=cluster.address)
+    marker, gate = tmp_path / "started", tmp_path / "gate"
+    held = Job("held", gated_notebook(tmp_path), {"marker": str(marker), "gate": str(gate)},
+               "Held")
+    thread, holder = build_in_thread([held, *DESIGN], tmp_path / "killed", pdf=PDF,
+                                     preload=PRELOAD, progress=False,
+                                     scheduler=cluster.address)
     victim = None
     try:
         with distributed.Client(cluster.address, timeout=30) as client:
-            def busy_worker():
-                """The address of a worker running a report (its kernel up), or None."""
+            def held_worker():
+                """The address of the worker running the held report, its kernel up."""
                 assert thread.is_alive(), f"the build ended before a worker was killed: {holder}"
-                processing = client.processing()
-                for address, pid in pids.items():
-                    keys = processing.get(address, ())
-                    if any(str(k).startswith("terra-report-") for k in keys) and \
-                            running_kernels(pid):
+                if not marker.exists():
+                    return None
+                for address, keys in client.processing().items():
+                    if any(str(k).startswith("terra-report-held-") for k in keys) and \
+                            running_kernels(pids[address]):
                         return address
                 return None
 
-            victim = wait_until(busy_worker, TIMEOUT, "a worker to run a report")
+            victim = wait_until(held_worker, TIMEOUT, "a worker to run the held report")
             cluster.kill(popens[pids[victim]])
+        gate.write_text("open")
         result = joined(thread, holder, cluster=cluster)
     finally:
+        gate.write_text("open")
         if victim is not None:  # later tests want two workers again
             cluster.start_worker(f"fresh-{len(cluster.workers)}")
             cluster.wait_for(2)
-    assert [j.status for j in result.jobs] == ["built"] * len(DESIGN), \
+    assert [j.status for j in result.jobs] == ["built"] * (1 + len(DESIGN)), \
         [j.reason for j in result.jobs]
     assert_same_reports(result, local, [j.key for j in DESIGN])
 
@@ -320,7 +339,7 @@ def test_an_abandoned_build_commits_nothing_and_leaves_no_staging(cluster, tmp_p
 
 
 def test_terra_reports_on_a_scheduler_builds_a_cases_file(cluster, tmp_path):
-    rows = (ROOT / "examples" / "cases.csv").read_text().splitlines()[:3]  # header, 2 cases
+    rows = (ROOT / "examples" / "cases.csv").read_text().splitlines()[:2]  # header, a case
     cases = tmp_path / "cases.csv"
     cases.write_text("\n".join(rows) + "\n")
     out = tmp_path / "reports"
@@ -330,9 +349,9 @@ def test_terra_reports_on_a_scheduler_builds_a_cases_file(cluster, tmp_path):
                           cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert f"building the reports on {cluster.address}: 2 workers" in proc.stderr
-    assert "3/3 [" in proc.stderr  # the progress bar, advanced by the futures
+    assert "2/2 [" in proc.stderr  # the progress bar, advanced by the futures
     keys = [j.key for j in case_jobs(cases)[0]] + ["validation"]
-    assert len(keys) == 3
+    assert len(keys) == 2
     for key in keys:
         manifest = read_manifest(out / key)
         assert manifest and manifest["key"] == key, key

@@ -35,7 +35,7 @@ from ..files import remove_stale_temps
 from .kernel import remove_stale_kernel_dirs
 from .progress import progress_bar
 from .worker import (Outcome, Task, commit, init_worker, internal_error, make_report,
-                     one_line)
+                     one_line, worker_context)
 
 #: Retries of a task that raised (its report process died, say), on top of the reruns of
 #: the tasks of a lost worker, which the scheduler makes (``allowed-failures``).
@@ -159,7 +159,7 @@ def run_report(task: Task, source: bytes, preload: tuple[str, ...], browser: boo
 class _Pools:
     """The report processes of a Dask worker process, kept for all its tasks.
 
-    One spawned ``ProcessPoolExecutor`` of *nthreads* processes (``init_worker`` with the
+    One ``ProcessPoolExecutor`` of *nthreads* processes (``init_worker`` with the
     build's preload and Chromium flag), created when first needed and again when broken
     (a report process died) or when a build wants another preload or Chromium flag (the
     previous pool then ends once its reports are done).
@@ -169,6 +169,9 @@ class _Pools:
     and a report process, whose parent-death signal (``PR_SET_PDEATHSIG``, set by
     ``init_worker``) fires when the *thread* that started it ends, would otherwise be
     killed with a Dask thread that ended (they are replaced, e.g. after ``secede``).
+    Where the processes come from a fork server (``worker_context``, as in a local build),
+    it is their parent, and it ends with this worker process: a pool for another preload
+    then starts without paying the imports again.
     """
 
     def __init__(self):
@@ -208,8 +211,8 @@ class _Pools:
         remove_stale_kernel_dirs()  # e.g. staging folders of report processes killed
         preload, browser, nthreads = key
         self._pool = ProcessPoolExecutor(
-            max(1, nthreads), mp_context=multiprocessing.get_context("spawn"),
-            initializer=init_worker, initargs=(preload, browser))
+            max(1, nthreads), mp_context=worker_context(),
+            initializer=init_worker, initargs=(preload, browser, dict(os.environ)))
         self._pool_key = key
         with _children_allowed(), _without_nanny_trimming():
             for _ in range(max(1, nthreads)):  # each starts a process: all of them, now
