@@ -72,22 +72,19 @@ class Recorder:
 
     def _running(self):
         """{(pid, start time): process} of the live (not zombie) descendants, but those
-        excluded and theirs."""
-        out, todo = {}, [self.me]
+        excluded and theirs: from one pass over the process table (``children()`` would
+        read it all once per descendant)."""
+        tree: dict[int, list] = {}
+        for proc in self.psutil.process_iter(["ppid", "status", "create_time"]):
+            tree.setdefault(proc.info["ppid"], []).append(proc)
+        out, todo = {}, [self.me.pid]
         while todo:
-            try:
-                children = todo.pop().children()
-            except self.psutil.Error:
-                continue
-            for proc in children:
+            for proc in tree.get(todo.pop(), ()):
                 if proc.pid in self.exclude:
                     continue
-                todo.append(proc)
-                try:
-                    if proc.status() != self.psutil.STATUS_ZOMBIE:
-                        out[_key(proc)] = proc
-                except self.psutil.Error:
-                    pass
+                todo.append(proc.pid)
+                if proc.info["status"] not in (None, self.psutil.STATUS_ZOMBIE):
+                    out[proc.pid, proc.info["create_time"]] = proc
         return out
 
     def record(self, nodeid: str) -> None:
