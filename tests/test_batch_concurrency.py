@@ -38,12 +38,19 @@ TIMEOUT = 180  # s, for any one build subprocess
 BUILD = """
 import json, sys
 from pathlib import Path
+import pint  # imports dask.base when Dask is installed (pint's array support)
+def dask_modules():  # not terra.cluster: it imports distributed only to make a client
+    return {m for m in sys.modules if m.split(".")[0] in ("dask", "distributed")
+            or m == "terra.batch.remote"}
+before = dask_modules()
+import terra.cli, terra.reports.build
 from terra.batch import Job, build
 spec = json.loads(sys.argv[1])
 jobs = [Job(key, Path(spec["notebook"]), params, title, subtitle)
         for key, params, title, subtitle in spec["jobs"]]
 result = build(jobs, Path(spec["out"]), n_jobs=2, pdf=False, progress=False, version="t",
                lock_timeout=spec.get("lock_timeout"))
+print(json.dumps({"dask": sorted(dask_modules() - before)}))
 print(json.dumps({"status": {j.key: j.status for j in result.jobs},
                   "others": [j.key for j in result.others]}))
 sys.exit(0 if result.ok else 1)
@@ -124,6 +131,10 @@ def test_concurrent_builds_wait_and_the_index_lists_both(tmp_path):
     assert "waiting for it to finish" in err2
     assert json.loads(out1.splitlines()[-1]) == {"status": {"a1": "built", "a2": "built"},
                                                  "others": []}
+    # a local build imports no Dask of its own (pint, which terra imports, imports
+    # dask.base already)
+    assert json.loads(out1.splitlines()[-2]) == json.loads(out2.splitlines()[-2]) == \
+        {"dask": []}
     assert json.loads(out2.splitlines()[-1]) == {"status": {"b1": "built"},
                                                  "others": ["a1", "a2"]}
 

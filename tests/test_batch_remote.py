@@ -57,15 +57,25 @@ def cluster(dask_cluster):
 
 
 @pytest.fixture(scope="module")
-def local(tmp_path_factory):
-    return build(JOBS, tmp_path_factory.mktemp("local"), n_jobs=2, pdf=PDF, preload=PRELOAD,
-                 progress=False)
+def builds(cluster, tmp_path_factory):
+    """JOBS built locally and through the cluster, side by side: the Dask build in a
+    thread (its reports run on the cluster's workers), the local one here."""
+    thread, holder = build_in_thread(JOBS, tmp_path_factory.mktemp("on-dask"), pdf=PDF,
+                                     preload=PRELOAD, progress=False,
+                                     scheduler=cluster.address)
+    local = build(JOBS, tmp_path_factory.mktemp("local"), n_jobs=2, pdf=PDF, preload=PRELOAD,
+                  progress=False)
+    return local, joined(thread, holder, cluster=cluster)
 
 
 @pytest.fixture(scope="module")
-def on_dask(cluster, tmp_path_factory):
-    return build(JOBS, tmp_path_factory.mktemp("on-dask"), pdf=PDF, preload=PRELOAD,
-                 progress=False, scheduler=cluster.address)
+def local(builds):
+    return builds[0]
+
+
+@pytest.fixture(scope="module")
+def on_dask(builds):
+    return builds[1]
 
 
 def by_key(result):
@@ -409,10 +419,7 @@ def run_build(tmp_path, *args, timeout=TIMEOUT):
     return json.loads(proc.stdout.splitlines()[-1])
 
 
-def test_a_local_build_imports_no_dask(tmp_path):
-    # none of its own: pint, which terra imports, imports dask.base already
-    done = run_build(tmp_path)
-    assert done == {"status": ["built", "built"], "dask": []}
+# A local build imports no Dask: tests/test_batch_concurrency.py's builds check it.
 
 
 def test_scheduler_local_starts_a_cluster_of_daemonic_workers(tmp_path):
