@@ -33,7 +33,7 @@ from . import cluster, table_files
 from .files import atomic_file, temp_sibling
 from .io import cases as _cases
 from .io.tables import (XLSX_MAX_ROWS, CsvPart, RawTable, TableError, csv_partitions, no_data,
-                        read_table, write_xlsx)
+                        read_table)
 from .output import output_layout, predict_output
 
 #: Rows per part unless told otherwise: about 5 MB of cases and 30 MB of results.
@@ -205,7 +205,7 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
         else:
             frames = [redone[i].frame if i in redone else k[1] for i, k in enumerate(kept)
                       if k[0] is not None]
-            write_xlsx(pd.concat(frames, ignore_index=True), tmp)
+            table_files.write_xlsx(pd.concat(frames, ignore_index=True), tmp)
     return summary
 
 

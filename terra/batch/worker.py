@@ -125,7 +125,6 @@ def _die_with_the_build() -> None:
     SIGTERM exits through ``sys.exit``, so the Chromium is closed by its atexit hook.
     """
     import ctypes
-    import multiprocessing
     import signal
 
     try:

@@ -26,7 +26,6 @@ import pandas as pd
 import yaml
 
 from .. import table_files
-from ..table_files import write_xlsx  # noqa: F401 - the XLSX writer, for partitioned output
 from .errors import InputError, TableError, quoted
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
