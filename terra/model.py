@@ -136,6 +136,10 @@ DOMAIN = {
     "rigid_rolling_resistance_coefficient": (0.0, True, 1.0, False, ""),
     # not an input of Fujimoto's model: the cone-index cross-check models use it
     "section_height": (0.0, False, np.inf, False, "m"),
+    # what a tire must do to count as moving (terra.mobility)
+    "required_pull": (0.0, True, np.inf, False, "N"),
+    "maximum_slip": (0.0, False, 1.0, True, ""),
+    "maximum_sinkage": (0.0, False, np.inf, False, "m"),
 }
 
 

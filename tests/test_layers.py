@@ -22,7 +22,7 @@ LAYERS = (
     ("equations", ("terra.equations", "terra.equations.*")),
     ("model", ("terra.model", "terra")),
     ("io", ("terra.io", "terra.io.*")),
-    ("beside the paper", ("terra.fig20", "terra.crosscheck", "terra.uncertainty")),
+    ("beside the paper", ("terra.fig20", "terra.crosscheck", "terra.uncertainty", "terra.mobility")),
     ("output", ("terra.output", "terra.partitioned")),
     ("analysis", ("terra.analysis", "terra.analysis.*")),
     ("report content", ("terra.reports", "terra.reports.*")),

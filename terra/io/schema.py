@@ -80,6 +80,12 @@ _FIELDS = [
     _q("section_height", "m", "cm", "h",
        "tire section height (used by the cone-index cross-check models only)", "tire"),
     _q("k", "", "", "k", "exponent of the law g(x), eqs. 17 and 29", "model"),
+    _q("required_pull", "N", "kgf", "P_req", "drawbar load the tire must pull (mobility)",
+       "operation"),
+    _q("maximum_slip", "", "", "s_max", "largest slip at which the tire counts as moving "
+       "itself (mobility)", "operation"),
+    _q("maximum_sinkage", "m", "cm", "z_max", "largest admissible rut depth, e.g. the "
+       "ground clearance (mobility)", "operation"),
     Field("tire", "", "", "", "a bundled Table 1 tire id", "tire", "text"),
     Field("soil", "", "", "", "a bundled Table 2 soil id", "soil", "text"),
     Field("law", "", "", "g", "law g(x) of eqs. 17 and 29", "model", "text"),
@@ -114,6 +120,8 @@ FIELDS = {f.name: f for f in _FIELDS}
 INPUTS = tuple(f.name for f in _FIELDS if f.kind == "quantity" and f.owner != "measured")
 #: The ``<name>_low``/``<name>_high`` pairs, by input.
 RANGE_BOUNDS = {name: (f"{name}_low", f"{name}_high") for name in RANGED}
+#: What a tire must do to count as moving: inputs of ``terra predict --mobility`` only.
+MOBILITY_INPUTS = ("required_pull", "maximum_slip", "maximum_sinkage")
 #: Text inputs the model uses.
 TEXT_INPUTS = ("tire", "soil", "law")
 #: Quantities measured in a test (Figs. 25–32): sinkage and R′ towed, P′ and T′ at s = 1.
@@ -136,7 +144,8 @@ class TableKind:
 TABLES = {
     "cases": TableKind("cases", INPUTS + TEXT_INPUTS + ("case",), sheet="cases"),
     "measured": TableKind(
-        "measured", tuple(n for n in INPUTS if n != "slip") + TEXT_INPUTS + MEASURED
+        "measured", tuple(n for n in INPUTS if n not in ("slip",) + MOBILITY_INPUTS)
+        + TEXT_INPUTS + MEASURED
         + ("test_id", "source", "notes"), ("test_id", "source"), sheet="measured",
         hint={"slip": "terra predicts the towed wheel (s = 0) and 100 % slip itself"}),
     "deflection": TableKind(
