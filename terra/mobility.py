@@ -53,11 +53,11 @@ from .units import KGF_CM2
 
 #: The range of q scanned for the limits [Pa]: from a very soft clay to a firm one.
 Q_SCAN = (0.1 * KGF_CM2, 20.0 * KGF_CM2)
-#: Points of the scan, evenly spaced in log q (about 5.7 % apart over Q_SCAN); each limit
+#: Points of the scan, evenly spaced in log q (about 8.8 % apart over Q_SCAN); each limit
 #: is then bisected to :data:`Q_TOLERANCE`.
-SCAN_POINTS = 96
+SCAN_POINTS = 64
 #: Relative accuracy of a limit in q.
-Q_TOLERANCE = 1e-8
+Q_TOLERANCE = 1e-7
 #: Bisection steps in slip: the operating slip to 2⁻⁵⁰ ≈ 1e-15.
 SLIP_STEPS = 50
 #: The default largest slip at which a wheel counts as moving itself: an assumption,
@@ -202,15 +202,19 @@ def _column(demand, rows, ndim):
                     for f in fields(Demand)))
 
 
-def moves_at(args, demand, q, rows=None):
+def moves_at(args, demand, q, rows=None, which=(0, 1)):
     """(moves towed, self-propels) of the flat cases ``args`` (those of ``rows``, all by
-    default) at the strengths q, of shape (len(rows),) or (len(rows), points)."""
+    default) at the strengths q, of shape (len(rows),) or (len(rows), points); with
+    ``which`` = (0,) or (1,), only that one (the other is None)."""
     rows = np.arange(len(args[2])) if rows is None else rows
     d = _column(demand, rows, np.ndim(q))
-    towed = _evaluate(args, rows, q=q, slip=0.0)
-    driven = _evaluate(args, rows, q=q, slip=d.maximum_slip)
-    return (moves_towed(towed, d),
-            makes_pull(driven, d) & _within(driven.sinkage, d.maximum_sinkage))
+    out = [None, None]
+    if 0 in which:
+        out[0] = moves_towed(_evaluate(args, rows, q=q, slip=0.0), d)
+    if 1 in which:
+        driven = _evaluate(args, rows, q=q, slip=d.maximum_slip)
+        out[1] = makes_pull(driven, d) & _within(driven.sinkage, d.maximum_sinkage)
+    return tuple(out)
 
 
 def scan(args, demand=None, q_scan=Q_SCAN, points=SCAN_POINTS):
@@ -247,14 +251,15 @@ def _limit(args, demand, q, mobile, which):
         if below.any():
             j = np.flatnonzero(below)
             notes[i].append(f"{name} also on a lower band of strength, q ≈ {unit(q[j[0]])}–"
-                            f"{unit(q[j[-1]])} kgf/cm², below a gap where it does not")
+                            f"{unit(q[j[-1]])} kgf/cm² (to the scan's steps), below a gap where it "
+                            "does not")
     rows = np.flatnonzero(~always & ~never)
     if rows.size:
         lo, hi = q[last[rows]], q[last[rows] + 1]
         steps = int(np.ceil(np.log2(np.log(q[1] / q[0]) / Q_TOLERANCE)))
         for _ in range(steps):          # fixed steps: each case's result is its own
             mid = np.sqrt(lo * hi)
-            ok = moves_at(args, demand, mid, rows)[which]
+            ok = moves_at(args, demand, mid, rows, (which,))[which]
             hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
         out[rows] = hi
     return out, notes

@@ -4,6 +4,8 @@ The random cases are synthetic: Table 1's tires on Table 2's soils with load, in
 pressure and soil strength q drawn at random (seeded), and a random demand.
 """
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -150,7 +152,9 @@ def test_a_light_tire_pulling_half_its_load_moves_on_two_bands_of_strength():
     demand = mb.Demand(required_pull=0.5 * 650 * KGF, maximum_slip=1.0)
     _, q_self, notes = mb.limits(args, demand)
     assert 4.0 < q_self[0] / KGF_CM2 < 4.6
-    assert any("self-propels also on a lower band of strength, q ≈ 0.36" in n for n in notes[0])
+    band = [n for n in notes[0] if "self-propels also on a lower band of strength" in n]
+    low, high = map(float, re.search(r"q ≈ ([\d.]+)–([\d.]+) kgf/cm²", band[0]).groups())
+    assert 0.3 < low < 0.4 and 2.0 < high < 2.5
     # at 20 % slip the upper band starts far higher and the lower one is gone
     _, q_self, notes = mb.limits(args, mb.Demand(required_pull=0.5 * 650 * KGF))
     assert q_self[0] > 2 * 4.6 * KGF_CM2 and not any("lower band" in n for n in notes[0])
