@@ -145,6 +145,15 @@ def take(args, rows):
             load[rows], slip[rows], law[rows], k[rows])
 
 
+def table_demand(table, mask=None):
+    """The :class:`Demand` of a case table's rows (those of ``mask``): its
+    ``required_pull``, ``maximum_slip`` and ``maximum_sinkage`` columns, defaults where empty."""
+    v = table.values
+    pick = lambda name: np.asarray(v[name] if mask is None else v[name][mask])  # noqa: E731
+    return _demand(Demand(pick("required_pull"), pick("maximum_slip"), pick("maximum_sinkage")),
+                   len(pick("load")))
+
+
 def _demand(demand, m):
     demand = Demand() if demand is None else demand
     values = [np.broadcast_to(np.asarray(getattr(demand, f.name), dtype=float), (m,))
