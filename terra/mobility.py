@@ -150,11 +150,12 @@ def table_demand(table, mask=None):
     ``required_pull``, ``maximum_slip`` and ``maximum_sinkage`` columns, defaults where empty."""
     v = table.values
     pick = lambda name: np.asarray(v[name] if mask is None else v[name][mask])  # noqa: E731
-    return _demand(Demand(pick("required_pull"), pick("maximum_slip"), pick("maximum_sinkage")),
+    return full_demand(Demand(pick("required_pull"), pick("maximum_slip"), pick("maximum_sinkage")),
                    len(pick("load")))
 
 
-def _demand(demand, m):
+def full_demand(demand, m):
+    """``demand`` (None: the defaults) broadcast to m cases, defaults where NaN."""
     demand = Demand() if demand is None else demand
     values = [np.broadcast_to(np.asarray(getattr(demand, f.name), dtype=float), (m,))
               for f in fields(Demand)]
@@ -216,7 +217,7 @@ def moves_at(args, demand, q, rows=None, which=(0, 1)):
     default) at the strengths q, of shape (len(rows),) or (len(rows), points); with
     ``which`` = (0,) or (1,), only that one (the other is None)."""
     rows = np.arange(len(args[2])) if rows is None else rows
-    d = _column(demand, rows, np.ndim(q))
+    d = _column(full_demand(demand, len(args[2])), rows, np.ndim(q))
     out = [None, None]
     if 0 in which:
         out[0] = moves_towed(_evaluate(args, rows, q=q, slip=0.0), d)
@@ -235,7 +236,7 @@ def scan(args, demand=None, q_scan=Q_SCAN, points=SCAN_POINTS):
     args = flat_arguments(args)
     m = len(args[2])
     q = np.geomspace(*q_scan, points)
-    towed, driven = moves_at(args, _demand(demand, m), np.broadcast_to(q, (m, points)))
+    towed, driven = moves_at(args, full_demand(demand, m), np.broadcast_to(q, (m, points)))
     return q, towed, driven
 
 
@@ -278,7 +279,7 @@ def limits(args, demand=None, q_scan=Q_SCAN, points=SCAN_POINTS):
     """``(minimum_q_towed, minimum_q_self_propelled, notes)`` of every case (SI, (m,))."""
     args = flat_arguments(args)
     m = len(args[2])
-    demand = _demand(demand, m)
+    demand = full_demand(demand, m)
     q, towed, driven = scan(args, demand, q_scan, points)
     q_towed, notes_towed = _limit(args, demand, q, towed, 0)
     q_self, notes_self = _limit(args, demand, q, driven, 1)
@@ -311,7 +312,7 @@ def operating_point(args, demand=None):
     efficiency there: ``(operating_slip, tractive_efficiency, notes)`` of every case."""
     args = flat_arguments(args)
     m = len(args[2])
-    demand = _demand(demand, m)
+    demand = full_demand(demand, m)
     rows = np.arange(m)
     at = lambda s, r=rows: _evaluate(args, r, slip=s)  # noqa: E731
     slip = np.full(m, np.nan)

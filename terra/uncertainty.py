@@ -264,7 +264,7 @@ def sample_arguments(arguments, ranges, u):
     return tire, soil, load, slip, law, k
 
 
-def _outside(tire, load):
+def outside_model(tire, load):
     """Samples the model cannot take (δ reaching the radius, R0/W ≥ 1), and the arguments
     with a harmless stand-in there, so that one such sample does not stop the others."""
     with np.errstate(all="ignore"):
@@ -314,7 +314,7 @@ def propagate(table, n=1000, seed=None, mask=None, progress=None, **si_values):
     probabilities = {state: np.full(table.n, np.nan) for state in STATES}
     excluded = np.full(table.n, np.nan)
     rows = np.flatnonzero(ok)
-    u = _hypercube(ranges.names, n, seed)
+    u = hypercube(ranges.names, n, seed)
     for chunk in _chunks(len(rows), n):
         part = rows[chunk]
         chosen = np.zeros(table.n, dtype=bool)
@@ -339,7 +339,7 @@ def propagate_arguments(arguments, ranges, n, seed):
     Cases are run in chunks of at most :data:`CHUNK` case × sample pairs.
     """
     n = check_samples(n, "samples")
-    u = _hypercube(ranges.names, n, seed)
+    u = hypercube(ranges.names, n, seed)
     m = len(np.atleast_1d(arguments[2]))
     chunks = _chunks(m, n)
     if len(chunks) == 1:
@@ -353,7 +353,7 @@ def propagate_arguments(arguments, ranges, n, seed):
         np.concatenate([p.excluded for p in parts]))
 
 
-def _hypercube(names, n, seed):
+def hypercube(names, n, seed):
     """The n Latin-hypercube points (n × one column per name) that every case shares."""
     from scipy.stats import qmc
 
@@ -462,7 +462,7 @@ COMPILED_FROM = 100_000
 def _run(arguments):
     """predict on sampled arguments: (Result, mask of samples outside the model)."""
     tire, soil, load, slip, law, k = arguments
-    tire, bad = _outside(tire, load)
+    tire, bad = outside_model(tire, load)
     compiled = load.size >= COMPILED_FROM and compiled_engine("auto") is not None
     engine = "numba" if compiled else "auto"
     first = law.flat[0]
