@@ -65,8 +65,8 @@ SLIP_STEPS = 50
 MAXIMUM_SLIP = 0.2
 #: Slips of the coarse search for the best tractive efficiency (0 < s ≤ 1), then refined
 #: by golden sections to :data:`EFFICIENCY_TOLERANCE` in slip.
-EFFICIENCY_GRID = 41
-EFFICIENCY_TOLERANCE = 1e-9
+EFFICIENCY_GRID = 21
+EFFICIENCY_TOLERANCE = 1e-7
 #: Case × point pairs in one model call at most (memory; the results do not depend on it).
 CHUNK = 400_000
 
@@ -163,9 +163,11 @@ def full_demand(demand, m):
                     for v, f, d in zip(values, fields(Demand), (0.0, MAXIMUM_SLIP, np.nan))))
 
 
-def _evaluate(args, rows=None, q=None, slip=None):
+def _evaluate(args, rows=None, q=None, slip=None, keep=None):
     """predict for the cases ``rows`` (all by default) at q and slip of shape (len(rows), G)
-    or (len(rows),); the case's own value where None. Chunked by :data:`CHUNK`."""
+    or (len(rows),); the case's own value where None. Chunked by :data:`CHUNK`; ``keep``,
+    if given, maps each chunk's Result (and its rows' positions) to what is kept, joined.
+    """
     tire, soil, load, own_slip, law, k = args
     rows = np.arange(len(load)) if rows is None else rows
     ndim = max(np.ndim(q), np.ndim(slip), 1)
@@ -184,10 +186,13 @@ def _evaluate(args, rows=None, q=None, slip=None):
         t = Tire(*(col(getattr(tire, f.name)) for f in fields(Tire)))
         s = Soil(q[start:start + step], *(col(getattr(soil, f.name)) for f in fields(Soil)[1:]))
         with np.errstate(all="ignore"):
-            parts.append(predict(t, s, col(load), slip[start:start + step], col(law), col(k),
-                                 engine=engine()))
+            result = predict(t, s, col(load), slip[start:start + step], col(law), col(k),
+                             engine=engine())
+        parts.append(result if keep is None else keep(result, slice(start, start + step)))
     if len(parts) == 1:
         return parts[0]
+    if keep is not None:
+        return np.concatenate(parts)
     return type(parts[0])(**{f.name: np.concatenate([getattr(p, f.name) for p in parts])
                             for f in fields(parts[0])})
 
@@ -207,6 +212,11 @@ def makes_pull(result, demand):
     return (result.state != "immobilised") & (result.net_drawbar_pull >= demand.required_pull)
 
 
+def self_propelling(result, demand):
+    """Makes the pull (:func:`makes_pull`) with its rut within ``maximum_sinkage``."""
+    return makes_pull(result, demand) & _within(result.sinkage, demand.maximum_sinkage)
+
+
 def _column(demand, rows, ndim):
     return Demand(*(np.asarray(getattr(demand, f.name))[rows].reshape((-1,) + (1,) * (ndim - 1))
                     for f in fields(Demand)))
@@ -218,12 +228,14 @@ def moves_at(args, demand, q, rows=None, which=(0, 1)):
     ``which`` = (0,) or (1,), only that one (the other is None)."""
     rows = np.arange(len(args[2])) if rows is None else rows
     d = _column(full_demand(demand, len(args[2])), rows, np.ndim(q))
+    part = lambda at: Demand(*(getattr(d, f.name)[at] for f in fields(Demand)))  # noqa: E731
     out = [None, None]
     if 0 in which:
-        out[0] = moves_towed(_evaluate(args, rows, q=q, slip=0.0), d)
+        out[0] = _evaluate(args, rows, q=q, slip=0.0,
+                           keep=lambda r, at: moves_towed(r, part(at)))
     if 1 in which:
-        driven = _evaluate(args, rows, q=q, slip=d.maximum_slip)
-        out[1] = makes_pull(driven, d) & _within(driven.sinkage, d.maximum_sinkage)
+        out[1] = _evaluate(args, rows, q=q, slip=d.maximum_slip,
+                           keep=lambda r, at: self_propelling(r, part(at)))
     return tuple(out)
 
 
