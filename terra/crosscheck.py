@@ -7,6 +7,7 @@ rigid-ground deflection δ at this load and pressure (eq. 14, as Fujimoto's mode
 and the section height h. The models want the rating cone index RCI; terra passes CI
 (RCI = CI is an assumption). Where an input lies outside a model's domain that model's
 values are NaN and :attr:`CrossCheck.notes` says why; nothing else is affected.
+:func:`minimum_cone_index` gives the three peers' mobility limits the same way.
 
 The 14.00-24 10PR tire under 2600 kgf on CI = 4.0 kgf/cm², δ = 7 cm, at 20 % slip:
 
@@ -25,6 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .equations import cone_index as eq31
+from .equations import cone_index_limits as limits
 from .equations import cone_index_models as cim
 from .units import KGF_CM2
 
@@ -69,6 +71,8 @@ def fitted_slip(model):
 
 #: The note where VTI has no net pull: its logarithm needs s > 0.
 VTI_NO_PULL_TOWED = "VTI: no net pull at s = 0 (log10 of the slip)"
+#: The note where VTI's (1 − δ/h)^1.5 has no value.
+VTI_DEEP = "VTI: δ ≥ h (deflection at or beyond the section height, outside (1 − δ/h)^1.5)"
 #: Short names for notes and legends.
 SHORT = {"wismer-luth": "Wismer–Luth", "brixius": "Brixius", "vti": "VTI", "turnage": "Turnage"}
 #: What compares with Fujimoto's towed R′ and net pull P′ − f′W: (model, label, towed
@@ -110,6 +114,13 @@ class CrossCheck:
         return {name: unit for key in models for name, unit, _ in COLUMNS[key]}
 
 
+def _add_note(notes, mask, text):
+    """Append ``text`` (a string, or one per element of ``mask``) to ``notes`` where masked."""
+    mask = np.broadcast_to(mask, notes.shape)
+    text = np.asarray(text, dtype=object)
+    notes[mask] = np.where(notes[mask] == "", text, notes[mask] + "; " + text)
+
+
 def cross_check(cone_index, width, diameter, load, slip, deflection, section_height,
                 models=MODEL_KEYS):
     """Every chosen cone-index model for the cases given.
@@ -140,8 +151,7 @@ def cross_check(cone_index, width, diameter, load, slip, deflection, section_hei
     notes = np.full(ci.shape, "", dtype=object)
 
     def note(mask, text):
-        mask = np.broadcast_to(mask, ci.shape)
-        notes[mask] = np.where(notes[mask] == "", text, notes[mask] + "; " + text)
+        _add_note(notes, mask, text)
 
     values = {}
     with np.errstate(all="ignore"):
@@ -163,8 +173,7 @@ def cross_check(cone_index, width, diameter, load, slip, deflection, section_hei
             values["brixius_net_traction"] = cim.brixius_net_traction(bn, s) * w
         if "vti" in models:
             deep = ~no_h & ~(delta < h)
-            note(deep, f"VTI: δ ≥ h (deflection at or beyond the "
-                       "section height, outside (1 − δ/h)^1.5)")
+            note(deep, VTI_DEEP)
             nc = cim.vti_numeric(cim.vti_numeric_zero_slip(ci, b, d, w, delta, h), b, d)
             values["vti_numeric"] = nc
             mr = cim.vti_motion_resistance(nc)
@@ -175,6 +184,103 @@ def cross_check(cone_index, width, diameter, load, slip, deflection, section_hei
             note(~(s > 0) & ~np.isnan(nc), VTI_NO_PULL_TOWED)
         if "turnage" in models:
             values["turnage_numeric"] = cim.turnage_numeric(ci, b, d, w, delta, h)
+    return CrossCheck(values, notes)
+
+
+# ----------------------------------------------------------------------- mobility limits
+
+#: {model: (column, SI unit, description)}: each peer's mobility limit
+#: (:func:`minimum_cone_index`). Turnage gives no pull, so it has none.
+PEER_LIMIT_COLUMNS = {
+    "wismer-luth": ("wismer_luth_minimum_cone_index", "Pa",
+                    "Wismer–Luth: smallest CI at which the net pull reaches required_pull "
+                    "at some slip up to maximum_slip"),
+    "brixius": ("brixius_minimum_cone_index", "Pa",
+                "Brixius: smallest CI at which the net traction reaches required_pull "
+                "at some slip up to maximum_slip"),
+    "vti": ("vti_minimum_cone_index", "Pa",
+            "VTI: smallest RCI (CI taken for it) at which the capped net pull reaches "
+            "required_pull at some slip up to maximum_slip"),
+}
+#: Each limit's (cone index, ceiling of the ratio) from (ρ, s_max, b, d, W, δ, h).
+_LIMITS = {
+    "wismer-luth": lambda r, s, b, d, w, delta, h: (
+        limits.wismer_luth_minimum_cone_index(r, s, b, d, w), limits.wismer_luth_ceiling(s)),
+    "brixius": lambda r, s, b, d, w, delta, h: (
+        limits.brixius_minimum_cone_index(r, s, b, d, w, delta, h), limits.brixius_ceiling(s)),
+    "vti": lambda r, s, b, d, w, delta, h: (
+        limits.vti_minimum_cone_index(r, s, b, d, w, delta, h), limits.vti_ceiling(s, b, d)),
+}
+_PULL = {"wismer-luth": "net pull", "brixius": "net traction", "vti": "net pull"}
+
+
+def minimum_cone_index(required_pull, maximum_slip, width, diameter, load, deflection,
+                       section_height, models=MODEL_KEYS):
+    """Each peer's mobility limit: the smallest CI at which its net pull ratio reaches
+    required_pull / W at some slip 0 < s ≤ maximum_slip (:mod:`.equations.cone_index_limits`).
+
+    Where a model never reaches the ratio at any CI (at or above its ceiling at that
+    slip), or lacks an input, its value is NaN and the case's note says why; a
+    required_pull below 0 or a maximum_slip outside (0, 1] empties every model's value.
+
+    The 14.00-24 10PR tire under 2600 kgf, δ = 7 cm, pulling 0.1 W at up to 20 % slip,
+    and pulling 0.7 W, beyond what Brixius gives at 20 % slip:
+
+    >>> from terra.units import KGF, KGF_CM2
+    >>> c = minimum_cone_index([0.1, 0.7] * np.array(2600 * KGF), 0.2, 0.367, 1.326,
+    ...                        2600 * KGF, 0.07, 0.3582)
+    >>> [[round(float(v / KGF_CM2), 2) for v in c.values[k]] for k, _, _ in
+    ...  PEER_LIMIT_COLUMNS.values()]
+    [[4.32, 66.86], [2.96, nan], [3.6, 13.43]]
+    >>> c.notes[1]
+    'Brixius: net traction ratio never reaches 0.7 at s ≤ 0.2 (at most 0.684 at any CI)'
+
+    Parameters
+    ----------
+    required_pull : array_like
+        The net pull the tire must make, P_req [N], ≥ 0.
+    maximum_slip : array_like
+        The most slip counted as moving, s_max [-], in (0, 1].
+    width, diameter, load, deflection, section_height : array_like
+        b, D [m], W [N], δ [m] and h [m] (NaN where not known), as in :func:`cross_check`.
+    models : sequence of str
+        Keys of :data:`MODEL_KEYS`; those without a limit contribute nothing.
+
+    Returns
+    -------
+    CrossCheck
+        Values keyed by the columns of :data:`PEER_LIMIT_COLUMNS` [Pa].
+    """
+    pull, smax, b, d, w, delta, h = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (
+        required_pull, maximum_slip, width, diameter, load, deflection, section_height)))
+    notes = np.full(pull.shape, "", dtype=object)
+    bad_pull, bad_slip = ~(pull >= 0), ~((smax > 0) & (smax <= 1))
+    _add_note(notes, bad_pull, [f"required_pull = {v:g} N is not allowed (≥ 0 N)"
+                                for v in pull[bad_pull]])
+    _add_note(notes, bad_slip, [f"maximum_slip = {v:g} is not allowed (0 < s ≤ 1)"
+                                for v in smax[bad_slip]])
+    ok = ~bad_pull & ~bad_slip
+    rho, smax = np.where(ok, pull / w, np.nan), np.where(ok, smax, np.nan)
+    no_h, values = np.isnan(h), {}
+    with np.errstate(all="ignore"):
+        for key, (column, _, _) in PEER_LIMIT_COLUMNS.items():
+            if key not in models:
+                continue
+            valid = ~np.isnan(rho)
+            if key in NEEDS_SECTION_HEIGHT:
+                _add_note(notes, no_h, f"{SHORT[key]}: needs section_height")
+                valid &= ~no_h
+            if key == "vti":
+                deep = ~no_h & ~(delta < h)
+                _add_note(notes, deep, VTI_DEEP)
+                valid &= ~deep
+            values[column], ceiling = _LIMITS[key](rho, smax, b, d, w, delta, h)
+            ceiling = np.broadcast_to(ceiling, rho.shape)
+            never = valid & ~(rho < ceiling)
+            _add_note(notes, never, [
+                f"{SHORT[key]}: {_PULL[key]} ratio never reaches {r:.3g} at s ≤ {s:.3g} "
+                f"(at most {c:.3g} at any CI)"
+                for r, s, c in zip(rho[never], smax[never], ceiling[never])])
     return CrossCheck(values, notes)
 
 
