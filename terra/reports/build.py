@@ -26,6 +26,8 @@ from ..resources import notebook
 DESIGN_NOTEBOOK = notebook("design_report.ipynb")
 #: What the notebooks import, loaded once per batch worker (see terra.batch.forked).
 PRELOAD = ("scipy.optimize", "scipy.stats", "terra.reports.design", "terra.reports.plots",
+           "terra.mobility", "terra.mobility_spread", "terra.reports.mobility_map",
+           "terra.reports.mobility_text",
            "terra.reports.sheet", "terra.reports.text", "terra.reports.page_one",
            "terra.reports.validation", "terra.reports.model_comparison",
            "latex2mathml.converter", "terra.reports.build:warm_up")
@@ -42,22 +44,25 @@ def warm_up():
     import matplotlib
     import matplotlib.pyplot as plt
 
-    from . import design, page_one, plots, sheet  # lazy: matplotlib, in a batch worker only
+    from . import design, mobility_map, page_one, plots, sheet  # lazy: matplotlib, in a batch worker only
 
     with matplotlib.rc_context({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9}):
         case = design.build_case(tire=paper.tire_ids()[0], soil=paper.soil_ids()[0])
         d = design.design(case)
         model.predict(*d.arguments, engine="numba")       # the compiled kernel, from its cache
         spread = design.result_spread(d, 200)
+        limits = mobility_map.case_limits(d, 64)
+        maps = mobility_map.mobility_maps(d, limits, cells=5, samples=16)
         page_one.summary_box(d, case, spread)
         sheet.calculation_sheet(d)
         for plot, args in ((plots.tire_in_rut, ()), (plots.sensitivity_chart, ()),
-                           (plots.slip_curves, ((0.0, 1.0), 200)), (plots.pressure_curve, ()),
-                           (plots.load_curve, ()), (plots.cross_check_curves, ())):
+                           (plots.slip_curves, ((0.0, 1.0), 200, 1977, limits)),
+                           (plots.pressure_curve, ()), (plots.load_curve, ()),
+                           (plots.cross_check_curves, ()), (mobility_map.maps_figure, (maps,))):
             plots.compact_png(plot(d, *args))
             plt.close("all")
-#: The design report's PDF: page one the answer, five pages in all (see Job.page_budget).
-DESIGN_PAGE_BUDGET = 5
+#: The design report's PDF: page one the answer, six pages in all (see Job.page_budget).
+DESIGN_PAGE_BUDGET = 6
 VALIDATION_NOTEBOOK = notebook("validation.ipynb")
 VALIDATION_KEY = "validation"
 VALIDATION_COST = 8.0  # about 8 design reports' time: started first, beside them

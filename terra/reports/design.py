@@ -21,6 +21,7 @@ from ..equations.elastic_tire import firm_load
 from ..io import cases
 from ..io.errors import InputError
 from ..io.parameters import check_slip_range
+from ..mobility import tractive_efficiency
 from ..model import Result, predict, rigid_ground
 from ..units import KGF, KGF_CM2, to_paper
 
@@ -45,11 +46,14 @@ class Design:
 
 
 def build_case(tire=None, soil=None, load=None, inflation_pressure=None, inputs=None,
-               overrides=None, law=None, k=None):
+               overrides=None, law=None, k=None, required_pull=None, maximum_slip=None,
+               maximum_sinkage=None):
     """A case from a report's parameters: ids, then overrides, then explicit inputs.
 
     Values are strings with units (``"3000 kgf"``) or pint Quantities; plain numbers only
-    for dimensionless inputs (slip, k, ...).
+    for dimensionless inputs (slip, k, maximum_slip, ...). ``required_pull``,
+    ``maximum_slip`` and ``maximum_sinkage`` are what the tire must do to count as moving
+    (terra.mobility); None leaves their defaults.
     """
     case = {"tire": tire, "soil": soil}
     for group, values in (("overrides", overrides or {}), ("inputs", inputs or {})):
@@ -58,7 +62,8 @@ def build_case(tire=None, soil=None, load=None, inflation_pressure=None, inputs=
                              value=values)
         case.update(values)
     for name, value in (("load", load), ("inflation_pressure", inflation_pressure),
-                        ("law", law), ("k", k)):
+                        ("law", law), ("k", k), ("required_pull", required_pull),
+                        ("maximum_slip", maximum_slip), ("maximum_sinkage", maximum_sinkage)):
         if value is not None:
             case[name] = value
     return {n: v for n, v in case.items() if v is not None}
@@ -91,13 +96,15 @@ def _flattened(arguments, shape):
 
 
 def slip_sweep(d, slip_range=(0.0, 1.0), n=51):
-    """P′, P′ − f′W, T′ and z′0 over a slip range, 0–1 by default (DataFrame in SI, index slip [-])."""
+    """P′, P′ − f′W, T′, z′0 and the tractive efficiency (terra.mobility) over a slip
+    range, 0–1 by default (DataFrame in SI, index slip [-])."""
     lo, hi = check_slip_range(slip_range)
     slip = np.linspace(lo, hi, n)
     r = _predict(d.arguments, slip=slip)
     return pd.DataFrame({"drawbar_pull": r.drawbar_pull,
                          "net_drawbar_pull": r.net_drawbar_pull, "torque": r.torque,
-                         "sinkage": r.sinkage, "state": r.state},
+                         "sinkage": r.sinkage, "state": r.state,
+                         "tractive_efficiency": tractive_efficiency(r, slip, d.value("diameter"))},
                         index=pd.Index(slip, name="slip"))
 
 

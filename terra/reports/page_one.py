@@ -11,6 +11,7 @@ import numpy as np
 from ..equations.elastic_tire import firm_contact_length, firm_normal_stress
 from ..units import to_paper
 from .design import firm_limit
+from .mobility_text import softest_soil
 from .style import STATE_COLOURS, force, kgf, kgf_cm2, number, percent, pressure
 from .text import STUCK_WARNING, pressure_intervals, recommendation, state_line, summary_facts
 
@@ -116,6 +117,8 @@ def summary_box(d, case, spread=None, facts=None):
     here = f"this load {number(kgf(load))} kgf at pi = {kgf_cm2(pi):.3g} kgf/cm²" + (
         "; δ held as given" if m["pressures"][0] is None else "")
     rows.append(_row("Largest load carried", esc(" · ".join(limits)), esc(here)))
+    label, value, note = softest_soil(d, facts["limits"], facts["pressures"])
+    rows.append(_row(label, esc(value), esc(note), cls="terra-summary-softest"))
     if "immobilised" in (towed.state, full.state):
         for i, label in enumerate(("towed", "at s = 1")):
             rows.append(_row(f"Pressures that carry it, {label}",

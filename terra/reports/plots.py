@@ -73,8 +73,9 @@ def show(fig, alt, print_width=None):
 PRINT_WIDTHS = {"tire_in_rut": "62%"}
 
 
-def show_or_explain(plot, d, *args):
-    """Show a figure with its alt text, or one line saying why it cannot be drawn."""
+def show_or_explain(plot, d, *args, alt=None):
+    """Show a figure with its alt text (``alt``, or :func:`alt_text`'s), or one line
+    saying why it cannot be drawn."""
     from IPython.display import Markdown, display
 
     try:
@@ -82,16 +83,17 @@ def show_or_explain(plot, d, *args):
     except ValueError as err:
         display(Markdown(f"*Not drawn: {err}.*"))
         return
-    show(fig, alt_text(plot, d), PRINT_WIDTHS.get(getattr(plot, "__name__", "")))
+    show(fig, alt or alt_text(plot, d), PRINT_WIDTHS.get(getattr(plot, "__name__", "")))
 
 
 _ALT = {
     "tire_in_rut": "Drawing to scale of the towed tire in its rut (the paper's Fig. 14): the "
                    "undeformed circle about the axle, the contact arc and the flattened part; "
                    "rut depth z′0 = {sinkage}.",
-    "slip_curves": "Three panels against slip from 0 to 100 %: drawbar pull P′ and net pull "
-                   "P′ − f′W [kgf], driving torque T′ [kgf·m] and sinkage [cm], each with the "
-                   "5–95 % band of the uncertain inputs shaded; P′ at 100 % slip = {pull}.",
+    "slip_curves": "Four panels against slip from 0 to 100 %: drawbar pull P′ and net pull "
+                   "P′ − f′W [kgf] with the tractive efficiency [%] beside it, driving torque "
+                   "T′ [kgf·m] and sinkage [cm], each with the 5–95 % band of the uncertain "
+                   "inputs shaded; P′ at 100 % slip = {pull}.",
     "pressure_curve": "Towed rolling resistance R′ [kgf] against inflation pressure, split into "
                       "the rut term R′1 and the tire-deformation term f′W, with the critical "
                       "pressure and this case's pressure marked.",
@@ -205,13 +207,17 @@ def tire_in_rut(d, result=None, ax=None):
     return fig
 
 
-def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
-    """Drawbar pull, torque and sinkage against slip (0–1 by default)."""
+def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED, limits=None):
+    """Drawbar pull, tractive efficiency beside it, torque and sinkage against slip (0–1
+    by default). With ``limits`` (:class:`terra.reports.mobility_map.CaseLimits`), the
+    largest slip counted as moving, the best efficiency and, when the case must pull a
+    load, its operating point."""
     sweep = D.slip_sweep(d, slip_range)
     _require_finite(sweep["drawbar_pull"], "at every slip in the range")
     s = sweep.index.values * 100
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 3.9), sharex=True)
-    specs = [("drawbar_pull", 1 / KGF, "drawbar pull P′ [kgf]", KGF / 1000, "[kN]"),
+    fig, grid = plt.subplots(2, 2, figsize=(7.5, 4.1), sharex=True)
+    axes = [grid[0, 0], grid[1, 0], grid[1, 1]]
+    specs = [("drawbar_pull", 1 / KGF, "pull P′ [kgf]", KGF / 1000, "[kN]"),
              ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
              ("sinkage", 100.0, "sinkage z′0 [cm]", 10.0, "[mm]")]
     band = D.spread(d, n, seed, slip=sweep.index.values)
@@ -225,14 +231,51 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED):
     axes[0].plot(s, sweep["net_drawbar_pull"].values / KGF, color="k", ls="--",
                  label="net P′ − f′W")
     axes[0].fill_between([], [], [], color=BAND_COLOUR, alpha=0.35,
-                         label=f"5–95 % ({band.n:,} samples of the assumptions; "
-                               "not immobilised)")
-    axes[0].legend(loc="lower right", fontsize=8)
+                         label=f"5–95 % ({band.n:,} samples;\nnot immobilised)")
     axes[0].axhline(0, color="0.5", lw=0.8)
-    axes[-1].set_xlabel("slip s [%]")
-    axes[0].set_title("Against slip (s = 100 %: maximum pull and torque)")
-    _margins(fig, hspace=0.1)
+    _efficiency_panel(grid[0, 1], s, sweep, limits, axes[0])
+    axes[0].legend(loc="lower right", fontsize=7)
+    for ax in grid[1]:
+        ax.set_xlabel("slip s [%]")
+    fig.suptitle("Against slip (s = 100 %: maximum pull and torque)", fontsize=9, y=0.99)
+    _margins(fig, top=0.4, hspace=0.12)
+    fig.subplots_adjust(wspace=0.62)
     return fig
+
+
+def _efficiency_panel(ax, s, sweep, limits, pull_ax):
+    """Tractive efficiency P_net (1 − s) r_e / T′ against slip [%], where the net pull is
+    not negative; the operating point, the best efficiency and s_max marked."""
+    te = np.where(sweep["net_drawbar_pull"].values >= 0, sweep["tractive_efficiency"].values,
+                  np.nan)
+    ax.plot(s, 100 * te, color="#2a7f62", lw=1.5)
+    ax.set_ylabel("tractive efficiency [%]")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    if limits is None:
+        return
+    smax = limits.value("maximum_slip")
+    ax.axvline(100 * smax, color="0.35", ls=":", lw=1)
+    ax.text(100 * smax, 97, f" s_max = {100 * smax:.3g} %"
+            + (" (assumed)" if limits.slip_assumed else ""),
+            fontsize=7, va="top")
+    best, at = limits.value("maximum_tractive_efficiency"), \
+        limits.value("slip_at_maximum_tractive_efficiency")
+    if np.isfinite(best):
+        ax.plot(100 * at, 100 * best, "^", color="#2a7f62", ms=6,
+                label=f"best {100 * best:.0f} % at s = {100 * at:.3g} %")
+    pull, slip = limits.value("required_pull"), limits.value("operating_slip")
+    if pull > 0:
+        pull_ax.axhline(pull / KGF, color="#d62728", ls=":", lw=1)
+        if np.isfinite(slip):
+            te_op = limits.value("tractive_efficiency")
+            pull_ax.plot(100 * slip, pull / KGF, "o", color="#d62728", ms=5,
+                         label=f"required {pull / KGF:,.0f} kgf at s = {100 * slip:.3g} %")
+            if np.isfinite(te_op):
+                ax.plot(100 * slip, 100 * te_op, "o", color="#d62728", ms=5,
+                        label=f"operating point: {100 * te_op:.0f} %")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="lower right", fontsize=7)
 
 
 BAND_COLOUR = "#9ab3d5"

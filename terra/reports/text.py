@@ -25,6 +25,8 @@ from ..units import KGF_CM2
 from ..crosscheck import COMPARABLE, NUMERICS, SHORT, VTI_NO_PULL_TOWED
 from ..uncertainty import case_ranges, declared_ranges
 from .design import cross_check, firm_limit, least_resistance_pressure, mobility
+from .mobility_map import case_limits, pressures_self_propelling
+from .mobility_text import summary_fields
 from .style import kgf, kgf_cm2, number, percent, shown
 
 #: Short source labels for the inputs table; the long form goes in its notes.
@@ -404,6 +406,7 @@ def summary(d, case, spread=None, facts=None):
         "mobile_pressures_full_slip_kgf_cm2": pressure_ranges_short(mobile["pressures"][1],
                                                                     mobile["range"]),
         "recommendation": recommendation(d, facts),
+        **summary_fields(facts["limits"]),
     }
 
 
@@ -488,11 +491,15 @@ def summary_facts(d, spread=None):
     """Everything page one needs beyond the results: mobility and the best pressure.
 
     ``{"mobility": terra.reports.design.mobility(d), "best": (pressure [Pa], R′ [N]) or
-    (None, None), "stuck": (towed, full slip) probabilities or (None, None)}``.
+    (None, None), "stuck": (towed, full slip) probabilities or (None, None), "limits": the
+    softest soil crossed (terra.reports.mobility_map.case_limits, its percentiles with
+    ``spread``'s seed), "pressures": where it self-propels on its own soil}``.
     """
     stuck = (None, None) if spread is None else tuple(
         float(spread.probabilities["immobilised"][i]) for i in (0, 1))
-    return {"mobility": mobility(d), "best": least_resistance_pressure(d), "stuck": stuck}
+    limits = case_limits(d, None) if spread is None else case_limits(d, seed=spread.seed)
+    return {"mobility": mobility(d), "best": least_resistance_pressure(d), "stuck": stuck,
+            "limits": limits, "pressures": pressures_self_propelling(d)}
 
 
 def recommendation(d, facts):
