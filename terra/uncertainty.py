@@ -195,6 +195,7 @@ def _quantile(name, u, dist, low, mode, high):
     low, mode, high = (np.asarray(a, dtype=float)[:, None] for a in (low, mode, high))
     dist = np.asarray(dist)
     values = np.broadcast_to(mode, u.shape).copy()
+    shared = u.ndim == 2 and u.strides[0] == 0   # every row the same uniforms (one sample)
     for kind in np.unique(dist):                 # each distribution only where it is used
         rows = dist == kind
         uu, lo, mo, hi = u[rows], low[rows], mode[rows], high[rows]
@@ -204,13 +205,27 @@ def _quantile(name, u, dist, low, mode, high):
         elif kind == "triangular":
             safe = np.where(width > 0, width, 1.0)
             c = np.clip((mo - lo) / safe, 0.0, 1.0)
-            values[rows] = np.where(width > 0, stats.triang.ppf(uu, c, loc=lo, scale=safe), lo)
+            values[rows] = np.where(width > 0, _by_distinct_rows(
+                lambda q, c, lo, scale: stats.triang.ppf(q, c, loc=lo, scale=scale),
+                uu, shared, c, lo, safe), lo)
         elif kind == "student-t":                # low holds the scale, high the dof
-            values[rows] = np.where(lo > 0, stats.t.ppf(uu, np.where(hi > 0, hi, 1.0), loc=mo,
-                                                        scale=np.where(lo > 0, lo, 1.0)), mo)
+            # scipy's ppf is the standard one × scale + loc: the standard t once per dof
+            standard = _by_distinct_rows(stats.t.ppf, uu, shared, np.where(hi > 0, hi, 1.0))
+            values[rows] = np.where(lo > 0, standard * np.where(lo > 0, lo, 1.0) + mo, mo)
     if name == "q":                              # the t's far tail cannot give q ≤ 0
         values = np.maximum(values, 0.05 * mode)
     return values
+
+
+def _by_distinct_rows(ppf, u, shared, *params):
+    """``ppf(u, *params)`` (params: columns, one value per row), computed once per distinct
+    row of parameters where every row has the same uniforms (``shared``): a sweep's
+    points share their samples. The same values as computing every row."""
+    if not shared or len(u) < 2:
+        return ppf(u, *params)
+    table = np.column_stack([np.broadcast_to(p, (len(u), 1))[:, 0] for p in params])
+    distinct, inverse = np.unique(table, axis=0, return_inverse=True)
+    return ppf(u[:1], *(distinct[:, [i]] for i in range(len(params))))[inverse.ravel()]
 
 
 def sample_arguments(arguments, ranges, u):
