@@ -22,6 +22,7 @@ False
 
 from __future__ import annotations
 
+import gc
 import importlib
 import os
 import signal
@@ -49,6 +50,11 @@ def preload(modules=()) -> float:
         module = importlib.import_module(name)
         if function:
             getattr(module, function)()
+    # What was loaded lives as long as the worker: out of the cyclic collector's sight, so
+    # that a forked kernel's collections do not walk (and copy) it each time; a tenth of a
+    # design report's CPU.
+    gc.collect()
+    gc.freeze()
     return time.perf_counter() - start
 
 
