@@ -31,7 +31,7 @@ PLOTS = [(plots.slip_curves, ()), (plots.pressure_curve, ()), (plots.load_curve,
 
 @pytest.fixture(autouse=True)
 def report_style():
-    with matplotlib.rc_context({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9}):
+    with matplotlib.rc_context(plots.REPORT_STYLE):
         yield
     plt.close("all")
 

@@ -23,6 +23,11 @@ from ..units import KGF, KGF_CM2, to_paper
 from . import design as D
 from .style import STATE_COLOURS
 
+#: The design report's matplotlib settings (its notebook, the batch's warm-up, the tests).
+#: Glyphs unhinted: FreeType's autohinter costs a fifth of a figure's drawing and the
+#: PNGs are not shown at a size where hinting helps.
+REPORT_STYLE = {"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9,
+                "text.hinting": "no_hinting"}
 #: Colours kept in a figure's PNG: enough for antialiased lines and translucent bands,
 #: few enough for a palette PNG of a third of the size of a full-colour one.
 PNG_COLOURS = 160
@@ -134,7 +139,10 @@ def si_axis(ax, factor, label):
 def _margins(fig, left=0.85, right=0.8, top=0.35, bottom=0.5, hspace=0.0):
     """Fixed margins [in] in place of tight_layout, which lays every axis out once more
     before the drawing does (a third of a figure's cost). They hold six-character tick
-    labels with the axis label beside them (tests/test_reports_plots.py checks no text is cut)."""
+    labels with the axis label beside them (tests/test_reports_plots.py checks no text is cut).
+    Titles are set at y = 1 (no axis has ticks on top): matplotlib then skips placing them
+    above the axes' bounding boxes, which measures every secondary axis (a sixth of a
+    figure's cost)."""
     w, h = fig.get_size_inches()
     fig.subplots_adjust(left=left / w, right=1 - right / w, top=1 - top / h,
                         bottom=bottom / h, hspace=hspace)
@@ -201,7 +209,7 @@ def tire_in_rut(d, result=None, ax=None):
     ax.set_ylim(-1.3 * r, top)
     ax.set_xlabel("horizontal position [cm] (travel to the right)")
     ax.set_ylabel("height above the axle [cm]")
-    ax.set_title(f"Tire in its rut, to scale, towed — state: {res.state}")
+    ax.set_title(f"Tire in its rut, to scale, towed — state: {res.state}", y=1.0)
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.2)
     return fig
@@ -220,9 +228,11 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED, li
     specs = [("drawbar_pull", 1 / KGF, "pull P′ [kgf]", KGF / 1000, "[kN]"),
              ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
              ("sinkage", 100.0, "sinkage z′0 [cm]", 10.0, "[mm]")]
-    band = D.spread(d, n, seed, slip=sweep.index.values)
+    lo, hi = sweep.index.values[[0, -1]]
+    band_slip = lo + (hi - lo) * BAND_SLIPS
+    band = D.spread(d, n, seed, slip=band_slip)
     for ax, (col, scale, label, si, si_label) in zip(axes, specs):
-        _band(ax, s, band.percentiles[col] * scale)
+        _band(ax, 100 * band_slip, band.percentiles[col] * scale)
         ax.plot(s, sweep[col].values * scale, color="k", label="P′ (eq. 21)" if ax is axes[0] else None)
         _mark_states(ax, s, sweep["state"].values)
         ax.set_ylabel(label)
@@ -279,6 +289,13 @@ def _efficiency_panel(ax, s, sweep, limits, pull_ax):
 
 
 BAND_COLOUR = "#9ab3d5"
+#: Where in the slip range the band against slip is computed: close where the results
+#: bend, near no slip, wide where they are nearly straight (26 points; the curves 51).
+#: With 4,000 samples that is 104,000 model runs: on the compiled engine
+#: (terra.uncertainty.COMPILED_FROM), as the 51 points were.
+BAND_SLIPS = np.array([0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.065, 0.08, 0.1, 0.12, 0.14,
+                       0.17, 0.2, 0.24, 0.28, 0.33, 0.4, 0.47, 0.55, 0.63, 0.71, 0.79,
+                       0.86, 0.92, 0.97, 1.0])
 
 
 def _band(ax, x, percentiles):
@@ -346,7 +363,7 @@ def pressure_curve(d, seed=D.BAND_SEED):
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
-    ax.set_title("Rolling resistance against inflation pressure (towed)")
+    ax.set_title("Rolling resistance against inflation pressure (towed)", y=1.0)
     _margins(fig)
     return fig
 
@@ -376,7 +393,7 @@ def load_curve(d, seed=D.BAND_SEED):
     ax.set_ylabel("towed sinkage z′0 [cm]")
     si_axis(ax, 10.0, "[mm]")
     ax.grid(alpha=0.3)
-    ax.set_title("Sinkage against load (towed)")
+    ax.set_title("Sinkage against load (towed)", y=1.0)
     _margins(fig)
     return fig
 
@@ -436,7 +453,7 @@ def cross_check_curves(d, slip_range=(0.0, 1.0)):
     ax.set_ylabel("net pull [kgf]")
     si_axis(ax, KGF / 1000, "[kN]")
     ax.set_title("Pull against slip: Fujimoto and the cone-index models (prediction against "
-                 "prediction; RCI = CI)", fontsize=9)
+                 "prediction; RCI = CI)", fontsize=9, y=1.0)
     ax.legend(loc="lower right", fontsize=7)
     ax.grid(alpha=0.3)
     _margins(fig)
@@ -481,7 +498,7 @@ def sensitivity_chart(d, seed=D.BAND_SEED):
     where = "towed" if table.attrs.get("slip", 0.0) == 0.0 else \
         "at 100 % slip (no declared input moves the towed results)"
     ax.set_title(f"Which assumption matters most, {where}\n({table.attrs.get('n', 0):,} model "
-                 f"runs{note})", fontsize=9)
+                 f"runs{note})", fontsize=9, y=1.0)
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(axis="x", alpha=0.3)
     _margins(fig, left=1.45, right=0.2, top=0.5)
