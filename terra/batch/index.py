@@ -84,6 +84,9 @@ class Figure(NamedTuple):
     unit: str        # "kN"; "" for none
     spec: str        # format spec, e.g. ".1f"
     regime: str = ""  # "" the base regime; else a key of MatrixSpec.regimes
+    #: The value holds in every category, the stuck one included (a limit, say, rather
+    #: than a result of that state): shown wherever it is given.
+    every_category: bool = False
 
     @property
     def label(self) -> str:
@@ -236,6 +239,8 @@ def _cell_value(j, fig: Figure, spec: MatrixSpec) -> str:
     base = s.get(spec.state)
     own = s.get(spec.regimes.get(fig.regime, spec.state)) if fig.regime else base
     value = s.get(fig.field)
+    if fig.every_category and value is not None:
+        own = base = None
     if own == spec.stuck or (base == spec.stuck and value is None):
         return f'<span class="word">{_e(spec.stuck)}</span>'
     if value is None or isinstance(value, bool) or not isinstance(value, numbers.Real):
