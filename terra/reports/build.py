@@ -44,15 +44,15 @@ def warm_up():
     import matplotlib
     import matplotlib.pyplot as plt
 
-    from . import design, mobility_map, page_one, plots, sheet  # lazy: matplotlib, in a batch worker only
+    from . import design, mobility_map, page_one, plots, sheet  # lazy: matplotlib, in a worker only
 
-    with matplotlib.rc_context({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9}):
+    with matplotlib.rc_context(plots.REPORT_STYLE):
         case = design.build_case(tire=paper.tire_ids()[0], soil=paper.soil_ids()[0])
         d = design.design(case)
         model.predict(*d.arguments, engine="numba")       # the compiled kernel, from its cache
         spread = design.result_spread(d, 200)
+        maps = mobility_map.mobility_maps(d, cells=5, samples=16)
         limits = mobility_map.case_limits(d, 64)
-        maps = mobility_map.mobility_maps(d, limits, cells=5, samples=16)
         page_one.summary_box(d, case, spread)
         sheet.calculation_sheet(d)
         for plot, args in ((plots.tire_in_rut, ()), (plots.sensitivity_chart, ()),
@@ -85,6 +85,10 @@ INDEX_COLUMNS = [
      "Net drawbar pull P′ − f′W at 100 % slip (s = 1)", "s = 1"),
     ("max_torque_kgf_m", "T′ s = 1 [kgf·m]", ".4g",
      "Maximum driving torque T′ at 100 % slip (s = 1)", "s = 1"),
+    ("minimum_cone_index_self_propelled_kgf_cm2", "CI* driven [kgf/cm²]", ".3g",
+     "Softest soil of this type the tire self-propels on: the smallest cone index above "
+     "which it makes the required pull (0 unless given) at some slip up to maximum_slip "
+     "(0.2 unless given, an assumption), q through eq. 31 (an estimate)"),
     ("cross_check_resistance_ratio", "CI ÷ F. R′", None,
      "Cone-index models ÷ Fujimoto, rolling resistance towed (assuming RCI = CI)"),
     ("cross_check_pull_ratio", "CI ÷ F. net pull", None,
@@ -103,7 +107,9 @@ INDEX_MATRIX = MatrixSpec(
              Figure("rolling_resistance_kgf", "Rolling resistance", "R′", "kgf", ".0f"),
              Figure("max_drawbar_pull_kgf", "Max pull", "P′", "kgf", ".0f", "s = 1"),
              Figure("max_torque_kgf_m", "Max torque", "T′", "kgf·m", ".0f", "s = 1"),
-             Figure("probability_immobilised", "Probability stuck", "P(stuck)", "", ".0%")),
+             Figure("probability_immobilised", "Probability stuck", "P(stuck)", "", ".0%"),
+             Figure("minimum_cone_index_self_propelled_kgf_cm2", "Softest soil, driven",
+                    "CI*", "kgf/cm²", ".3g", every_category=True)),
     categories=tuple(Category(s, INDEX_STATE_COLOURS[s], model.STATE_MEANING[s],
                               INDEX_STUCK_HATCH if s == "immobilised" else "")
                      for s in model.STATES),

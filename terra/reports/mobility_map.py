@@ -37,10 +37,13 @@ MAP_CELLS = 25
 #: Samples of the uncertain inputs behind the maps' probability contours, and behind the
 #: summary's "with 95 % confidence" (the same seed as the report's bands).
 MAP_SAMPLES = 200
-LIMIT_SAMPLES = 400
+LIMIT_SAMPLES = MAP_SAMPLES
 #: The maps' rows: the case's load (or pressure) times 2^x, x from −2 to 1, so that one
 #: row is the case itself.
 MAP_SPAN = (-2.0, 1.0)
+#: The probability of self-propelling is computed on every second row (the case's among
+#: them) and column, the contours drawn over those cells.
+PROBABILITY_STRIDE = 2
 #: The contours drawn of the probability of self-propelling.
 CONTOURS = (0.05, 0.5, 0.95)
 #: Outcome of a map cell; OUTSIDE where δ on rigid ground reaches the radius (or R0/W ≥ 1).
@@ -88,25 +91,33 @@ def _efficiency(args):
     return mb.best_efficiency(args)
 
 
-def case_mobility(d, demand=None):
-    """:class:`terra.mobility.Mobility` of the case (as :func:`terra.mobility.mobility`)."""
+def case_mobility(d, demand=None, maps=None):
+    """:class:`terra.mobility.Mobility` of the case (as :func:`terra.mobility.mobility`);
+    with ``maps`` (:func:`mobility_maps`) its limits are their case row's, the same
+    numbers (each case's limits are its own, whatever is computed with it)."""
     args = mb.flat_arguments(d.arguments)
     demand = case_demand(d) if demand is None else demand
-    q_towed, q_self, notes = mb.limits(args, demand)
+    row = None if maps is None else maps[0].case_row
+    if row is None:
+        q_towed, q_self, notes = mb.limits(args, demand)
+    else:
+        q_towed, q_self = maps[0].towed_q[[row]], maps[0].self_q[[row]]
+        notes = [list(maps[0].limit_notes[row])]
     slip, te, operating_notes = mb.operating_point(args, demand)
     best, best_slip = _efficiency(args)
     joined = np.array(["; ".join(a + b) for a, b in zip(notes, operating_notes)], dtype=object)
     return mb.Mobility(q_towed, q_self, slip, te, best, best_slip, joined)
 
 
-def case_limits(d, n=LIMIT_SAMPLES, seed=BAND_SEED):
-    """The case's :class:`CaseLimits`; with ``n`` samples (None: none) their percentiles."""
+def case_limits(d, n=LIMIT_SAMPLES, seed=BAND_SEED, maps=None):
+    """The case's :class:`CaseLimits`; with ``n`` samples (None: none) their percentiles;
+    ``maps`` (:func:`mobility_maps`) saves computing its limits again."""
     demand = case_demand(d)
     args = mb.flat_arguments(d.arguments)
     spread = None if not n else mobility_spread.spread_arguments(
         d.arguments, case_ranges(d.table), demand, n, seed)
     towed, driven = mb.moves_at(args, demand, args[1].radial_stress)
-    return CaseLimits(demand, case_mobility(d, demand), spread, own_cone_index(d),
+    return CaseLimits(demand, case_mobility(d, demand, maps), spread, own_cone_index(d),
                       float(d.table.values["cone_index"][0]), bool(towed[0]), bool(driven[0]),
                       "maximum_slip" not in d.inputs)
 
@@ -126,38 +137,52 @@ class MobilityMap:
     cone_index: np.ndarray    #: (columns,) [Pa]
     outcome: np.ndarray       #: (rows, columns): NEITHER, TOWED_ONLY, SELF_ONLY, BOTH, OUTSIDE
     probability: np.ndarray   #: (rows, columns) of self-propelling; NaN where not computed
-    towed_limit: np.ndarray   #: (rows,) minimum_cone_index_towed [Pa], NaN: none
-    self_limit: np.ndarray    #: (rows,) minimum_cone_index_self_propelled [Pa]
+    towed_q: np.ndarray       #: (rows,) minimum_q_towed [Pa], NaN: none in the scan
+    self_q: np.ndarray        #: (rows,) minimum_q_self_propelled [Pa]
+    limit_notes: list         #: (rows,) each row's notes on its limits (terra.mobility)
     peers: dict               #: model key → (rows,) its minimum cone index [Pa]
     peer_notes: list          #: the peers' notes, one per model and reason (its first row's)
     held: tuple               #: direct inputs held fixed along the axis (δ, R0/W)
     case: tuple               #: (CI [Pa], the case's value of ``axis``)
+    own_soil: np.ndarray      #: (rows,) self-propels on the case's own soil (its own q)
     samples: int
     seed: int
 
+    @property
+    def case_row(self):
+        """The row that is the case itself (its own load or pressure), or None."""
+        at = np.flatnonzero(self.values == self.case[1])
+        return int(at[0]) if at.size else None
+
+    @property
+    def towed_limit(self):
+        """minimum_cone_index_towed of each row [Pa] (eq. 31 inverted)."""
+        return cone_index_from_radial_stress(self.towed_q)
+
+    @property
+    def self_limit(self):
+        """minimum_cone_index_self_propelled of each row [Pa]."""
+        return cone_index_from_radial_stress(self.self_q)
+
 
 def map_values(d, axis, rows=MAP_CELLS):
-    """The case's ``axis`` value times 2^x, x evenly from −2 to 1 (one row is the case's)."""
+    """The case's ``axis`` value times 2^x, x evenly from −2 to 1 (with 3k + 1 rows, one
+    is the case's own value, exactly)."""
     return d.value(axis) * 2.0 ** np.linspace(*MAP_SPAN, rows)
 
 
-def _rows(d, axis, values):
-    """Flat model arguments with ``axis`` replaced by ``values``, and the rows outside the
-    model (δ reaching the radius or R0/W ≥ 1 on rigid ground, whatever the soil)."""
-    args = mb.flat_arguments(cases.replaced(d.arguments, **{axis: values}))
-    _, bad = outside_model(args[0], args[2])
-    return args, np.asarray(bad)
-
-
-def _limits_as_ci(args, demand, inside):
-    """(towed, self-propelled) limits of the rows ``inside`` as CI (eq. 31 inverted), NaN
-    elsewhere."""
+def _row_limits(args, demand, inside):
+    """(towed, self-propelled) q limits of the rows ``inside`` [Pa] (NaN elsewhere), and
+    each row's notes (terra.mobility.limits)."""
     out = np.full((2, len(inside)), np.nan)
+    notes = [[] for _ in inside]
     rows = np.flatnonzero(inside)
     if rows.size:
-        q_towed, q_self, _ = mb.limits(mb.take(args, rows), _demand_rows(demand, rows.size))
-        out[:, rows] = cone_index_from_radial_stress(np.array([q_towed, q_self]))
-    return out
+        q_towed, q_self, found = mb.limits(mb.take(args, rows), _demand_rows(demand, rows.size))
+        out[:, rows] = q_towed, q_self
+        for i, n in zip(rows, found):
+            notes[i] = n
+    return out[0], out[1], notes
 
 
 def _demand_rows(demand, m):
@@ -168,20 +193,25 @@ def _demand_rows(demand, m):
 
 def _peers(d, args, demand):
     """Each cone-index model's limit per row [Pa] (δ of eq. 14 at the row's load and
-    pressure), and the distinct notes on them."""
+    pressure), and each row's notes on them."""
     deflection, _ = rigid_ground(args[0], args[2])
     height = d.value("section_height") if "section_height" in d.inputs else np.nan
     check = crosscheck.minimum_cone_index(
         float(demand.required_pull[0]), float(demand.maximum_slip[0]), args[0].width,
         args[0].diameter, args[2], deflection, height)
-    notes = []
-    for text in check.notes:        # one note per model and reason, its first wording
+    return {key: np.asarray(check.values[column]) for key, (column, _, _)
+            in crosscheck.PEER_LIMIT_COLUMNS.items()}, np.asarray(check.notes, dtype=object)
+
+
+def _distinct(notes):
+    """The rows' notes, one per model and reason: the first row's wording of each."""
+    out = []
+    for text in notes:
         for note in str(text).split("; "):
             kind = re.sub(r"[\d.]+", "", note)
-            if note and kind not in (re.sub(r"[\d.]+", "", n) for n in notes):
-                notes.append(note)
-    return {key: np.asarray(check.values[column]) for key, (column, _, _)
-            in crosscheck.PEER_LIMIT_COLUMNS.items()}, notes
+            if note and kind not in (re.sub(r"[\d.]+", "", n) for n in out):
+                out.append(note)
+    return out
 
 
 def ci_range(d, limits, own):
@@ -199,60 +229,63 @@ def ci_range(d, limits, own):
     return low, min(scan[1], max(1.3 * high, 1.5 * low))
 
 
-def mobility_maps(d, limits=None, cells=MAP_CELLS, samples=MAP_SAMPLES, seed=BAND_SEED):
+def mobility_maps(d, cells=MAP_CELLS, samples=MAP_SAMPLES, seed=BAND_SEED):
     """The two maps, over cone index × load and × inflation pressure, on one CI range.
 
-    ``limits`` (:class:`CaseLimits`) sets the CI range with the case's own limits;
+    Both maps' rows are computed together: their limits in one call of
+    :func:`terra.mobility.limits`, every cell in one of :func:`terra.mobility.moves_at`
+    (with a last column at the case's own q, for :attr:`MobilityMap.own_soil`), and the
+    probability of self-propelling, on every :data:`PROBABILITY_STRIDE`-th row and
+    column, in one of :func:`terra.mobility_spread.probability_self_propelled`.
     ``samples`` = 0 leaves out the probability. Returns ``(load_map, pressure_map)``.
     """
     demand = case_demand(d)
-    held = tuple(n for n in DIRECT if n in d.inputs)
-    rows = {}
-    for axis in ("load", "inflation_pressure"):
-        values = map_values(d, axis, cells)
-        args, bad = _rows(d, axis, values)
-        rows[axis] = (values, args, bad, _limits_as_ci(args, demand, ~bad))
-    own = [own_cone_index(d)]
-    if limits is not None:
-        own += [float(limits.mobility.minimum_cone_index_towed[0]),
-                float(limits.mobility.minimum_cone_index_self_propelled[0])]
-    ci = np.geomspace(*ci_range(d, [r[3] for r in rows.values()], own), cells)
-    q = radial_stress_from_cone_index(ci)
-    ranges = case_ranges(d.table)
-    maps = []
-    for axis, (values, args, bad, (towed_limit, self_limit)) in rows.items():
-        outcome = np.full((len(values), ci.size), OUTSIDE)
-        probability = np.full(outcome.shape, np.nan)
-        inside = np.flatnonzero(~bad)
-        if inside.size:
-            sub = mb.take(args, inside)
-            towed, driven = mb.moves_at(sub, _demand_rows(demand, inside.size),
-                                        np.broadcast_to(q, (inside.size, ci.size)))
-            outcome[inside] = np.where(towed, TOWED_ONLY, NEITHER) + np.where(driven, 2, 0)
-            if samples:
-                cell = np.repeat(inside, ci.size)
-                m = cell.size
-                p = mobility_spread.probability_self_propelled(
-                    mb.take(args, cell), ranges.repeat(m), _demand_rows(demand, m), samples,
-                    seed, cone_index=np.tile(ci, inside.size))
-                probability[inside] = p.reshape(inside.size, ci.size)
-        peers, notes = _peers(d, args, demand)
-        maps.append(MobilityMap(axis, values, ci, outcome, probability, towed_limit, self_limit,
-                                peers, notes, held, (own[0], d.value(axis)), samples, seed))
-    return tuple(maps)
-
-
-def pressures_self_propelling(d, cells=MAP_CELLS):
-    """The map's inflation pressures [Pa] at which the tire self-propels on its own soil,
-    as ``(intervals of grid values, (lowest, highest) of the grid)``."""
-    values = map_values(d, "inflation_pressure", cells)
-    args, bad = _rows(d, "inflation_pressure", values)
-    ok = np.zeros(len(values), dtype=bool)
-    inside = np.flatnonzero(~bad)
+    axes = ("load", "inflation_pressure")
+    values = [map_values(d, axis, cells) for axis in axes]
+    load = np.r_[values[0], np.full(cells, d.value("load"))]
+    pressure = np.r_[np.full(cells, d.value("inflation_pressure")), values[1]]
+    args = mb.flat_arguments(cases.replaced(d.arguments, load=load, inflation_pressure=pressure))
+    _, bad = outside_model(args[0], args[2])
+    inside = np.flatnonzero(~np.asarray(bad))
+    towed_q, self_q, limit_notes = _row_limits(args, demand, ~np.asarray(bad))
+    ci = np.geomspace(*ci_range(d, cone_index_from_radial_stress(np.r_[towed_q, self_q]),
+                                [own_cone_index(d)]), cells)
+    outcome = np.full((2 * cells, cells), OUTSIDE)
+    own_soil = np.zeros(2 * cells, dtype=bool)
+    probability = np.full(outcome.shape, np.nan)
     if inside.size:
         sub = mb.take(args, inside)
-        ok[inside] = mb.moves_at(sub, _demand_rows(case_demand(d), inside.size),
-                                 sub[1].radial_stress, which=(1,))[1]
+        q = np.c_[np.broadcast_to(radial_stress_from_cone_index(ci), (inside.size, cells)),
+                  sub[1].radial_stress]
+        towed, driven = mb.moves_at(sub, _demand_rows(demand, inside.size), q)
+        outcome[inside] = np.where(towed[:, :-1], TOWED_ONLY, NEITHER) + 2 * driven[:, :-1]
+        own_soil[inside] = driven[:, -1]
+        rows = inside[inside % cells % PROBABILITY_STRIDE == 0]
+        columns = np.arange(0, cells, PROBABILITY_STRIDE)
+        if samples and rows.size:
+            cell = np.repeat(rows, columns.size)
+            p = mobility_spread.probability_self_propelled(
+                mb.take(args, cell), case_ranges(d.table).repeat(cell.size),
+                _demand_rows(demand, cell.size), samples, seed,
+                cone_index=np.tile(ci[columns], rows.size))
+            probability[np.ix_(rows, columns)] = p.reshape(rows.size, columns.size)
+    peers, notes = _peers(d, args, demand)
+    held = tuple(n for n in DIRECT if n in d.inputs)
+    out = []
+    for i, axis in enumerate(axes):
+        part = slice(i * cells, (i + 1) * cells)
+        out.append(MobilityMap(axis, values[i], ci, outcome[part], probability[part],
+                               towed_q[part], self_q[part], limit_notes[part],
+                               {k: v[part] for k, v in peers.items()},
+                               _distinct(notes[part]), held, (own_cone_index(d), d.value(axis)),
+                               own_soil[part], samples, seed))
+    return tuple(out)
+
+
+def pressures_self_propelling(pressure_map):
+    """The pressures [Pa] of the pressure map at which the tire self-propels on its own
+    soil, as ``(intervals of the map's values, (lowest, highest) of the map)``."""
+    values, ok = pressure_map.values, pressure_map.own_soil
     intervals, start = [], None
     for i, good in enumerate(ok):
         if good and start is None:
@@ -295,10 +328,11 @@ def _panel(ax, m, scale, label):
     x, y = m.cone_index / KGF_CM2, m.values * scale
     ax.pcolormesh(_edges(x), _edges(y), m.outcome, cmap=cmap, norm=norm, shading="flat",
                   rasterized=True)
-    computed = np.isfinite(m.probability).all(axis=1)
-    if computed.sum() >= 2 and np.nanmax(m.probability) > min(CONTOURS) \
+    rows, columns = (np.isfinite(m.probability).any(axis=a) for a in (1, 0))
+    if rows.sum() >= 2 and np.nanmax(m.probability) > min(CONTOURS) \
             and np.nanmin(m.probability) < max(CONTOURS):
-        ax.contour(x, y[computed], m.probability[computed], levels=list(CONTOURS),
+        ax.contour(x[columns], y[rows], m.probability[np.ix_(rows, columns)],
+                   levels=list(CONTOURS),
                    colors="#1c3d5a", linewidths=0.9,
                    linestyles=[CONTOUR_STYLES[c] for c in CONTOURS])
     ax.plot(m.self_limit / KGF_CM2, y, color="k", lw=1.4)

@@ -17,7 +17,7 @@ import pandas as pd
 from ..equations.cone_index import cone_index_from_radial_stress
 from ..mobility import Q_SCAN
 from ..units import KGF, KGF_CM2
-from .mobility_map import CONTOURS
+from .mobility_map import CONTOURS, pressures_self_propelling
 from .style import percent
 
 
@@ -77,14 +77,14 @@ def _needs(d, c, which, short=False):
             f"higher{'' if short else ' than this soil' + chr(8217) + 's'}{sure}")
 
 
-def softest_soil(d, c, pressures=None):
+def softest_soil(d, c, pressure_map=None):
     """Page one's line: (label, value, note), plain text.
 
     How soft a soil of this type (only its strength varied) the tire still crosses at its
     load and pressure, towed and self-propelled; where it does not move on its own soil,
-    how much firmer the soil must be and whether driving is enough. ``pressures``
-    (:func:`terra.reports.mobility_map.pressures_self_propelling`) adds, for a tire that
-    does not self-propel here, the pressures of the map at which it would.
+    how much firmer the soil must be and whether driving is enough. ``pressure_map``
+    (:func:`terra.reports.mobility_map.mobility_maps`) adds, for a tire that does not
+    self-propel here, the pressures of the map at which it would.
     """
     how = _how(d, c)
     stuck = ("immobilised towed here" if d.towed.state == "immobilised"
@@ -104,8 +104,8 @@ def softest_soil(d, c, pressures=None):
             "driving is not enough at this pressure"
         value = (f"{towed}; {driving}, {how}: that needs "
                  f"{_needs(d, c, 'self_propelled', short=not c.towed_here)}")
-        if pressures is not None:
-            intervals, (low, high) = pressures
+        if pressure_map is not None:
+            intervals, (low, high) = pressures_self_propelling(pressure_map)
             span = f"{low / KGF_CM2:.3g}–{high / KGF_CM2:.3g}"
             if intervals:
                 shown = " or ".join(f"{a / KGF_CM2:.3g}–{b / KGF_CM2:.3g}" for a, b in intervals)

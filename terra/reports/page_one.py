@@ -117,7 +117,7 @@ def summary_box(d, case, spread=None, facts=None):
     here = f"this load {number(kgf(load))} kgf at pi = {kgf_cm2(pi):.3g} kgf/cm²" + (
         "; δ held as given" if m["pressures"][0] is None else "")
     rows.append(_row("Largest load carried", esc(" · ".join(limits)), esc(here)))
-    label, value, note = softest_soil(d, facts["limits"], facts["pressures"])
+    label, value, note = softest_soil(d, facts["limits"], facts["maps"][1])
     rows.append(_row(label, esc(value), esc(note), cls="terra-summary-softest"))
     if "immobilised" in (towed.state, full.state):
         for i, label in enumerate(("towed", "at s = 1")):

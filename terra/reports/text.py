@@ -24,8 +24,8 @@ from ..units import SI_DISPLAY, convert, paper_unit, pretty, to_paper
 from ..units import KGF_CM2
 from ..crosscheck import COMPARABLE, NUMERICS, SHORT, VTI_NO_PULL_TOWED
 from ..uncertainty import case_ranges, declared_ranges
-from .design import cross_check, firm_limit, least_resistance_pressure, mobility
-from .mobility_map import case_limits, pressures_self_propelling
+from .design import BAND_SEED, cross_check, firm_limit, least_resistance_pressure, mobility
+from .mobility_map import LIMIT_SAMPLES, MAP_SAMPLES, case_limits, mobility_maps
 from .mobility_text import summary_fields
 from .style import kgf, kgf_cm2, number, percent, shown
 
@@ -491,15 +491,17 @@ def summary_facts(d, spread=None):
     """Everything page one needs beyond the results: mobility and the best pressure.
 
     ``{"mobility": terra.reports.design.mobility(d), "best": (pressure [Pa], R′ [N]) or
-    (None, None), "stuck": (towed, full slip) probabilities or (None, None), "limits": the
-    softest soil crossed (terra.reports.mobility_map.case_limits, its percentiles with
-    ``spread``'s seed), "pressures": where it self-propels on its own soil}``.
+    (None, None), "stuck": (towed, full slip) probabilities or (None, None), "limits" and
+    "maps": the softest soil crossed and the go/no-go maps (terra.reports.mobility_map;
+    their percentiles and contours with ``spread``'s seed, none without it)}``.
     """
     stuck = (None, None) if spread is None else tuple(
         float(spread.probabilities["immobilised"][i]) for i in (0, 1))
-    limits = case_limits(d, None) if spread is None else case_limits(d, seed=spread.seed)
+    seed = BAND_SEED if spread is None else spread.seed
+    maps = mobility_maps(d, samples=MAP_SAMPLES if spread is not None else 0, seed=seed)
+    limits = case_limits(d, LIMIT_SAMPLES if spread is not None else None, seed, maps)
     return {"mobility": mobility(d), "best": least_resistance_pressure(d), "stuck": stuck,
-            "limits": limits, "pressures": pressures_self_propelling(d)}
+            "limits": limits, "maps": maps}
 
 
 def recommendation(d, facts):
