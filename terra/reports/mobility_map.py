@@ -367,7 +367,7 @@ def maps_figure(d, maps, limits=None):
         raise ValueError("the deflection on rigid ground reaches the radius at every load and "
                          "pressure of the maps, so there is nothing to map")
     demand = case_demand(d) if limits is None else limits.demand
-    fig, axes = plt.subplots(1, 2, figsize=(7.5, 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.8))
     load, pressure = maps
     _panel(axes[0], load, 1 / KGF, "load W [kgf]")
     _panel(axes[1], pressure, 1 / KGF_CM2, "inflation pressure pi [kgf/cm²]")
@@ -394,7 +394,7 @@ def maps_figure(d, maps, limits=None):
         f", pulling {pull / KGF:,.0f} kgf" if pull > 0 else "") + "; CI → q by eq. 31"
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=7, frameon=False,
                handlelength=2.0, columnspacing=1.0, title=what, title_fontsize=7.5)
-    _margins(fig, left=0.75, right=0.15, top=0.3, bottom=1.45)
+    _margins(fig, left=0.75, right=0.15, top=0.3, bottom=1.35)
     fig.subplots_adjust(wspace=0.3)
     return fig
 

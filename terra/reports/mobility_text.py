@@ -162,29 +162,57 @@ def operating_sentences(d, c):
     return " ".join(out)
 
 
+#: The limits as terra.mobility's notes name them, and as a sentence does.
+LIMIT_WORDS = {"minimum_cone_index_towed": "towed", "minimum_cone_index_self_propelled":
+               "self-propelled"}
+FITTED = "the range eq. 31 was fitted on"
+
+
 def limits_notes(c):
-    """The limits' warnings (terra.mobility), one per line."""
-    return [n for n in str(c.mobility.notes[0]).split("; ") if n]
+    """The limits' warnings (terra.mobility) as sentences, those on eq. 31's fitted range
+    in one."""
+    notes = [n for n in str(c.mobility.notes[0]).split("; ") if n]
+    text = [n[0].upper() + n[1:] + "." for n in notes if FITTED not in n]
+    outside = [LIMIT_WORDS[n.split(" ≈ ")[0]] for n in notes if FITTED in n]
+    if outside:
+        text.append(f"The {' and the '.join(outside)} limit"
+                    f"{'s lie' if len(outside) > 1 else ' lies'} outside 2.5–4.7 kgf/cm², the "
+                    "cone indices eq. 31 was fitted on.")
+    return " ".join(text)
+
+
+#: Why a cone-index model's limit is missing, from the words of its note
+#: (terra.crosscheck.minimum_cone_index).
+PEER_REASONS = (("never reaches", "never reach the pull ratio required_pull/W at s ≤ s_max"),
+                ("needs section_height", "need the section height h"),
+                ("δ ≥ h", "have δ ≥ h"))
+
+
+def _missing_peers(maps):
+    """"Wismer–Luth and Brixius never reach …" for the models whose curve is missing."""
+    parts = []
+    for words, reason in PEER_REASONS:
+        names = list(dict.fromkeys(n.split(":")[0] for m in maps for n in m.peer_notes
+                                   if words in n))
+        if names:
+            parts.append(f"{' and '.join(names)} {reason}")
+    return "" if not parts else " Where a curve stops, " + "; ".join(parts) + "."
 
 
 def maps_caption(d, maps):
     """What the maps show and hold fixed, as Markdown."""
     load, _ = maps
-    held = ("δ and R0/W are given directly, so both maps hold them at their values (they "
-            "hold at this load and pressure only). " if load.held else "")
+    held = (" δ and R0/W, given directly, are held at their values (they hold at this load "
+            "and pressure only)." if load.held else "")
     levels = " / ".join(f"{100 * c:.0f}" for c in CONTOURS)
-    samples = (f"the {levels} % contours of the probability of self-propelling, from "
-               f"{load.samples:,} samples of the uncertain inputs (eq. 31's scatter included, "
-               f"seed {load.seed}); " if load.samples else "")
-    notes = [n for m in maps for n in m.peer_notes]
-    notes = "" if not notes else (" Where a model's curve is missing it gives no limit: "
-                                  + "; ".join(dict.fromkeys(notes)) + " (at least one row).")
-    return (f"**Go/no-go maps**: at each cell, a soil of this type with q from the cone index "
-            f"through eq. 31 (q = 0.7 CI − 0.6 kgf/cm²), the four outcomes; {samples}"
-            "Fujimoto's limits (black) and the cone-index models' (RCI = CI assumed; "
-            f"empirical fits to other tires and soils: prediction against prediction).{notes} "
-            f"{held}Rows run from a quarter to twice the case's load (left) and inflation "
-            "pressure (right); the star is this case.")
+    samples = (f"; the {levels} % contours of the probability of self-propelling "
+               f"({load.samples:,} samples, eq. 31's scatter included, seed {load.seed})"
+               if load.samples else "")
+    return (f"**Go/no-go maps** from a quarter to twice the case's load (left) and inflation "
+            f"pressure (right): each cell a soil of this type with q from CI by eq. 31"
+            f"{samples}; the limits of Fujimoto (black) and of the cone-index models "
+            "(RCI = CI assumed; empirical fits to other tires and soils)."
+            f"{_missing_peers(maps)}{held}")
 
 
 def maps_alt(d, maps, c):

@@ -223,7 +223,7 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED, li
     sweep = D.slip_sweep(d, slip_range)
     _require_finite(sweep["drawbar_pull"], "at every slip in the range")
     s = sweep.index.values * 100
-    fig, grid = plt.subplots(2, 2, figsize=(7.5, 4.1), sharex=True)
+    fig, grid = plt.subplots(2, 2, figsize=(7.5, 3.7), sharex=True)
     axes = [grid[0, 0], grid[1, 0], grid[1, 1]]
     specs = [("drawbar_pull", 1 / KGF, "pull P′ [kgf]", KGF / 1000, "[kN]"),
              ("torque", 1 / KGF, "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
