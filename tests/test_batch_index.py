@@ -34,6 +34,7 @@ def synthetic_summary(tire, soil, i):
             "rolling_resistance_kgf": None if stuck else 500.0 + i,
             "max_drawbar_pull_kgf": 700.0 + i, "max_net_drawbar_pull_kgf": 650.0 + i,
             "max_torque_kgf_m": 900.0 + i,
+            "minimum_cone_index_self_propelled_kgf_cm2": 2.0 + 0.01 * i,
             "cross_check_resistance_ratio": "0.5–0.9", "cross_check_pull_ratio": "opposite signs"}
 
 
@@ -167,6 +168,25 @@ def test_figure_selector_and_immobilised_cells(tmp_path):
     assert shown[0] == ["immobilised"] and shown[1] == ["immobilised"]
     assert shown[2][0] == "immobilised" and "s = 1:" in " ".join(shown[2])
     assert "st-immobilised" in entry_class(text, stuck.key)
+
+
+def test_the_self_propelled_limit_shows_in_every_state(tmp_path):
+    """The softest soil crossed is a limit, not a result of the state: an immobilised
+    report shows it in the overview and the table as any other does."""
+    result = synthetic_default_build(tmp_path)
+    _, text = parse(write_index(result, tmp_path, INDEX_COLUMNS))
+    fields = re.findall(r'name="figure" id="fig(\d)" value="([^"]+)"', text)
+    i = next(int(n) for n, f in fields if f == "minimum_cone_index_self_propelled_kgf_cm2")
+    assert ">Softest soil, driven CI* [kgf/cm²]</label>" in text
+    assert ">CI* driven [kgf/cm²]</th>" in text
+    for state in ("immobilised", "rigid"):
+        job = next(j for j in result.jobs if j.summary.get("state") == state)
+        value = f"{job.summary['minimum_cone_index_self_propelled_kgf_cm2']:.3g}"
+        entry = re.search(rf'<a [^>]*data-key="{re.escape(job.key)}"[^>]*>(.*?)</a>',
+                          text).group(1)
+        assert re.search(rf'<span class="v f{i}">{re.escape(value)}</span>', entry), entry
+        row = re.search(rf'<tr id="{re.escape(job.key)}">(.*?)</tr>', text).group(1)
+        assert f">{value}</td>" in row
 
 
 def entry_class(text, key):

@@ -101,8 +101,8 @@ def test_html_shows_terras_numbers_and_figures(built):
     html = _text(_job(result, "elastic").html)
     for number in _expected_numbers():
         assert f">{number}<" in html.replace(" <", "<").replace("> ", ">"), number
-    # rut, slip, pressure, load, cross-check, sensitivity
-    assert html.count('src="data:image/png;base64,') >= 6
+    # rut, slip, pressure, load, cross-check, sensitivity, the go/no-go maps
+    assert html.count('src="data:image/png;base64,') >= 7
     assert not re.search(r"""(src|href)=["']https?://""", html)
 
 
@@ -228,9 +228,10 @@ def test_uncertainty_in_the_report_and_the_summary(built):
 # --- pages people read ------------------------------------------------------------------
 
 HEADINGS = ("Inputs", "State", "Calculation sheet", "Results", "How far to trust these numbers",
+            "Will it move? The softest soil it crosses",
             "Pictures", "Cross-check against the cone-index models", "Assumptions")
 MAX_HTML_BYTES = 400_000
-MAX_PDF_PAGES = 5
+MAX_PDF_PAGES = reports.DESIGN_PAGE_BUDGET
 
 
 def _pdf_pages(path):
@@ -251,7 +252,7 @@ def test_html_is_light_script_free_and_described(built):
         assert "<script" not in page
         alts = re.findall(r"<img [^>]*?alt=\"([^\"]*)\"", page)
         # every figure described; an immobilised case says why some are not drawn
-        assert len(alts) == page.count("<img ") >= (5 if "elastic" in job.key else 2), job.key
+        assert len(alts) == page.count("<img ") >= (7 if "elastic" in job.key else 2), job.key
         assert all(len(a) > 40 and "no description" not in a for a in alts), alts
 
 
@@ -276,8 +277,8 @@ def test_pdf_page_one_answers_and_no_heading_is_left_alone(built):
             assert body[-1] not in HEADINGS, (label, i + 1, body[-1])
 
 
-#: Two of the ten design reports whose PDF printed six pages as designed (a build of all
-#: 104: its Assumptions section spilled onto a sixth page), each of another tire and soil.
+#: Two of the longest design reports, each of another tire and soil: before the mobility
+#: section they printed a page over their budget at full width (their Assumptions spilled).
 SPILLED = ("23.5-25-12PR-Y103__sandy-loam-w6.9", "66x43-25-6PR-SupTG__volcanic-clay-w103.7")
 
 
@@ -291,7 +292,7 @@ def spilled(tmp_path_factory):
 
 @pytest.mark.skipif(not pdf_available(), reason="Chromium missing (apt-get install chromium)")
 def test_reports_that_spilled_hold_their_page_budget_whole(spilled):
-    """Within five pages, as the build counts them and as poppler does, with every
+    """Within six pages, as the build counts them and as poppler does, with every
     section there to its last line."""
     assert [j.status for j in spilled.jobs] == ["built"] * len(SPILLED)
     assert not spilled.over_budget and "over" not in spilled.summary_line()
@@ -314,6 +315,31 @@ def test_report_fits_a_1366px_window(built, tmp_path):
               'r.setAttribute("data-inner-width", window.innerWidth); });</script>')
     attrs = probe_attributes(CHROMIUM, page, script, tmp_path)
     assert int(attrs["scroll-width"]) <= int(attrs["inner-width"]) <= 1366, attrs
+
+
+def test_the_softest_soil_crossed_in_summary_index_and_pdf(built):
+    """The self-propelled limit: the summary record's is terra.mobility's, the index shows
+    it as a column and a figure, page one of the PDF gives it, the maps are described."""
+    from terra import mobility
+    from terra.equations.cone_index import cone_index_from_radial_stress
+    from terra.io.cases import case_arguments, resolve_case
+
+    result, *_ = built
+    job = _job(result, "elastic")
+    table = resolve_case(ELASTIC)
+    limits = mobility.limits(case_arguments(table), mobility.table_demand(table))
+    np.testing.assert_allclose(job.summary["minimum_cone_index_self_propelled_Pa"],
+                               cone_index_from_radial_stress(limits[1][0]), rtol=1e-12)
+    ci = job.summary["minimum_cone_index_self_propelled_kgf_cm2"]
+    index = _text(result.out_dir / "index.html")
+    assert "CI* driven [kgf/cm²]" in index and f">{ci:.3g}<" in index
+    html = _text(job.html)
+    assert "Softest soil crossed" in html and "Go/no-go maps" in html
+    assert re.search(r'<img [^>]*alt="Two go/no-go maps over cone index', html)
+    assert _job(result, "immobilised").summary["minimum_cone_index_self_propelled_kgf_cm2"] > 0
+    if result.pdf:
+        first = " ".join(_pdf_pages(job.pdf)[0])
+        assert "Softest soil crossed" in first and f"{ci:.2f}" in first
 
 
 def test_unknown_ids_fail_alone_through_terra_reports(tmp_path, capsys, monkeypatch):

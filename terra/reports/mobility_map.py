@@ -371,10 +371,9 @@ def maps_figure(d, maps, limits=None):
     load, pressure = maps
     _panel(axes[0], load, 1 / KGF, "load W [kgf]")
     _panel(axes[1], pressure, 1 / KGF_CM2, "inflation pressure pi [kgf/cm²]")
-    held = " (δ, R0/W held as given)" if load.held else ""
     axes[0].set_title(f"Over load, at pi = {d.value('inflation_pressure') / KGF_CM2:.3g} "
-                      f"kgf/cm²{held}", fontsize=8.5, y=1.0)
-    axes[1].set_title(f"Over inflation pressure, at W = {d.value('load') / KGF:,.0f} kgf{held}",
+                      "kgf/cm²", fontsize=8.5, y=1.0)
+    axes[1].set_title(f"Over inflation pressure, at W = {d.value('load') / KGF:,.0f} kgf",
                       fontsize=8.5, y=1.0)
     handles = [Patch(color=OUTCOME_COLOURS[k], label=OUTCOME_LABELS[k])
                for k in (BOTH, SELF_ONLY, TOWED_ONLY, NEITHER)]
@@ -391,7 +390,8 @@ def maps_figure(d, maps, limits=None):
     handles.append(Line2D([], [], marker="*", ms=10, color="k", ls="none", label="this case"))
     smax, pull = float(demand.maximum_slip[0]), float(demand.required_pull[0])
     what = f"self-propels: at most {100 * smax:.3g} % slip" + (
-        f", pulling {pull / KGF:,.0f} kgf" if pull > 0 else "") + "; CI → q by eq. 31"
+        f", pulling {pull / KGF:,.0f} kgf" if pull > 0 else "") + "; CI → q by eq. 31" + (
+        "; δ and R0/W held as given" if load.held else "")
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=7, frameon=False,
                handlelength=2.0, columnspacing=1.0, title=what, title_fontsize=7.5)
     _margins(fig, left=0.75, right=0.15, top=0.3, bottom=1.35)

@@ -244,6 +244,11 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED, li
                          label=f"5–95 % ({band.n:,} samples;\nnot immobilised)")
     axes[0].axhline(0, color="0.5", lw=0.8)
     _efficiency_panel(grid[0, 1], s, sweep, limits, axes[0])
+    if limits is not None and np.isfinite(limits.value("maximum_sinkage")):
+        depth = 100 * limits.value("maximum_sinkage")
+        axes[2].axhline(depth, color="#d62728", ls=":", lw=1)
+        axes[2].text(s[-1], depth, f"maximum_sinkage {depth:.3g} cm ", fontsize=7, ha="right",
+                     va="bottom", color="#d62728")
     axes[0].legend(loc="lower right", fontsize=7)
     for ax in grid[1]:
         ax.set_xlabel("slip s [%]")
