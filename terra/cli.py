@@ -82,7 +82,7 @@ def _predict_whole(args, models):
     try:
         frame, propagation = predict_output(
             table, args.units, models, args.uncertainty,
-            args.seed if args.uncertainty else None, progress=progress)
+            args.seed if args.uncertainty else None, progress=progress, mobile=args.mobility)
     finally:
         if bar is not None:
             bar.close()
@@ -132,7 +132,7 @@ def _predict_in_parts(args, models, suffix):
         print(f"uncertainty: {args.uncertainty} samples per case, seed {seed}",
               file=sys.stderr)
     options = partitioned.Options(str(args.cases), args.units, models, args.uncertainty, seed,
-                                  csv=suffix == ".csv")
+                                  csv=suffix == ".csv", mobility=args.mobility)
     bar = []                      # made at the first part, after any note of the cluster's
 
     def progress(n):
@@ -247,6 +247,11 @@ def build_parser():
                    help="propagate the declared ranges of the estimates and assumptions with "
                         "N Latin-hypercube samples per case: adds 5/50/95 %% percentiles and "
                         "the probability of each state")
+    p.add_argument("--mobility", action="store_true",
+                   help="add the softest soil each tire crosses towed and driven (minimum q "
+                        "and cone index), its operating slip and tractive efficiency, for "
+                        "the rows' required_pull (default 0) and maximum_slip (default 0.2, "
+                        "an assumption); see docs/mobility.md")
     p.add_argument("--seed", type=int, default=None,
                    help="seed of the uncertainty sample (default: a fresh one, written to "
                         "the output)")

@@ -2,8 +2,9 @@
 
 One row per case, ``name [unit]`` headers, in SI or the paper's units; with ``--models``
 the cone-index models' columns, with ``--uncertainty`` the percentiles and state
-probabilities. :class:`Layout` fixes the input columns, so that the parts of a file
-predicted apart agree on them.
+probabilities, with ``--mobility`` the softest soil each tire crosses and its operating
+point (:mod:`terra.mobility`). :class:`Layout` fixes the input columns, so that the parts
+of a file predicted apart agree on them.
 
 >>> from terra.io.cases import resolve_case
 >>> table = resolve_case({"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2",
@@ -19,27 +20,45 @@ import numpy as np
 import pandas as pd
 
 from .crosscheck import CROSS_CHECK_ASSUMPTIONS, cross_check_cone_index, cross_check_cases
-from .io.cases import derived, estimated_inputs, predict_table
+from .io.cases import derived, estimated_inputs, model_arguments, predict_table
 from .io.errors import InputError
 from .io.schema import FIELDS, INPUTS, unit_for
 from .io.values import factor
+from .mobility import COLUMNS as MOBILITY_COLUMNS
+from .mobility import mobility, table_demand
 from .model import Result
 from .uncertainty import PERCENTILES, propagate
 from .units import convert, paper_unit
 
 
 def predict_output(table, system="si", models=(), samples=None, seed=None, layout=None,
-                   progress=None):
+                   progress=None, mobile=False):
     """``terra predict`` for a resolved table: its output frame and the propagation.
 
     ``samples`` (with ``seed``) adds the uncertainty columns (:func:`~terra.uncertainty.propagate`,
-    which calls ``progress``); the other arguments are those of :func:`output_frame`.
+    which calls ``progress``); ``mobile`` the mobility columns (:func:`table_mobility`);
+    the other arguments are those of :func:`output_frame`.
     """
     result = predict_table(table)
     propagation = None
     if samples:
         propagation = propagate(table, samples, seed, progress=progress)
-    return output_frame(table, result, system, models, propagation, layout), propagation
+    moves = table_mobility(table) if mobile else None
+    return output_frame(table, result, system, models, propagation, layout, moves), propagation
+
+
+def table_mobility(table):
+    """:func:`terra.mobility.mobility` of a table's good rows, as ``({column: (n,) SI
+    array}, notes)`` over all its rows: NaN and no note where a row has an error."""
+    ok = table.ok
+    values = {name: np.full(table.n, np.nan) for name, _, _ in MOBILITY_COLUMNS}
+    notes = np.full(table.n, "", dtype=object)
+    if ok.any():
+        moves = mobility(model_arguments(table, ok), table_demand(table, ok))
+        for name in values:
+            values[name][ok] = getattr(moves, name)
+        notes[ok] = moves.notes
+    return values, notes
 
 
 @dataclass(frozen=True)
@@ -63,26 +82,37 @@ class Layout:
                       tuple((n, tuple(sorted(alphas[n]))) for n in INPUTS if n in alphas))
 
 
-def _shown_inputs(table, models):
-    """The inputs as the output shows them: with models, the CI they used in good rows."""
+#: The demand the mobility columns always show (the values used, defaults filled in).
+MOBILITY_SHOWN = ("required_pull", "maximum_slip")
+
+
+def _shown_inputs(table, models, mobile=False):
+    """The inputs as the output shows them: with models, the CI they used in good rows;
+    with mobility, the demand used in good rows (the defaults where a cell is empty)."""
     values = dict(table.values)
     if models:
         values["cone_index"] = np.where(table.ok, cross_check_cone_index(table)[0],
                                         values["cone_index"])
+    if mobile:
+        demand = table_demand(table)
+        for name in MOBILITY_SHOWN:
+            values[name] = np.where(table.ok, getattr(demand, name), values[name])
     return values
 
 
-def output_layout(table, models=()):
-    """The :class:`Layout` of :func:`output_frame` for ``table`` on its own."""
-    values, alpha = _shown_inputs(table, models), table.alpha()
+def output_layout(table, models=(), mobile=False):
+    """The :class:`Layout` of :func:`output_frame` for ``table`` on its own (with the
+    mobility columns when ``mobile``)."""
+    values, alpha = _shown_inputs(table, models, mobile), table.alpha()
     inputs = tuple(n for n in INPUTS if not np.isnan(values[n]).all()
-                   or (models and n == "section_height"))
+                   or (models and n == "section_height") or (mobile and n in MOBILITY_SHOWN))
     alphas = tuple((n, tuple(float(a) for a in np.unique(alpha[~np.isnan(values[n])])))
                    for n in inputs if "alpha" in FIELDS[n].si)
     return Layout(inputs, alphas)
 
 
-def output_frame(table, result, system="si", models=(), propagation=None, layout=None):
+def output_frame(table, result, system="si", models=(), propagation=None, layout=None,
+                 moves=None):
     """The inputs used and the results, one row per case, ``name [unit]`` headers.
 
     ``system`` is ``"si"`` or ``"paper"`` (kgf, cm, kgf/cm², kgf·m, degrees). Rows with an
@@ -93,20 +123,29 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
     adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``,
     the sample count, the share of samples left out as outside the model, and the seed.
     ``layout`` (default: :func:`output_layout` of ``table``) chooses the input columns.
+    ``moves`` (:func:`table_mobility` of the rows) adds its columns after Fujimoto's
+    results, shows the ``required_pull`` and ``maximum_slip`` used (and ``maximum_slip``
+    among the estimated inputs where it is the default) and joins its notes to
+    ``warnings``.
     """
     check = cross_check_cases(table, result, models) if models else None
-    layout = output_layout(table, models) if layout is None else layout
+    mobile = moves is not None
+    layout = output_layout(table, models, mobile) if layout is None else layout
     data = {}
     for name in ("case", "tire", "soil"):
         if name in table.columns:
             data[table.columns[name].header] = table.text[name]
     alpha = table.alpha()
-    values = _shown_inputs(table, models)
+    values = _shown_inputs(table, models, mobile)
     alphas = dict(layout.alphas)
     for name in layout.inputs:
         data.update(_input_columns(name, values[name], alpha, system, alphas.get(name, ())))
     data["law [-]"] = table.law
-    data["estimated_inputs [-]"] = estimated_inputs(table)
+    estimated = estimated_inputs(table)
+    if mobile:          # the default maximum_slip is an assumption: said where it is used
+        assumed = table.ok & np.isnan(table.values["maximum_slip"])
+        estimated = np.where(assumed, _joined_with(estimated, "maximum_slip", " "), estimated)
+    data["estimated_inputs [-]"] = estimated
     for name, unit in Result.units().items():
         if name == "law":
             continue
@@ -116,6 +155,10 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
             continue
         target = paper_unit(unit) if system == "paper" else unit
         data[f"{name} [{target or '-'}]"] = convert(value, unit, target)
+    if mobile:
+        for name, unit, _ in MOBILITY_COLUMNS:
+            target = paper_unit(unit) if system == "paper" else unit
+            data[f"{name} [{target or '-'}]"] = convert(moves[0][name], unit, target)
     if propagation is not None:
         units = Result.units()
         for name, values in propagation.percentiles.items():
@@ -129,13 +172,13 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
         data["uncertainty_excluded [-]"] = propagation.excluded
         data["uncertainty_seed [-]"] = propagation.seed
     warnings = _joined(table.warnings, table.n)
+    if mobile:
+        warnings = _joined_with(warnings, moves[1])
     if check:
         for name, unit in check[0].units(models).items():
             target = paper_unit(unit) if system == "paper" else unit
             data[f"{name} [{target or '-'}]"] = convert(check[0].values[name], unit, target)
-        notes = check[0].notes
-        warnings = np.where((warnings != "") & (notes != ""), warnings + "; " + notes,
-                            warnings + notes)
+        warnings = _joined_with(warnings, check[0].notes)
         from_rim = derived(table, "section_height")
         data["cross_check_assumptions [-]"] = np.where(
             ~table.ok, "", np.where(from_rim, CROSS_CHECK_ASSUMPTIONS + "; h = (D − rim "
@@ -145,6 +188,12 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
     data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
                                 table.n)
     return pd.DataFrame(data)
+
+
+def _joined_with(texts, more, separator="; "):
+    """Per row, ``texts`` and ``more`` joined by ``separator`` (either may be empty)."""
+    texts, more = np.asarray(texts, dtype=object), np.asarray(more, dtype=object)
+    return np.where((texts != "") & (more != ""), texts + separator + more, texts + more)
 
 
 def _joined(per_row, n):

@@ -50,6 +50,7 @@ class Options:
     samples: int | None = None
     seed: int | None = None    #: required with ``samples``: one seed for all parts
     csv: bool = True           #: return the rows as CSV text (else a frame, for XLSX)
+    mobility: bool = False     #: add the mobility columns (``--mobility``)
 
 
 @dataclass
@@ -111,8 +112,9 @@ def predict_part(part, options, layout=None):
         return PartResult(first, 0)
     table = _cases.resolve(raw)
     frame, _ = predict_output(table, options.system, options.models, options.samples,
-                                     options.seed, layout)
-    out = PartResult(first, table.n, layout or output_layout(table, options.models),
+                              options.seed, layout, mobile=options.mobility)
+    out = PartResult(first, table.n,
+                     layout or output_layout(table, options.models, options.mobility),
                      messages=_cases.messages(table),
                      warned=int((frame["warnings [-]"] != "").sum()))
     if options.csv:
