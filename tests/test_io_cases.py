@@ -313,6 +313,19 @@ def _check_section_height_with_models(frame, err, tmp_path):
     assert np.isnan(float(by_label(models, "bad")["wismer_luth_numeric [-]"]))
 
 
+def _check_mobility_refused(frame, err, tmp_path):
+    """With --mobility too: the refused row stays refused with empty mobility cells, the
+    good row gets them."""
+    out = tmp_path / "mobility.csv"
+    assert main(["predict", str(tmp_path / "cases.csv"), "-o", str(out), "--mobility"]) == 1
+    mobile = read_output(out)
+    assert by_label(mobile, "bad")["error [-]"] == by_label(frame, "bad")["error [-]"]
+    columns = ["minimum_q_towed [Pa]", "minimum_q_self_propelled [Pa]", "operating_slip [-]",
+               "maximum_tractive_efficiency [-]"]
+    assert np.isnan(by_label(mobile, "bad")[columns].to_numpy(float)).all()
+    assert np.isfinite(by_label(mobile, "good")[columns].to_numpy(float)).all()
+
+
 def _symlink(name):
     return lambda tmp_path: os.symlink(tmp_path / "cases.csv", tmp_path / name)
 
@@ -588,6 +601,25 @@ CATALOGUE = [
                           bad({"friction_angle [deg]": "95"})], "cx",
                          "row 2", "friction_angle [deg]", "'95'", "< 90 deg"),
                  id="friction-angle-95-deg"),
+    # ---- what a tire must do to count as moving (terra predict --mobility)
+    pytest.param(refused([row("good", {"required_pull [kgf]": "100"}),
+                          bad({"required_pull [kgf]": "-5"})], "cx",
+                         "row 2", "required_pull [kgf]", "'-5'", "≥ 0 kgf",
+                         check=_check_mobility_refused), id="required-pull-negative"),
+    pytest.param(refused([GOOD, bad({"required_pull [kgf]": "lots"})], "cx",
+                         "row 2", "required_pull [kgf]", "'lots'", "a number"),
+                 id="required-pull-text"),
+    pytest.param(refused([row("good", {"maximum_slip [-]": "0.3"}),
+                          bad({"maximum_slip [-]": "0"})], "cx",
+                         "row 2", "maximum_slip [-]", "'0'", "> 0 and ≤ 1"),
+                 id="maximum-slip-zero"),
+    pytest.param(refused([GOOD, bad({"maximum_slip [-]": "1.5"})], "cx",
+                         "row 2", "maximum_slip [-]", "'1.5'", "> 0 and ≤ 1"),
+                 id="maximum-slip-1.5"),
+    pytest.param(refused([row("good", {"maximum_sinkage [cm]": "20"}),
+                          bad({"maximum_sinkage [cm]": "0"})], "cx",
+                         "row 2", "maximum_sinkage [cm]", "'0'", "> 0 cm",
+                         check=_check_mobility_refused), id="maximum-sinkage-zero"),
     pytest.param(refused([GOOD, bad({"load [kgf]": "50000"})], "cx",
                          "row 2", "load [kgf]", "'50000'", "below the radius"),
                  id="huge-load-deflection-beyond-radius"),
