@@ -68,24 +68,32 @@ def _predict(args):
         return _predict_whole(args, models)
 
 
+#: Good rows from which a one-pass --mobility shows a progress bar (about 5 s of work).
+MOBILITY_BAR_ROWS = 20_000
+
+
 def _predict_whole(args, models):
     """``terra predict`` in one pass."""
     from .io import cases, tables           # lazy: as in _predict
     from .output import predict_output
 
     table = cases.read_cases(args.cases)
-    progress = None
-    bar = _bar(args, total=int(table.ok.sum()), unit="case", desc="uncertainty") \
-        if args.uncertainty and table.n * args.uncertainty >= 5_000_000 else None
-    if bar is not None:
-        progress = bar.update
+    good = int(table.ok.sum())
+    # bars where a stage takes more than a few seconds
+    bars = [_bar(args, total=good, unit="case", desc="uncertainty")
+            if args.uncertainty and table.n * args.uncertainty >= 5_000_000 else None,
+            _bar(args, total=good, unit="case", desc="mobility")
+            if args.mobility and good >= MOBILITY_BAR_ROWS else None]
     try:
         frame, propagation = predict_output(
             table, args.units, models, args.uncertainty,
-            args.seed if args.uncertainty else None, progress=progress, mobile=args.mobility)
+            args.seed if args.uncertainty else None,
+            progress=None if bars[0] is None else bars[0].update, mobile=args.mobility,
+            mobility_progress=None if bars[1] is None else bars[1].update)
     finally:
-        if bar is not None:
-            bar.close()
+        for bar in bars:
+            if bar is not None:
+                bar.close()
     if propagation is not None:
         print(f"uncertainty: {args.uncertainty} samples per case, seed {propagation.seed}",
               file=sys.stderr)

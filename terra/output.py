@@ -32,32 +32,42 @@ from .units import convert, paper_unit
 
 
 def predict_output(table, system="si", models=(), samples=None, seed=None, layout=None,
-                   progress=None, mobile=False):
+                   progress=None, mobile=False, mobility_progress=None):
     """``terra predict`` for a resolved table: its output frame and the propagation.
 
     ``samples`` (with ``seed``) adds the uncertainty columns (:func:`~terra.uncertainty.propagate`,
-    which calls ``progress``); ``mobile`` the mobility columns (:func:`table_mobility`);
-    the other arguments are those of :func:`output_frame`.
+    which calls ``progress``); ``mobile`` the mobility columns (:func:`table_mobility`,
+    which calls ``mobility_progress``); the other arguments are those of :func:`output_frame`.
     """
     result = predict_table(table)
     propagation = None
     if samples:
         propagation = propagate(table, samples, seed, progress=progress)
-    moves = table_mobility(table) if mobile else None
+    moves = table_mobility(table, mobility_progress) if mobile else None
     return output_frame(table, result, system, models, propagation, layout, moves), propagation
 
 
-def table_mobility(table):
+#: Rows whose mobility is computed together: its scans hold about 30 kB a row, so memory
+#: stays bounded whatever the file (each row's numbers do not depend on its block).
+MOBILITY_BLOCK = 10_000
+
+
+def table_mobility(table, progress=None):
     """:func:`terra.mobility.mobility` of a table's good rows, as ``({column: (n,) SI
-    array}, notes)`` over all its rows: NaN and no note where a row has an error."""
-    ok = table.ok
+    array}, notes)`` over all its rows: NaN and no note where a row has an error.
+    Computed :data:`MOBILITY_BLOCK` rows at a time; ``progress(rows)`` after each block."""
     values = {name: np.full(table.n, np.nan) for name, _, _ in MOBILITY_COLUMNS}
     notes = np.full(table.n, "", dtype=object)
-    if ok.any():
-        moves = mobility(model_arguments(table, ok), table_demand(table, ok))
+    good = np.flatnonzero(table.ok)
+    for start in range(0, len(good), MOBILITY_BLOCK):
+        rows = np.zeros(table.n, dtype=bool)
+        rows[good[start:start + MOBILITY_BLOCK]] = True
+        moves = mobility(model_arguments(table, rows), table_demand(table, rows))
         for name in values:
-            values[name][ok] = getattr(moves, name)
-        notes[ok] = moves.notes
+            values[name][rows] = getattr(moves, name)
+        notes[rows] = moves.notes
+        if progress is not None:
+            progress(int(rows.sum()))
     return values, notes
 
 

@@ -210,3 +210,19 @@ def test_help_has_one_line_on_mobility_with_the_default_slip():
     assert "--mobility" in text
     help_ = " ".join(text.split("\n  --mobility", 1)[1].split("\n  --seed")[0].split())
     assert f"maximum_slip (default {mb.MAXIMUM_SLIP:g}" in help_ and "docs/mobility.md" in help_
+
+
+def test_blocks_of_rows_give_the_numbers_of_one_block(tmp_path, capsys, monkeypatch):
+    """The mobility of a big table is computed in blocks (bounded memory): a row's numbers
+    do not depend on the rows computed with it."""
+    from terra import output
+
+    src = _cases(tmp_path)
+    whole, one = tmp_path / "whole.csv", tmp_path / "one.csv"
+    _predict(capsys, src, whole, "--mobility")
+    monkeypatch.setattr(output, "MOBILITY_BLOCK", 1)
+    seen = []
+    output.table_mobility(cases.read_cases(src), seen.append)
+    assert seen == [1, 1, 1]
+    _predict(capsys, src, one, "--mobility")
+    assert one.read_bytes() == whole.read_bytes()
