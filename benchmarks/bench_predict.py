@@ -3,6 +3,7 @@
 Run from the repository root::
 
     .venv/bin/python benchmarks/bench_predict.py [--rows 1000000] [--repeat 1] [--profile]
+        [--mobility [--mobility-rows 100000]]
 
 It writes (seeded numpy RNG) a cases CSV of N rows, ``tire,soil,inflation_pressure
 [kgf/cm**2],load [kgf],slip [-]``, tire and soil ids drawn from the bundled ids, pressure
@@ -22,6 +23,13 @@ targets and PASS/MISS, and whether the floor's file is byte-identical to terra's
 Peak RSS is ``ru_maxrss`` of each child from ``os.wait4`` (KiB on Linux). On Linux that
 figure is at least the spawning process' resident size (exec keeps the old image's high
 water mark), so this process imports nothing heavy: the CSV is written by a child too.
+
+``--mobility`` then compares, on a ``--mobility-rows`` file (default 100,000 rows: the
+file above with a ``required_pull [kgf]`` column, uniform 0–0.3 of each row's load),
+``terra predict --mobility`` with plain ``terra predict`` on the same file, both the real
+command as above: wall and CPU seconds (user + system of the child), peak RSS, and the
+ratio of wall times against its target (the mobility columns cost at most 10 times the
+plain command).
 
 ``--profile`` also runs ``python -m cProfile -o PROF -m terra.cli predict`` (terra in the
 profiled process) on a ``--profile-rows`` file (default 200,000) and prints the top 20
@@ -46,6 +54,7 @@ TERRA = Path(PYTHON).with_name("terra")          # the console script beside thi
 
 TARGET_RATIO = 2.5         # terra / floor, wall seconds
 TARGET_RSS_MB = 2048.0     # terra peak resident memory
+TARGET_MOBILITY_RATIO = 10.0   # terra predict --mobility / terra predict, wall seconds
 HEADER = "tire,soil,inflation_pressure [kgf/cm**2],load [kgf],slip [-]"
 
 GENERATE = textwrap.dedent("""
@@ -55,16 +64,20 @@ GENERATE = textwrap.dedent("""
     from terra.io import paper
 
     path, n, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    pull = sys.argv[4:] == ["pull"]
     rng = np.random.default_rng(seed)
     tires = np.array(paper.tire_ids(), dtype=object)
     soils = np.array(paper.soil_ids(), dtype=object)
-    pd.DataFrame({
+    frame = pd.DataFrame({
         "tire": tires[rng.integers(0, len(tires), n)],
         "soil": soils[rng.integers(0, len(soils), n)],
         "inflation_pressure [kgf/cm**2]": rng.uniform(0.8, 3.0, n),
         "load [kgf]": rng.uniform(1500.0, 5000.0, n),
         "slip [-]": rng.uniform(0.0, 1.0, n),
-    }).to_csv(path, index=False)
+    })
+    if pull:
+        frame["required_pull [kgf]"] = rng.uniform(0.0, 0.3, n) * frame["load [kgf]"]
+    frame.to_csv(path, index=False)
 """)
 
 FLOOR = textwrap.dedent("""
@@ -84,8 +97,10 @@ FLOOR = textwrap.dedent("""
 """)
 
 
-def run(cmd, timeout):
-    """Run a child; return (wall s, peak RSS MB, rc, stdout, stderr); rc None on timeout."""
+def run(cmd, timeout, cpu=None):
+    """Run a child; return (wall s, peak RSS MB, rc, stdout, stderr); rc None on timeout.
+
+    ``cpu``, a list, gets the child's CPU seconds (user + system) appended."""
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.perf_counter()
         child = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=ROOT)
@@ -105,14 +120,17 @@ def run(cmd, timeout):
         child.returncode = os.waitstatus_to_exitcode(status)    # reaped here, not by Popen
         rss_mb = usage.ru_maxrss / 1024.0 if sys.platform.startswith("linux") \
             else usage.ru_maxrss / 2**20     # bytes on macOS
+        if cpu is not None:
+            cpu.append(usage.ru_utime + usage.ru_stime)
         out.seek(0)
         err.seek(0)
         rc = None if timed_out else child.returncode
         return wall, rss_mb, rc, out.read().decode(), err.read().decode()
 
 
-def generate(path, rows, seed, timeout):
-    wall, _, rc, _, err = run([PYTHON, "-c", GENERATE, str(path), str(rows), str(seed)], timeout)
+def generate(path, rows, seed, timeout, pull=False):
+    wall, _, rc, _, err = run([PYTHON, "-c", GENERATE, str(path), str(rows), str(seed)]
+                              + ["pull"] * pull, timeout)
     if rc != 0:
         raise SystemExit(f"writing the cases file failed (rc {rc}):\n{err}")
     return wall
@@ -125,6 +143,42 @@ def _verdict(ok):
 def _last_line(text):
     lines = [line for line in text.strip().splitlines() if line.strip()]
     return lines[-1] if lines else "(no output)"
+
+
+def mobility(folder, rows, seed, timeout, units, repeat):
+    """``terra predict --mobility`` against plain ``terra predict`` on one file; True if
+    both ran."""
+    cases = folder / f"mobility_{rows}.csv"
+    generate(cases, rows, seed, timeout, pull=True)
+    out = folder / "mobility_out.csv"
+    plain = [str(TERRA), "predict", str(cases), "-o", str(out)] + \
+        (["--units", units] if units != "si" else [])
+    timings = {}
+    for label, cmd in (("plain", plain), ("mobility", plain + ["--mobility"])):
+        for _ in range(max(1, repeat)):
+            cpu = []
+            wall, rss, rc, _, err = run(cmd, timeout, cpu)
+            if rc not in (0, 1) or not out.exists():
+                print(f"\nterra predict{' --mobility' * (label == 'mobility')} on {rows:,} "
+                      f"rows FAILED: {'killed after %.0f s' % timeout if rc is None else f'rc {rc}'}"
+                      f": {_last_line(err)}")
+                return False
+            best = timings.get(label)
+            if best is None or wall < best[0]:
+                timings[label] = (wall, cpu[0], rss, _last_line(err))
+            out.unlink()
+    (p_wall, p_cpu, p_rss, _), (m_wall, m_cpu, m_rss, said) = timings["plain"], timings["mobility"]
+    ratio = m_wall / p_wall
+    print(f"\nterra predict --mobility against plain terra predict ({rows:,} rows with a "
+          f"required_pull, best of {max(1, repeat)}, --units {units}; {os.cpu_count()} cores)")
+    print(f"  terra predict            : {p_wall:14.2f} s   (CPU {p_cpu:.2f} s; peak RSS "
+          f"{p_rss:,.0f} MB)")
+    print(f"  terra predict --mobility : {m_wall:14.2f} s   (CPU {m_cpu:.2f} s; peak RSS "
+          f"{m_rss:,.0f} MB; {rows / m_wall:,.0f} rows/s)")
+    print(f"  ratio mobility/plain     : {ratio:14.2f} x          "
+          f"target <= {TARGET_MOBILITY_RATIO:g} x     {_verdict(ratio <= TARGET_MOBILITY_RATIO)}")
+    print(f"  terra said               : {said}")
+    return True
 
 
 def profile(folder, rows, seed, timeout, top):
@@ -169,6 +223,9 @@ def main(argv=None):
                         help="terra's --units (the floor writes whatever terra wrote)")
     parser.add_argument("--timeout", type=float, default=300.0,
                         help="seconds before a child is killed and reported as too slow")
+    parser.add_argument("--mobility", action="store_true",
+                        help="also compare terra predict --mobility with plain terra predict")
+    parser.add_argument("--mobility-rows", type=int, default=100_000)
     parser.add_argument("--profile", action="store_true",
                         help="also profile terra predict in-process with cProfile")
     parser.add_argument("--profile-rows", type=int, default=200_000)
@@ -235,6 +292,9 @@ def main(argv=None):
             print(f"  output                   : {out_mb:14,.1f} MB; floor's file "
                   f"{'byte-identical to' if same else 'DIFFERS from'} terra's")
             print(f"  terra said               : {terra_runs[-1][2]}")
+        if args.mobility and not mobility(folder, args.mobility_rows, args.seed, args.timeout,
+                                          args.units, args.repeat):
+            failed = failed or "terra predict --mobility"
         if args.profile or failed:
             profile(folder, args.profile_rows, args.seed, args.timeout, args.top)
     finally:
