@@ -65,8 +65,8 @@ SLIP_STEPS = 50
 MAXIMUM_SLIP = 0.2
 #: Slips of the coarse search for the best tractive efficiency (0 < s ≤ 1), then refined
 #: by golden sections to :data:`EFFICIENCY_TOLERANCE` in slip.
-EFFICIENCY_GRID = 41
-EFFICIENCY_TOLERANCE = 1e-9
+EFFICIENCY_GRID = 21
+EFFICIENCY_TOLERANCE = 1e-7
 #: Case × point pairs in one model call at most (memory; the results do not depend on it).
 CHUNK = 400_000
 
@@ -150,11 +150,12 @@ def table_demand(table, mask=None):
     ``required_pull``, ``maximum_slip`` and ``maximum_sinkage`` columns, defaults where empty."""
     v = table.values
     pick = lambda name: np.asarray(v[name] if mask is None else v[name][mask])  # noqa: E731
-    return _demand(Demand(pick("required_pull"), pick("maximum_slip"), pick("maximum_sinkage")),
+    return full_demand(Demand(pick("required_pull"), pick("maximum_slip"), pick("maximum_sinkage")),
                    len(pick("load")))
 
 
-def _demand(demand, m):
+def full_demand(demand, m):
+    """``demand`` (None: the defaults) broadcast to m cases, defaults where NaN."""
     demand = Demand() if demand is None else demand
     values = [np.broadcast_to(np.asarray(getattr(demand, f.name), dtype=float), (m,))
               for f in fields(Demand)]
@@ -162,9 +163,11 @@ def _demand(demand, m):
                     for v, f, d in zip(values, fields(Demand), (0.0, MAXIMUM_SLIP, np.nan))))
 
 
-def _evaluate(args, rows=None, q=None, slip=None):
+def _evaluate(args, rows=None, q=None, slip=None, keep=None):
     """predict for the cases ``rows`` (all by default) at q and slip of shape (len(rows), G)
-    or (len(rows),); the case's own value where None. Chunked by :data:`CHUNK`."""
+    or (len(rows),); the case's own value where None. Chunked by :data:`CHUNK`; ``keep``,
+    if given, maps each chunk's Result (and its rows' positions) to what is kept, joined.
+    """
     tire, soil, load, own_slip, law, k = args
     rows = np.arange(len(load)) if rows is None else rows
     ndim = max(np.ndim(q), np.ndim(slip), 1)
@@ -183,10 +186,13 @@ def _evaluate(args, rows=None, q=None, slip=None):
         t = Tire(*(col(getattr(tire, f.name)) for f in fields(Tire)))
         s = Soil(q[start:start + step], *(col(getattr(soil, f.name)) for f in fields(Soil)[1:]))
         with np.errstate(all="ignore"):
-            parts.append(predict(t, s, col(load), slip[start:start + step], col(law), col(k),
-                                 engine=engine()))
+            result = predict(t, s, col(load), slip[start:start + step], col(law), col(k),
+                             engine=engine())
+        parts.append(result if keep is None else keep(result, slice(start, start + step)))
     if len(parts) == 1:
         return parts[0]
+    if keep is not None:
+        return np.concatenate(parts)
     return type(parts[0])(**{f.name: np.concatenate([getattr(p, f.name) for p in parts])
                             for f in fields(parts[0])})
 
@@ -206,6 +212,11 @@ def makes_pull(result, demand):
     return (result.state != "immobilised") & (result.net_drawbar_pull >= demand.required_pull)
 
 
+def self_propelling(result, demand):
+    """Makes the pull (:func:`makes_pull`) with its rut within ``maximum_sinkage``."""
+    return makes_pull(result, demand) & _within(result.sinkage, demand.maximum_sinkage)
+
+
 def _column(demand, rows, ndim):
     return Demand(*(np.asarray(getattr(demand, f.name))[rows].reshape((-1,) + (1,) * (ndim - 1))
                     for f in fields(Demand)))
@@ -216,13 +227,15 @@ def moves_at(args, demand, q, rows=None, which=(0, 1)):
     default) at the strengths q, of shape (len(rows),) or (len(rows), points); with
     ``which`` = (0,) or (1,), only that one (the other is None)."""
     rows = np.arange(len(args[2])) if rows is None else rows
-    d = _column(demand, rows, np.ndim(q))
+    d = _column(full_demand(demand, len(args[2])), rows, np.ndim(q))
+    part = lambda at: Demand(*(getattr(d, f.name)[at] for f in fields(Demand)))  # noqa: E731
     out = [None, None]
     if 0 in which:
-        out[0] = moves_towed(_evaluate(args, rows, q=q, slip=0.0), d)
+        out[0] = _evaluate(args, rows, q=q, slip=0.0,
+                           keep=lambda r, at: moves_towed(r, part(at)))
     if 1 in which:
-        driven = _evaluate(args, rows, q=q, slip=d.maximum_slip)
-        out[1] = makes_pull(driven, d) & _within(driven.sinkage, d.maximum_sinkage)
+        out[1] = _evaluate(args, rows, q=q, slip=d.maximum_slip,
+                           keep=lambda r, at: self_propelling(r, part(at)))
     return tuple(out)
 
 
@@ -235,7 +248,7 @@ def scan(args, demand=None, q_scan=Q_SCAN, points=SCAN_POINTS):
     args = flat_arguments(args)
     m = len(args[2])
     q = np.geomspace(*q_scan, points)
-    towed, driven = moves_at(args, _demand(demand, m), np.broadcast_to(q, (m, points)))
+    towed, driven = moves_at(args, full_demand(demand, m), np.broadcast_to(q, (m, points)))
     return q, towed, driven
 
 
@@ -278,7 +291,7 @@ def limits(args, demand=None, q_scan=Q_SCAN, points=SCAN_POINTS):
     """``(minimum_q_towed, minimum_q_self_propelled, notes)`` of every case (SI, (m,))."""
     args = flat_arguments(args)
     m = len(args[2])
-    demand = _demand(demand, m)
+    demand = full_demand(demand, m)
     q, towed, driven = scan(args, demand, q_scan, points)
     q_towed, notes_towed = _limit(args, demand, q, towed, 0)
     q_self, notes_self = _limit(args, demand, q, driven, 1)
@@ -311,7 +324,7 @@ def operating_point(args, demand=None):
     efficiency there: ``(operating_slip, tractive_efficiency, notes)`` of every case."""
     args = flat_arguments(args)
     m = len(args[2])
-    demand = _demand(demand, m)
+    demand = full_demand(demand, m)
     rows = np.arange(m)
     at = lambda s, r=rows: _evaluate(args, r, slip=s)  # noqa: E731
     slip = np.full(m, np.nan)
