@@ -68,7 +68,8 @@ def _predict(args):
         return _predict_whole(args, models)
 
 
-#: Good rows from which a one-pass --mobility shows a progress bar (about 5 s of work).
+#: Good rows (times samples, with --uncertainty) from which a one-pass --mobility shows a
+#: progress bar: about 5 s of work.
 MOBILITY_BAR_ROWS = 20_000
 
 
@@ -80,16 +81,19 @@ def _predict_whole(args, models):
     table = cases.read_cases(args.cases)
     good = int(table.ok.sum())
     # bars where a stage takes more than a few seconds
+    samples = args.uncertainty or 0
     bars = [_bar(args, total=good, unit="case", desc="uncertainty")
-            if args.uncertainty and table.n * args.uncertainty >= 5_000_000 else None,
+            if samples and table.n * samples >= 5_000_000 else None,
             _bar(args, total=good, unit="case", desc="mobility")
-            if args.mobility and good >= MOBILITY_BAR_ROWS else None]
+            if args.mobility and good >= MOBILITY_BAR_ROWS else None,
+            _bar(args, total=good, unit="case", desc="mobility uncertainty")
+            if args.mobility and good * samples >= MOBILITY_BAR_ROWS else None]
+    updates = [None if bar is None else bar.update for bar in bars]
     try:
         frame, propagation = predict_output(
             table, args.units, models, args.uncertainty,
-            args.seed if args.uncertainty else None,
-            progress=None if bars[0] is None else bars[0].update, mobile=args.mobility,
-            mobility_progress=None if bars[1] is None else bars[1].update)
+            args.seed if args.uncertainty else None, progress=updates[0],
+            mobile=args.mobility, mobility_progress=updates[1], spread_progress=updates[2])
     finally:
         for bar in bars:
             if bar is not None:

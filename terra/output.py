@@ -14,36 +14,45 @@ of a file predicted apart agree on them.
 ('elastic', 4.54)
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 
-from .crosscheck import CROSS_CHECK_ASSUMPTIONS, cross_check_cone_index, cross_check_cases
+from .crosscheck import (CROSS_CHECK_ASSUMPTIONS, PEER_LIMIT_COLUMNS, cross_check_cases,
+                         cross_check_cone_index, minimum_cone_index)
 from .io.cases import derived, estimated_inputs, model_arguments, predict_table
 from .io.errors import InputError
 from .io.schema import FIELDS, INPUTS, unit_for
 from .io.values import factor
 from .mobility import COLUMNS as MOBILITY_COLUMNS
 from .mobility import mobility, table_demand
+from .mobility_spread import spread_table
 from .model import Result
 from .uncertainty import PERCENTILES, propagate
 from .units import convert, paper_unit
 
 
 def predict_output(table, system="si", models=(), samples=None, seed=None, layout=None,
-                   progress=None, mobile=False, mobility_progress=None):
+                   progress=None, mobile=False, mobility_progress=None, spread_progress=None):
     """``terra predict`` for a resolved table: its output frame and the propagation.
 
     ``samples`` (with ``seed``) adds the uncertainty columns (:func:`~terra.uncertainty.propagate`,
     which calls ``progress``); ``mobile`` the mobility columns (:func:`table_mobility`,
-    which calls ``mobility_progress``); the other arguments are those of :func:`output_frame`.
+    which calls ``mobility_progress``), with ``samples`` their spread as well
+    (:func:`terra.mobility_spread.spread_table` with the propagation's seed, which calls
+    ``spread_progress``); the other arguments are those of :func:`output_frame`.
     """
     result = predict_table(table)
     propagation = None
     if samples:
         propagation = propagate(table, samples, seed, progress=progress)
-    moves = table_mobility(table, mobility_progress) if mobile else None
+    moves = None
+    if mobile:
+        moves = table_mobility(table, mobility_progress)
+        if samples:
+            moves = replace(moves, spread=spread_table(table, samples, propagation.seed,
+                                                       progress=spread_progress))
     return output_frame(table, result, system, models, propagation, layout, moves), propagation
 
 
@@ -52,9 +61,18 @@ def predict_output(table, system="si", models=(), samples=None, seed=None, layou
 MOBILITY_BLOCK = 10_000
 
 
+@dataclass(frozen=True)
+class TableMobility:
+    """The mobility of a table's rows, as the output shows it."""
+
+    values: dict               #: column of :data:`terra.mobility.COLUMNS` → (n,) SI array
+    notes: np.ndarray          #: per row, "; "-joined ("" when none)
+    spread: object = None      #: :class:`terra.mobility_spread.MobilitySpread`, or None
+
+
 def table_mobility(table, progress=None):
-    """:func:`terra.mobility.mobility` of a table's good rows, as ``({column: (n,) SI
-    array}, notes)`` over all its rows: NaN and no note where a row has an error.
+    """:func:`terra.mobility.mobility` of a table's good rows, as a :class:`TableMobility`
+    over all its rows: NaN and no note where a row has an error.
     Computed :data:`MOBILITY_BLOCK` rows at a time; ``progress(rows)`` after each block."""
     values = {name: np.full(table.n, np.nan) for name, _, _ in MOBILITY_COLUMNS}
     notes = np.full(table.n, "", dtype=object)
@@ -68,7 +86,23 @@ def table_mobility(table, progress=None):
         notes[rows] = moves.notes
         if progress is not None:
             progress(int(rows.sum()))
-    return values, notes
+    return TableMobility(values, notes)
+
+
+def peer_limits(table, result, models):
+    """The peers' mobility limits (:func:`terra.crosscheck.minimum_cone_index`) of every
+    row, for the demand of :func:`terra.mobility.table_demand` and the δ of ``result``
+    (eq. 14): ``(CrossCheck, models with a limit)``; NaN and no note where a row has an
+    error. None when no model chosen has a limit."""
+    keys = tuple(k for k in models if k in PEER_LIMIT_COLUMNS)
+    if not keys:
+        return None
+    v, demand, ok = table.values, table_demand(table), table.ok
+    check = minimum_cone_index(demand.required_pull, demand.maximum_slip, v["width"],
+                               v["diameter"], v["load"], np.asarray(result.deflection, float),
+                               v["section_height"], keys)
+    values = {name: np.where(ok, value, np.nan) for name, value in check.values.items()}
+    return replace(check, values=values, notes=np.where(ok, check.notes, "")), keys
 
 
 @dataclass(frozen=True)
@@ -133,13 +167,16 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
     adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``,
     the sample count, the share of samples left out as outside the model, and the seed.
     ``layout`` (default: :func:`output_layout` of ``table``) chooses the input columns.
-    ``moves`` (:func:`table_mobility` of the rows) adds its columns after Fujimoto's
+    ``moves`` (a :class:`TableMobility` of the rows) adds its columns after Fujimoto's
     results, shows the ``required_pull`` and ``maximum_slip`` used (and ``maximum_slip``
     among the estimated inputs where it is the default) and joins its notes to
-    ``warnings``.
+    ``warnings``; with ``propagation``, its spread's ``<limit> p05/p50/p95 [unit]`` after
+    the results' and ``probability_self_propelled`` after the states'; with ``models``,
+    the peers' limits (:func:`peer_limits`) after the models' columns.
     """
     check = cross_check_cases(table, result, models) if models else None
     mobile = moves is not None
+    peers = peer_limits(table, result, models) if mobile else None
     layout = output_layout(table, models, mobile) if layout is None else layout
     data = {}
     for name in ("case", "tire", "soil"):
@@ -163,32 +200,39 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
         if name == "state":
             data["state [-]"] = value
             continue
-        target = paper_unit(unit) if system == "paper" else unit
-        data[f"{name} [{target or '-'}]"] = convert(value, unit, target)
+        _put(data, name, value, unit, system)
     if mobile:
         for name, unit, _ in MOBILITY_COLUMNS:
-            target = paper_unit(unit) if system == "paper" else unit
-            data[f"{name} [{target or '-'}]"] = convert(moves[0][name], unit, target)
+            _put(data, name, moves.values[name], unit, system)
     if propagation is not None:
         units = Result.units()
-        for name, values in propagation.percentiles.items():
-            unit = units[name]
-            target = paper_unit(unit) if system == "paper" else unit
+        spread = [] if moves is None or moves.spread is None else \
+            [(name, moves.spread.percentiles[name], unit) for name, unit, _ in MOBILITY_COLUMNS
+             if name in moves.spread.percentiles]
+        for name, values, unit in [(n, v, units[n]) for n, v in
+                                   propagation.percentiles.items()] + spread:
             for j, p in enumerate(PERCENTILES):
-                data[f"{name} p{p:02.0f} [{target or '-'}]"] = convert(values[:, j], unit, target)
+                _put(data, f"{name} p{p:02.0f}", values[:, j], unit, system)
         for state, values in propagation.probabilities.items():
             data[f"probability_{state} [-]"] = values
+        if spread:
+            data["probability_self_propelled [-]"] = moves.spread.probability_self_propelled
         data["uncertainty_samples [-]"] = np.where(table.ok, propagation.n, 0)
         data["uncertainty_excluded [-]"] = propagation.excluded
         data["uncertainty_seed [-]"] = propagation.seed
     warnings = _joined(table.warnings, table.n)
     if mobile:
-        warnings = _joined_with(warnings, moves[1])
+        warnings = _joined_with(warnings, moves.notes)
     if check:
         for name, unit in check[0].units(models).items():
-            target = paper_unit(unit) if system == "paper" else unit
-            data[f"{name} [{target or '-'}]"] = convert(check[0].values[name], unit, target)
+            _put(data, name, check[0].values[name], unit, system)
         warnings = _joined_with(warnings, check[0].notes)
+    if peers:
+        for key in peers[1]:
+            name, unit, _ = PEER_LIMIT_COLUMNS[key]
+            _put(data, name, peers[0].values[name], unit, system)
+        warnings = _joined_new(warnings, peers[0].notes)
+    if check:
         from_rim = derived(table, "section_height")
         data["cross_check_assumptions [-]"] = np.where(
             ~table.ok, "", np.where(from_rim, CROSS_CHECK_ASSUMPTIONS + "; h = (D − rim "
@@ -198,6 +242,21 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
     data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
                                 table.n)
     return pd.DataFrame(data)
+
+
+def _put(data, name, values, unit, system):
+    """Column ``name [unit]`` of SI ``values``, in the paper's unit with ``"paper"``."""
+    target = paper_unit(unit) if system == "paper" else unit
+    data[f"{name} [{target or '-'}]"] = convert(values, unit, target)
+
+
+def _joined_new(texts, more):
+    """:func:`_joined_with`, leaving out the notes of ``more`` that a row already has."""
+    out = np.asarray(texts, dtype=object).copy()
+    for i in np.flatnonzero(np.asarray(more) != ""):
+        have = out[i].split("; ") if out[i] else []
+        out[i] = "; ".join(have + [n for n in more[i].split("; ") if n not in have])
+    return out
 
 
 def _joined_with(texts, more, separator="; "):

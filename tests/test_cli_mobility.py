@@ -226,3 +226,102 @@ def test_blocks_of_rows_give_the_numbers_of_one_block(tmp_path, capsys, monkeypa
     assert seen == [1, 1, 1]
     _predict(capsys, src, one, "--mobility")
     assert one.read_bytes() == whole.read_bytes()
+
+
+# --------------------------------------------------------------------------- the peers' limits
+
+PEERS = (("wismer-luth", "wismer_luth_minimum_cone_index"),
+         ("brixius", "brixius_minimum_cone_index"), ("vti", "vti_minimum_cone_index"))
+# a tire given by its constants, without a section height: Brixius and VTI are empty
+NO_HEIGHT = ("bare,,volcanic-clay-w98.2,2600,1.2,300,,120,40,0.5,4,0.03\n")
+
+
+def test_models_add_the_peers_limits_as_crosscheck_gives_them(tmp_path, capsys):
+    from terra.crosscheck import minimum_cone_index
+
+    text = (HEADER.replace("\n", ",diameter [cm],width [cm],carcass_pressure [kgf/cm**2],"
+                                 "deflection [cm],rigid_rolling_resistance_coefficient [-]\n")
+            + ROWS.replace("\n", ",,,,,\n") + NO_HEIGHT)
+    src = _cases(tmp_path, text)
+    _, si, _ = _predict(capsys, src, tmp_path / "si.csv", "--mobility", "--models", "all")
+    _, paper, _ = _predict(capsys, src, tmp_path / "paper.csv", "--mobility", "--models", "all",
+                           "--units", "paper")
+    good = np.append(GOOD, True)
+    f = si[good]
+    expected = minimum_cone_index(f["required_pull [N]"], f["maximum_slip [-]"], f["width [m]"],
+                                  f["diameter [m]"], f["load [N]"], f["deflection [m]"],
+                                  f["section_height [m]"])
+    for _, name in PEERS:
+        assert_array_equal(f[f"{name} [Pa]"].to_numpy(float), expected.values[name], name)
+        assert_allclose(paper[f"{name} [kgf/cm**2]"] * KGF_CM2, si[f"{name} [Pa]"], rtol=1e-14)
+        assert np.isnan(si[~good][f"{name} [Pa]"]).all()
+    assert np.isfinite(f["wismer_luth_minimum_cone_index [Pa]"]).all()
+    assert np.isfinite(f["brixius_minimum_cone_index [Pa]"].iloc[:3]).all()
+    # the row without h: its note once, though the models' columns say it too
+    bare = f["warnings [-]"].iloc[-1]
+    assert np.isnan(f["brixius_minimum_cone_index [Pa]"].iloc[-1])
+    assert bare.count("Brixius: needs section_height") == 1, bare
+    assert bare.count("VTI: needs section_height") == 1, bare
+    # the peers' columns follow the models' own, before what they assume
+    columns = list(si.columns)
+    assert columns.index("turnage_numeric [-]") < columns.index(
+        "wismer_luth_minimum_cone_index [Pa]") < columns.index("cross_check_assumptions [-]")
+
+
+@pytest.mark.parametrize("models, limits", [
+    ("wismer-luth", ["wismer_luth_minimum_cone_index"]),
+    ("brixius,turnage", ["brixius_minimum_cone_index"]), ("turnage", [])])
+def test_only_the_models_chosen_give_a_limit(tmp_path, capsys, models, limits):
+    src = _cases(tmp_path)
+    _, frame, _ = _predict(capsys, src, tmp_path / "out.csv", "--mobility", "--models", models)
+    assert [name for _, name in PEERS if f"{name} [Pa]" in frame] == limits
+    _, plain, _ = _predict(capsys, src, tmp_path / "plain.csv", "--models", models)
+    assert not [c for c in plain.columns if "minimum_cone_index" in c]
+
+
+# --------------------------------------------------------------------------- how sure
+
+SPREAD = ("minimum_q_towed", "minimum_q_self_propelled", "minimum_cone_index_towed",
+          "minimum_cone_index_self_propelled")
+
+
+def test_uncertainty_adds_the_limits_spread_as_mobility_spread_gives_it(tmp_path, capsys):
+    from terra.mobility_spread import spread_table
+
+    src = _cases(tmp_path)
+    _, si, _ = _predict(capsys, src, tmp_path / "si.csv", "--mobility", "--uncertainty", "16",
+                        "--seed", "5")
+    _, paper, _ = _predict(capsys, src, tmp_path / "paper.csv", "--mobility", "--uncertainty",
+                           "16", "--seed", "5", "--units", "paper")
+    spread = spread_table(cases.read_cases(src), 16, 5)
+    for name in SPREAD:
+        for j, p in enumerate(("p05", "p50", "p95")):
+            got = si[f"{name} {p} [Pa]"].to_numpy(float)
+            assert_array_equal(got, spread.percentiles[name][:, j], f"{name} {p}")
+            assert_allclose(paper[f"{name} {p} [kgf/cm**2]"] * KGF_CM2, got, rtol=1e-14)
+    probability = si["probability_self_propelled [-]"].to_numpy(float)
+    assert_array_equal(probability, spread.probability_self_propelled)
+    assert ((probability[GOOD] >= 0) & (probability[GOOD] <= 1)).all()
+    assert np.isnan(probability[~GOOD])
+    # the samples are those of the other bands: the same share left out
+    assert_array_equal(si["uncertainty_excluded [-]"][GOOD], spread.excluded[GOOD])
+    columns = list(si.columns)
+    assert columns.index("torque p95 [N*m]") < columns.index("minimum_q_towed p05 [Pa]")
+    assert columns.index("probability_immobilised [-]") < columns.index(
+        "probability_self_propelled [-]") < columns.index("uncertainty_samples [-]")
+
+
+def test_without_mobility_uncertainty_adds_no_mobility_spread(tmp_path, capsys):
+    _, frame, _ = _predict(capsys, _cases(tmp_path), tmp_path / "out.csv", "--uncertainty", "8",
+                           "--seed", "5")
+    assert not [c for c in frame.columns if c.startswith("minimum_") or "self_propelled" in c]
+
+
+def test_everything_at_once_in_parts_gives_the_bytes_of_one_pass(tmp_path, capsys):
+    src = _cases(tmp_path)
+    common = ["--mobility", "--models", "all", "--uncertainty", "16", "--seed", "5",
+              "--units", "paper"]
+    whole, parts = tmp_path / "whole.csv", tmp_path / "parts.csv"
+    assert _predict(capsys, src, whole, *common)[0] == 1
+    assert _predict(capsys, src, parts, *common, "--partition-rows", "2")[0] == 1
+    assert parts.read_bytes() == whole.read_bytes()
