@@ -384,7 +384,10 @@ def best_efficiency(args):
     r = rows[found]
     c, d = b - golden * (b - a), a + golden * (b - a)
     fc, fd = te(c, r), te(d, r)
-    while r.size and np.max(b - a) > EFFICIENCY_TOLERANCE:
+    # a fixed number of steps, from the widest bracket (two grid steps): each case's own
+    steps = int(np.ceil(np.log(2.0 / (EFFICIENCY_GRID - 1) / EFFICIENCY_TOLERANCE)
+                        / np.log(1.0 / golden)))
+    for _ in range(steps if r.size else 0):
         left = fc >= fd                 # the maximum lies in [a, d]
         b = np.where(left, d, b)
         a = np.where(left, a, c)

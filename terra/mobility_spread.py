@@ -5,7 +5,8 @@ R0/W and δ where they are estimates or assumptions; a case's own ranges). Per s
 :func:`terra.mobility.limits` gives the q limits. The cone-index limits carry eq. 31's
 scatter as well: the soil at cone index CI has q = 0.7 CI − 0.6 + ε, with ε from
 Student's t scaled by the standard error of a new soil about the Fig. 20 line at CI, so
-the sample's limit CI* solves 0.7 CI* − 0.6 + ε(CI*) = q*. Percentiles are sample values
+the sample's limit CI* solves 0.7 CI* − 0.6 + ε(CI*) = q*, and is at least 0.857 kgf/cm²,
+where the line gives q = 0 (below it eq. 31 describes no soil). Percentiles are sample values
 (the empirical quantile, no interpolation), so that "with 95 % confidence" reads as it
 should: at the p95 of ``minimum_cone_index_self_propelled`` the share of samples that
 self-propel reaches 0.95. A sample that never moves within the scan counts as an
@@ -57,7 +58,8 @@ def _flat_samples(sampled):
 
 
 def limit_cone_index(q_limit, u):
-    """CI* with 0.7 CI* − 0.6 + ε(CI*) = q*, ε = t⁻¹(u) × the Fig. 20 standard error at CI*.
+    """CI* with 0.7 CI* − 0.6 + ε(CI*) = q*, ε = t⁻¹(u) × the Fig. 20 standard error at CI*;
+    at least the line's zero, 0.6/0.7 kgf/cm².
 
     ``q_limit`` [Pa] and the uniforms ``u`` broadcast; NaN (no limit) stays NaN.
     """
@@ -69,7 +71,8 @@ def limit_cone_index(q_limit, u):
     ci = (q - PAPER_INTERCEPT_KGF_CM2) / PAPER_SLOPE
     for _ in range(8):              # the error's scale varies slowly with CI: a few steps
         ci = (q - PAPER_INTERCEPT_KGF_CM2 - t * fit.prediction_stderr(ci)) / PAPER_SLOPE
-    return ci * KGF_CM2
+    # below the line's zero eq. 31 gives no soil: a limit there is the line's lower end
+    return np.fmax(ci, -PAPER_INTERCEPT_KGF_CM2 / PAPER_SLOPE) * KGF_CM2
 
 
 def _percentiles(values, bad):

@@ -97,3 +97,13 @@ def test_a_sample_that_never_moves_makes_its_percentile_empty():
                                 "required_pull": f"{0.7 * 2600} kgf"})
     s = ms.spread_table(table, 50, 3)
     assert np.isnan(s.percentiles["minimum_q_self_propelled"][0][2])
+
+
+def test_a_cone_index_limit_is_never_below_the_lines_zero():
+    """A large residual of eq. 31 could put CI* below 0.857 kgf/cm², where the line gives
+    q ≤ 0 and describes no soil: the limit stops there."""
+    table = cases.resolve_case({"tire": "10.00-20-10PR-FG", "soil": "sandy-loam-w12.9",
+                                "load": "650 kgf", "inflation_pressure": "1.2 kgf/cm**2"})
+    s = ms.spread_table(table, 50, 1)
+    low = s.percentiles["minimum_cone_index_self_propelled"][0][0]
+    assert low == pytest.approx(0.6 / 0.7 * KGF_CM2, rel=1e-12)   # −0.14 without the floor
