@@ -49,33 +49,24 @@ def test_100000_rows_through_the_cluster_are_the_local_bytes(cluster, tmp_path):
     assert "Traceback" not in remote[2]
 
 
-def test_uncertainty_through_the_cluster_is_the_local_result(cluster, tmp_path):
-    cases = _cases(tmp_path / "cases.csv", 600, seed=3)
-    common = ["--uncertainty", "100", "--seed", "1977", "--units", "paper"]
-    assert _run([cases, "-o", tmp_path / "local.csv", *common])[0] == 0
-    remote = _run([cases, "-o", tmp_path / "dask.csv", "--scheduler", cluster.address,
-                   "--partition-rows", "150", *common])
-    assert remote[0] == 0, remote[2]
-    assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
-
-
-def test_mobility_through_the_cluster_is_the_local_result(cluster, tmp_path):
+def test_uncertainty_and_mobility_through_the_cluster_are_the_local_result(cluster, tmp_path):
     # a required pull in the last part only: every part shows the column (0 by default)
     import pandas as pd
 
-    cases = _cases(tmp_path / "cases.csv", 60, seed=5, bad_every=25)
+    cases = _cases(tmp_path / "cases.csv", 120, seed=5, bad_every=50)
     frame = pd.read_csv(cases)
-    frame["required_pull [kgf]"] = [""] * 45 + [str(100 * i) for i in range(15)]
+    frame["required_pull [kgf]"] = [""] * 90 + [str(100 * i) for i in range(30)]
     frame.to_csv(cases, index=False)
-    common = ["--mobility", "--units", "paper"]
+    common = ["--uncertainty", "40", "--seed", "1977", "--mobility", "--units", "paper"]
     local = _run([cases, "-o", tmp_path / "local.csv", *common])
     remote = _run([cases, "-o", tmp_path / "dask.csv", "--scheduler", cluster.address,
-                   "--partition-rows", "15", *common])
+                   "--partition-rows", "30", *common])
     assert remote[0] == local[0] == 1, remote[2]
     assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
     assert remote[1] == local[1] and len(local[1]) == 3
-    assert "minimum_cone_index_self_propelled [kgf/cm**2]" in \
-        (tmp_path / "dask.csv").read_text().splitlines()[0]
+    header = (tmp_path / "dask.csv").read_text().splitlines()[0]
+    assert "minimum_cone_index_self_propelled p95 [kgf/cm**2]" in header
+    assert "sinkage p95 [cm]" in header
 
 
 def test_a_scheduler_that_does_not_answer_is_one_line(capsys, tmp_path, monkeypatch):
