@@ -163,7 +163,7 @@ def full_demand(demand, m):
                     for v, f, d in zip(values, fields(Demand), (0.0, MAXIMUM_SLIP, np.nan))))
 
 
-def _evaluate(args, rows=None, q=None, slip=None, keep=None):
+def evaluate(args, rows=None, q=None, slip=None, keep=None):
     """predict for the cases ``rows`` (all by default) at q and slip of shape (len(rows), G)
     or (len(rows),); the case's own value where None. Chunked by :data:`CHUNK`; ``keep``,
     if given, maps each chunk's Result (and its rows' positions) to what is kept, joined.
@@ -197,14 +197,14 @@ def _evaluate(args, rows=None, q=None, slip=None, keep=None):
                             for f in fields(parts[0])})
 
 
-def _within(value, limit):
+def within(value, limit):
     """``value ≤ limit``, NaN limit meaning none (NaN value: not within)."""
     return np.isnan(limit) | (value <= limit)
 
 
 def moves_towed(result, demand):
     """The towed tire moves: not immobilised, its rut within ``maximum_sinkage``."""
-    return (result.state != "immobilised") & _within(result.sinkage, demand.maximum_sinkage)
+    return (result.state != "immobilised") & within(result.sinkage, demand.maximum_sinkage)
 
 
 def makes_pull(result, demand):
@@ -214,10 +214,10 @@ def makes_pull(result, demand):
 
 def self_propelling(result, demand):
     """Makes the pull (:func:`makes_pull`) with its rut within ``maximum_sinkage``."""
-    return makes_pull(result, demand) & _within(result.sinkage, demand.maximum_sinkage)
+    return makes_pull(result, demand) & within(result.sinkage, demand.maximum_sinkage)
 
 
-def _column(demand, rows, ndim):
+def demand_rows(demand, rows, ndim):
     return Demand(*(np.asarray(getattr(demand, f.name))[rows].reshape((-1,) + (1,) * (ndim - 1))
                     for f in fields(Demand)))
 
@@ -227,14 +227,14 @@ def moves_at(args, demand, q, rows=None, which=(0, 1)):
     default) at the strengths q, of shape (len(rows),) or (len(rows), points); with
     ``which`` = (0,) or (1,), only that one (the other is None)."""
     rows = np.arange(len(args[2])) if rows is None else rows
-    d = _column(full_demand(demand, len(args[2])), rows, np.ndim(q))
+    d = demand_rows(full_demand(demand, len(args[2])), rows, np.ndim(q))
     part = lambda at: Demand(*(getattr(d, f.name)[at] for f in fields(Demand)))  # noqa: E731
     out = [None, None]
     if 0 in which:
-        out[0] = _evaluate(args, rows, q=q, slip=0.0,
+        out[0] = evaluate(args, rows, q=q, slip=0.0,
                            keep=lambda r, at: moves_towed(r, part(at)))
     if 1 in which:
-        out[1] = _evaluate(args, rows, q=q, slip=d.maximum_slip,
+        out[1] = evaluate(args, rows, q=q, slip=d.maximum_slip,
                            keep=lambda r, at: self_propelling(r, part(at)))
     return tuple(out)
 
@@ -326,7 +326,7 @@ def operating_point(args, demand=None):
     m = len(args[2])
     demand = full_demand(demand, m)
     rows = np.arange(m)
-    at = lambda s, r=rows: _evaluate(args, r, slip=s)  # noqa: E731
+    at = lambda s, r=rows: evaluate(args, r, slip=s)  # noqa: E731
     slip = np.full(m, np.nan)
     notes = [[] for _ in range(m)]
     start, top = at(np.zeros(m)), at(np.ones(m))
@@ -337,7 +337,7 @@ def operating_point(args, demand=None):
                         + (" (immobilised at every slip)" if top.state[i] == "immobilised" else ""))
     rows = np.flatnonzero(np.isnan(slip) & ~never)
     if rows.size:
-        d = _column(demand, rows, 1)
+        d = demand_rows(demand, rows, 1)
         lo, hi = np.zeros(rows.size), np.ones(rows.size)
         for _ in range(SLIP_STEPS):
             mid = 0.5 * (lo + hi)
@@ -369,7 +369,7 @@ def best_efficiency(args):
     diameter = args[0].diameter
 
     def te(s, r=rows):
-        res = _evaluate(args, r, slip=s)
+        res = evaluate(args, r, slip=s)
         value = tractive_efficiency(res, s, diameter[r].reshape((-1,) + (1,) * (np.ndim(s) - 1)))
         return np.where(np.isnan(value), -np.inf, value)
 

@@ -44,7 +44,7 @@ def random_cases(tmp_path_factory):
 
 def test_the_random_cases_cover_every_state(random_cases):
     args, _ = random_cases
-    states = set(mb._evaluate(args).state)
+    states = set(mb.evaluate(args).state)
     assert states == {"rigid", "elastic", "firm", "immobilised"}
 
 
@@ -55,9 +55,9 @@ def test_slip_within_the_maximum_decides_as_its_largest_value(random_cases):
     m = len(args[2])
     slips = np.linspace(0.0, 1.0, 21)[1:][None, :] * demand.maximum_slip[:, None]
     for q in (0.2 * KGF_CM2, 1.0 * KGF_CM2, 4.0 * KGF_CM2):
-        r = mb._evaluate(args, q=np.full((m, 1), q), slip=slips)
-        d = mb._column(demand, np.arange(m), 2)
-        anywhere = (mb.makes_pull(r, d) & mb._within(r.sinkage, d.maximum_sinkage)).any(axis=1)
+        r = mb.evaluate(args, q=np.full((m, 1), q), slip=slips)
+        d = mb.demand_rows(demand, np.arange(m), 2)
+        anywhere = (mb.makes_pull(r, d) & mb.within(r.sinkage, d.maximum_sinkage)).any(axis=1)
         assert np.array_equal(anywhere, mb.moves_at(args, demand, np.full(m, q))[1])
         with np.errstate(invalid="ignore"):
             assert not (np.diff(r.net_drawbar_pull, axis=1) < -1e-9 * args[2][:, None]).any()
@@ -71,7 +71,7 @@ def test_limits_are_where_the_tire_starts_to_move_for_good(random_cases):
         inside = np.isfinite(limit) & (limit > mb.Q_SCAN[0] * (1 + 1e-9))
         assert inside.sum() > N // 3
         rows = np.flatnonzero(inside)
-        sub = mb._column(demand, rows, 1)
+        sub = mb.demand_rows(demand, rows, 1)
         sub_args = mb.take(args, rows)
         above = mb.moves_at(sub_args, sub, limit[rows] * (1 + 1e-4))[which]
         below = mb.moves_at(sub_args, sub, limit[rows] * (1 - 1e-4))[which]
@@ -89,11 +89,11 @@ def test_a_limit_is_found_to_a_relative_1e_6(random_cases):
     """The bisection brackets the limit to better than 1e-6 of q."""
     args, demand = random_cases
     rows = np.arange(40)
-    sub_args, sub = mb.take(args, rows), mb._column(demand, rows, 1)
+    sub_args, sub = mb.take(args, rows), mb.demand_rows(demand, rows, 1)
     q_towed, _, _ = mb.limits(sub_args, sub)
     inside = np.flatnonzero(np.isfinite(q_towed) & (q_towed > mb.Q_SCAN[0] * 1.0001))
     pick = mb.take(sub_args, inside)
-    d = mb._column(sub, inside, 1)
+    d = mb.demand_rows(sub, inside, 1)
     assert mb.moves_at(pick, d, q_towed[inside] * (1 + 1e-6))[0].all()
     assert not mb.moves_at(pick, d, q_towed[inside] * (1 - 1e-6))[0].any()
 
@@ -104,9 +104,9 @@ def test_operating_slip_is_the_first_slip_that_makes_the_pull(random_cases):
     found = np.flatnonzero(np.isfinite(slip) & (slip > 0))
     assert found.size > N // 3
     sub_args = mb.take(args, found)
-    d = mb._column(demand, found, 1)
-    at = mb._evaluate(sub_args, slip=slip[found])
-    below = mb._evaluate(sub_args, slip=slip[found] - 1e-12)
+    d = mb.demand_rows(demand, found, 1)
+    at = mb.evaluate(sub_args, slip=slip[found])
+    below = mb.evaluate(sub_args, slip=slip[found] - 1e-12)
     assert mb.makes_pull(at, d).all() and not mb.makes_pull(below, d).any()
     jump = below.state == "immobilised"
     assert all(any("jumps" in n for n in notes[i]) for i in found[jump])
@@ -128,7 +128,7 @@ def test_the_best_tractive_efficiency_beats_a_fine_scan_and_stays_within_0_and_1
     best, at = mb.best_efficiency(args)
     m = len(best)
     slips = np.linspace(0.0, 1.0, 2001)[1:]
-    r = mb._evaluate(args, slip=np.broadcast_to(slips, (m, slips.size)))
+    r = mb.evaluate(args, slip=np.broadcast_to(slips, (m, slips.size)))
     scan = mb.tractive_efficiency(r, slips, args[0].diameter[:, None])
     peak = np.where(scan > 0, scan, -np.inf).max(axis=1)
     peak[np.isinf(peak)] = np.nan
@@ -137,7 +137,7 @@ def test_the_best_tractive_efficiency_beats_a_fine_scan_and_stays_within_0_and_1
     assert ((best[found] > 0) & (best[found] <= 1)).all()
     assert (best[found] >= peak[found] - 1e-12).all()
     assert (best[found] - peak[found] < 1e-3).all()
-    again = mb.tractive_efficiency(mb._evaluate(mb.take(args, np.flatnonzero(found)),
+    again = mb.tractive_efficiency(mb.evaluate(mb.take(args, np.flatnonzero(found)),
                                                 slip=at[found]), at[found],
                                    args[0].diameter[found])
     np.testing.assert_allclose(again, best[found], rtol=1e-12)
@@ -171,8 +171,8 @@ def test_a_pull_that_jumps_from_immobilised_is_reported_as_a_jump():
     args = _case(tire="66x43-25-6PR-SupTG", soil="volcanic-clay-w123.6", load="5000 kgf",
                  q="0.2 kgf/cm**2")
     slip, _, notes = mb.operating_point(args)
-    below = mb._evaluate(mb.flat_arguments(args), slip=slip - 1e-9)
+    below = mb.evaluate(mb.flat_arguments(args), slip=slip - 1e-9)
     assert below.state[0] == "immobilised"
-    assert mb._evaluate(mb.flat_arguments(args), slip=slip).net_drawbar_pull[0] > 0.01 * 5000 * KGF
+    assert mb.evaluate(mb.flat_arguments(args), slip=slip).net_drawbar_pull[0] > 0.01 * 5000 * KGF
     assert "jumps" in notes[0][0]
 
