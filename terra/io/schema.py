@@ -90,6 +90,20 @@ _FIELDS = [
     Field("soil", "", "", "", "a bundled Table 2 soil id", "soil", "text"),
     Field("law", "", "", "g", "law g(x) of eqs. 17 and 29", "model", "text"),
     Field("case", "", "", "", "a label for the case, carried through", "label", "label"),
+    # a machine file (terra/io/machine.py): its axles and what the machine must do
+    Field("name", "", "", "", "the machine's name", "machine", "label"),
+    _q("wheels", "", "", "n", "wheels on the axle", "machine"),
+    _q("axle_load", "N", "kgf", "W_axle", "vertical load on the axle, all its wheels", "machine",
+       "load"),
+    Field("driven", "", "", "", "whether the axle is driven: true or false", "machine", "text"),
+    _q("grade", "percent", "%", "g", "grade the machine climbs, rise over run in percent",
+       "machine"),
+    _q("pressure_range_low", "Pa", "kgf/cm**2", "pi low", "lowest inflation pressure the "
+       "operator may set (central tire inflation)", "machine", "inflation_pressure"),
+    _q("pressure_range_high", "Pa", "kgf/cm**2", "pi high", "highest inflation pressure the "
+       "operator may set (central tire inflation)", "machine", "inflation_pressure"),
+    _q("maximum_deflection_ratio", "", "", "δ/h max", "largest admissible tire deflection on "
+       "rigid ground over the section height", "machine"),
     # measured quantities (measured-data files)
     _q("sinkage", "m", "cm", "z′0", "measured rut depth of the towed wheel", "measured"),
     _q("rolling_resistance", "N", "kgf", "R′", "measured rolling resistance, towed",
@@ -117,7 +131,8 @@ for _name in RANGED:
 FIELDS = {f.name: f for f in _FIELDS}
 
 #: Model inputs a case may give (quantities), in the order outputs list them.
-INPUTS = tuple(f.name for f in _FIELDS if f.kind == "quantity" and f.owner != "measured")
+INPUTS = tuple(f.name for f in _FIELDS if f.kind == "quantity"
+               and f.owner not in ("measured", "machine"))
 #: The ``<name>_low``/``<name>_high`` pairs, by input.
 RANGE_BOUNDS = {name: (f"{name}_low", f"{name}_high") for name in RANGED}
 #: What a tire must do to count as moving: inputs of ``terra predict --mobility`` only.
@@ -139,6 +154,7 @@ class TableKind:
     required: tuple = ()
     sheet: str = ""
     hint: dict = None          #: column name → why it is not allowed here
+    only_sheet: bool = True    #: an XLSX workbook's only sheet serves when none is named so
 
 
 TABLES = {
@@ -152,6 +168,14 @@ TABLES = {
         "deflection", ("test_id", "tire", "load", "inflation_pressure", "deflection",
                        "carcass_pressure", "source", "notes"),
         ("tire", "load", "inflation_pressure", "deflection", "source"), sheet="deflection"),
+    # one row per axle; the machine's own fields in the first row (terra/io/machine.py)
+    "machine": TableKind(
+        "machine", tuple(f.name for f in _FIELDS if f.owner == "machine")
+        + ("required_pull", "maximum_slip", "tire", "inflation_pressure", "load")
+        + tuple(f.name for f in _FIELDS if f.owner == "tire" and f.kind == "quantity"
+                and f.name != "inflation_pressure")
+        + tuple(f"{n}_{end}" for n in RANGED if FIELDS[n].owner == "tire"
+                for end in ("low", "high")), sheet="machine", only_sheet=False),
 }
 
 

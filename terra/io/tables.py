@@ -170,7 +170,7 @@ def read_table(path, kind="cases", part=None):
     where = str(path)
     suffix = path.suffix.lower()
     if part is None:
-        _check_file(path, suffix)
+        check_file(path, suffix)
     try:
         if suffix == ".csv":
             frame, headers, rows, errors, delimiter = _read_csv(path, kind, part)
@@ -232,7 +232,7 @@ def no_data(where):
                       problem="no data rows")
 
 
-def _check_file(path, suffix):
+def check_file(path, suffix):
     """Refuse a path that is not a readable table of a known type, before reading it."""
     where = str(path)
     if suffix not in READ_SUFFIXES:
@@ -282,7 +282,7 @@ def csv_partitions(path, rows):
     :func:`read_table` numbers them. The file is checked as :func:`read_table` checks it.
     """
     path = Path(path)
-    _check_file(path, path.suffix.lower())
+    check_file(path, path.suffix.lower())
     rows = max(1, int(rows))
     with path.open("rb") as f:
         header = f.readline()

@@ -60,7 +60,7 @@ def read_xlsx(path, kind):
     import pandas as pd
     from openpyxl import load_workbook
 
-    sheet = TABLES[kind].sheet
+    sheet, only = TABLES[kind].sheet, TABLES[kind].only_sheet
     try:
         book = load_workbook(path, read_only=True, data_only=True, keep_links=False)
     except Exception as err:  # noqa: BLE001 - openpyxl raises many types for a bad zip
@@ -68,10 +68,12 @@ def read_xlsx(path, kind):
                          problem=f"cannot be read as XLSX ({type(err).__name__})") from None
     try:
         names = book.sheetnames
-        chosen = sheet if sheet in names else names[0] if len(names) == 1 else None
+        chosen = sheet if sheet in names else names[0] if len(names) == 1 and only else None
         if chosen is None:
-            raise TableError(f"a sheet named {sheet!r}, or a workbook with one sheet",
-                             problem="several sheets: " + ", ".join(map(repr, names)))
+            raise TableError(f"a sheet named {sheet!r}" + (", or a workbook with one sheet"
+                                                          if only else ""),
+                             problem=("several sheets: " if len(names) > 1 else "one sheet: ")
+                             + ", ".join(map(repr, names)))
         cells, failed = _values(book[chosen])
     finally:
         book.close()
