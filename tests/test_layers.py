@@ -23,7 +23,7 @@ LAYERS = (
     ("model", ("terra.model", "terra")),
     ("io", ("terra.io", "terra.io.*")),
     ("beside the paper", ("terra.fig20", "terra.crosscheck", "terra.uncertainty", "terra.mobility",
-                          "terra.mobility_spread")),
+                          "terra.mobility_spread", "terra.machine", "terra.machine_spread")),
     ("output", ("terra.output", "terra.partitioned")),
     ("analysis", ("terra.analysis", "terra.analysis.*")),
     ("report content", ("terra.reports", "terra.reports.*")),
