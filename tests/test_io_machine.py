@@ -285,6 +285,8 @@ def test_an_xlsx_sheet_gives_the_machine_its_yaml_gives(tmp_path):
      "m.xlsx: axle 2: driven: 'yes' is not allowed; allowed: true or false"),
     ([dict(ROWS[0], wheel=2)], "machine", "m.xlsx: wheel: unknown column 'wheel'; allowed: did "
      "you mean 'wheels'?"),
+    ([ROWS[0], dict(ROWS[1], wheels="=1+1")], "machine",
+     "m.xlsx: axle 2: wheels: formula '=1+1' has no saved value"),
     ([dict(ROWS[0], **{"pressure_range_low [kgf/cm**2]": 2.0,
                        "pressure_range_high [kgf/cm**2]": 1.0,
                        "inflation_pressure [kgf/cm**2]": None}),

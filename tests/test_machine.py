@@ -116,7 +116,7 @@ def test_the_force_balance_holds_at_the_operating_slip_and_fails_just_below(dump
     w = r.cases.wheels
     slip = flat(r.operating_slip)
     rows = np.flatnonzero(slip > 0)
-    assert rows.size > 10
+    assert rows.size > 10 and (slip[rows] <= machine.maximum_slip).all()
     total, stuck = mc_.balance(w, rows, slip[rows])
     assert (total >= w.demand[rows]).all() and not stuck.any()
     below, stuck_below = mc_.balance(w, rows, slip[rows] - 1e-12)
