@@ -35,7 +35,7 @@ volcanic clay of w = 98.2 %, at 1.2 and at 2.0 kgf/cm²:
 at 0.2 slip the driven wheels' pull less the towed wheels' resistance, 696.4 kgf, does not overcome the grade, 799 kgf
 """
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -287,7 +287,7 @@ def limits(w, q_scan=mobility.Q_SCAN, points=mobility.SCAN_POINTS, with_notes=Tr
     q = np.geomspace(*q_scan, points)
     mobile = moves(w, np.arange(m), np.broadcast_to(q, (m, points)))[0]
     name, negation = ("moves", "move") if w.driven.any() else ("can be towed", "be towed")
-    out, notes, lo, rows = _bracket(lambda at, r: moves(w, r, at)[0], q, mobile,
+    out, notes, lo, rows = mobility.bracket_limit(lambda at, r: moves(w, r, at)[0], q, mobile,
                                     (name, negation) if with_notes else None)
     limit_axle = np.full(m, -1)
     if rows.size:
@@ -300,51 +300,6 @@ def limits(w, q_scan=mobility.Q_SCAN, points=mobility.SCAN_POINTS, with_notes=Tr
                             f"{FIT_RANGE_KGF_CM2[0]}–{FIT_RANGE_KGF_CM2[1]} kgf/cm², the "
                             "range eq. 31 was fitted on")
     return out, limit_axle, notes
-
-
-def _bracket(mobile_at, q, mobile, words):
-    """The smallest q* above which ``mobile`` holds at every q scanned, bisected in log q
-    to :data:`terra.mobility.Q_TOLERANCE` in fixed steps (each case's result its own);
-    ``mobile_at(q, rows)`` decides at other strengths. Returns (q*, notes, the last q
-    below q* tried, the rows bisected); ``words`` (what it does, its negation) word the
-    notes, None for none."""
-    m = len(mobile)
-    out = np.full(m, np.nan)
-    notes = [[] for _ in range(m)]
-    always = mobile.all(axis=1)
-    out[always] = q[0]
-    last = np.where(always, -1, mobile.shape[1] - 1 - np.argmax(~mobile[:, ::-1], axis=1))
-    never = ~always & (last == len(q) - 1)
-    if words:
-        _scan_notes(notes, q, mobile, always, never, last, *words)
-    rows = np.flatnonzero(~always & ~never)
-    lo = np.empty(0)
-    if rows.size:
-        lo, hi = q[last[rows]], q[last[rows] + 1]
-        steps = int(np.ceil(np.log2(np.log(q[1] / q[0]) / mobility.Q_TOLERANCE)))
-        for _ in range(steps):
-            mid = np.sqrt(lo * hi)
-            ok = mobile_at(mid, rows)
-            hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
-        out[rows] = hi
-    return out, notes, lo, rows
-
-
-def _scan_notes(notes, q, mobile, always, never, last, name, negation):
-    """terra.mobility's notes on a scan: always, never, and a lower band below a gap."""
-    unit = lambda x: f"{x / KGF_CM2:.3g}"  # noqa: E731
-    for i in np.flatnonzero(always):
-        notes[i].append(f"{name} at every strength scanned (q ≥ {unit(q[0])} kgf/cm²)")
-    for i in np.flatnonzero(never):
-        notes[i].append(f"does not {negation} at the top of the scan (q = {unit(q[-1])} "
-                        "kgf/cm²)")
-    for i in np.flatnonzero(~always):
-        below = mobile[i, :last[i]] if not never[i] else mobile[i]
-        if below.any():
-            j = np.flatnonzero(below)
-            notes[i].append(f"{name} also on a lower band of strength, q ≈ {unit(q[j[0]])}–"
-                            f"{unit(q[j[-1]])} kgf/cm² (to the scan's steps), below a gap where "
-                            "it does not")
 
 
 # --------------------------------------------------------------------------- results

@@ -35,7 +35,7 @@ from . import mobility
 from .io.parameters import check_samples
 from .io.schema import FIELDS
 from .machine import Wheels, machine_cases, limits, moves
-from .mobility_spread import _percentiles, limit_cone_index
+from .mobility_spread import percentiles_of, limit_cone_index
 from .uncertainty import (PERCENTILES, case_ranges, fresh_seed, hypercube, outside_model,
                           sample_arguments)
 
@@ -119,8 +119,8 @@ def spread(machine, soils=None, pressures=None, tires=None, n=400, seed=None,
         excluded[rows] = bad.mean(axis=1)
         if with_limits:
             q = limits(w, with_notes=False)[0].reshape(bad.shape)
-            percentiles["minimum_q"][rows] = _percentiles(q, bad)
-            percentiles["minimum_cone_index"][rows] = _percentiles(
+            percentiles["minimum_q"][rows] = percentiles_of(q, bad)
+            percentiles["minimum_cone_index"][rows] = percentiles_of(
                 limit_cone_index(q, u_q[None, :]), bad)
         if progress is not None:
             progress(len(rows))

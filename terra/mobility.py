@@ -252,38 +252,56 @@ def scan(args, demand=None, q_scan=Q_SCAN, points=SCAN_POINTS):
     return q, towed, driven
 
 
-def _limit(args, demand, q, mobile, which):
-    """The smallest q* above which ``mobile`` holds at every scanned q, and notes."""
+def bracket_limit(mobile_at, q, mobile, words):
+    """The smallest q* above which ``mobile`` holds at every q scanned, bisected in log q
+    to :data:`terra.Q_TOLERANCE` in fixed steps (each case's result its own);
+    ``mobile_at(q, rows)`` decides at other strengths. Returns (q*, notes, the last q
+    below q* tried, the rows bisected); ``words`` (what it does, its negation) word the
+    notes, None for none."""
     m = len(mobile)
     out = np.full(m, np.nan)
     notes = [[] for _ in range(m)]
-    name = {0: "moves towed", 1: "self-propels"}[which]
-    unit = lambda x: f"{x / KGF_CM2:.3g}"  # noqa: E731
     always = mobile.all(axis=1)
     out[always] = q[0]
     last = np.where(always, -1, mobile.shape[1] - 1 - np.argmax(~mobile[:, ::-1], axis=1))
     never = ~always & (last == len(q) - 1)
+    if words:
+        scan_notes(notes, q, mobile, always, never, last, *words)
+    rows = np.flatnonzero(~always & ~never)
+    lo = np.empty(0)
+    if rows.size:
+        lo, hi = q[last[rows]], q[last[rows] + 1]
+        steps = int(np.ceil(np.log2(np.log(q[1] / q[0]) / Q_TOLERANCE)))
+        for _ in range(steps):
+            mid = np.sqrt(lo * hi)
+            ok = mobile_at(mid, rows)
+            hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
+        out[rows] = hi
+    return out, notes, lo, rows
+
+
+def scan_notes(notes, q, mobile, always, never, last, name, negation):
+    """The notes on a scan: moves always, never, and on a lower band below a gap."""
+    unit = lambda x: f"{x / KGF_CM2:.3g}"  # noqa: E731
     for i in np.flatnonzero(always):
         notes[i].append(f"{name} at every strength scanned (q ≥ {unit(q[0])} kgf/cm²)")
     for i in np.flatnonzero(never):
-        notes[i].append(f"does not {'move towed' if which == 0 else 'self-propel'} at the top "
-                        f"of the scan (q = {unit(q[-1])} kgf/cm²)")
+        notes[i].append(f"does not {negation} at the top of the scan (q = {unit(q[-1])} "
+                        "kgf/cm²)")
     for i in np.flatnonzero(~always):
         below = mobile[i, :last[i]] if not never[i] else mobile[i]
         if below.any():
             j = np.flatnonzero(below)
             notes[i].append(f"{name} also on a lower band of strength, q ≈ {unit(q[j[0]])}–"
-                            f"{unit(q[j[-1]])} kgf/cm² (to the scan's steps), below a gap where it "
-                            "does not")
-    rows = np.flatnonzero(~always & ~never)
-    if rows.size:
-        lo, hi = q[last[rows]], q[last[rows] + 1]
-        steps = int(np.ceil(np.log2(np.log(q[1] / q[0]) / Q_TOLERANCE)))
-        for _ in range(steps):          # fixed steps: each case's result is its own
-            mid = np.sqrt(lo * hi)
-            ok = moves_at(args, demand, mid, rows, (which,))[which]
-            hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
-        out[rows] = hi
+                            f"{unit(q[j[-1]])} kgf/cm² (to the scan's steps), below a gap where "
+                            "it does not")
+
+
+def _limit(args, demand, q, mobile, which):
+    """The smallest q* above which ``mobile`` holds at every scanned q, and notes."""
+    words = (("moves towed", "move towed"), ("self-propels", "self-propel"))[which]
+    out, notes, _, _ = bracket_limit(
+        lambda at, rows: moves_at(args, demand, at, rows, (which,))[which], q, mobile, words)
     return out, notes
 
 

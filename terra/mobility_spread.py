@@ -75,7 +75,7 @@ def limit_cone_index(q_limit, u):
     return np.fmax(ci, -PAPER_INTERCEPT_KGF_CM2 / PAPER_SLOPE) * KGF_CM2
 
 
-def _percentiles(values, bad):
+def percentiles_of(values, bad):
     """Empirical p05/p50/p95 over each row's samples (no interpolation); NaN = never moves."""
     ranked = np.where(bad, np.nan, np.where(np.isnan(values), np.inf, values))
     with np.errstate(all="ignore"):
@@ -112,7 +112,7 @@ def spread_arguments(arguments, ranges, demand=None, n=400, seed=0):
             values[f"minimum_cone_index_{which}"] = limit_cone_index(
                 values[f"minimum_q_{which}"], u_q[None, :])
         for name in LIMITS:
-            percentiles[name][rows] = _percentiles(values[name], bad)
+            percentiles[name][rows] = percentiles_of(values[name], bad)
         moves = mobility.moves_at(flat, d, flat[1].radial_stress, which=(1,))[1].reshape(shape)
         computed = (~bad).sum(axis=1)
         with np.errstate(all="ignore"):
