@@ -1153,3 +1153,14 @@ def test_a_quoted_line_break_is_not_a_short_row(tmp_path):
     raw = read_table(src)
     assert raw.errors == {} and raw.rows.tolist() == [1, 2]
     assert raw.frame.iat[0, 0] == "two\nlines"
+
+
+def test_a_case_given_as_quantities_is_the_case_given_as_text():
+    from terra.units import Q_
+
+    as_text = resolve_case({"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2",
+                            "load": "2600.5 kgf", "inflation_pressure": "120 kPa"})
+    as_quantities = resolve_case({"tire": "14.00-24-10PR-FG", "soil": "volcanic-clay-w98.2",
+                                  "load": Q_(2600.5, "kgf"), "inflation_pressure": Q_(120, "kPa")})
+    for name in ("load", "inflation_pressure"):
+        assert as_quantities.values[name][0] == as_text.values[name][0]

@@ -131,7 +131,7 @@ def resolve_case(case, overrides=None):
     """
     if not isinstance(case, dict):
         raise InputError("a mapping of input names to values", column="case", value=case)
-    items = {str(k): v for k, v in case.items() if not blank(v)}
+    items = {str(k): _as_text(v) for k, v in case.items() if not blank(v)}
     columns = parse_headers(list(items), "cases") if items else []
     frame = pd.DataFrame([[items[c.header] for c in columns]], dtype=object)
     table = resolve(RawTable(frame, columns, np.array([1])), overrides)
@@ -139,6 +139,13 @@ def resolve_case(case, overrides=None):
         err = table.errors[0]
         raise InputError(err.allowed, column=err.column, value=err.value, problem=err.problem)
     return table
+
+
+def _as_text(value):
+    """A pint Quantity as the text a cell would hold (its value exactly, with its unit)."""
+    if hasattr(value, "magnitude") and hasattr(value, "units"):
+        return f"{float(value.magnitude)!r} {value.units}"
+    return value
 
 
 def resolve(raw, overrides=None):
