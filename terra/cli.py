@@ -1,4 +1,4 @@
-"""The ``terra`` command: ``predict``, ``reports`` and ``calibrate``.
+"""The ``terra`` command: ``predict``, ``select``, ``reports`` and ``calibrate``.
 
 >>> args = build_parser().parse_args(["predict", "cases.csv", "-o", "out.csv", "--units", "paper"])
 >>> args.command, args.output, args.units
@@ -172,6 +172,48 @@ def _predict_in_parts(args, models, suffix):
     return _predicted(summary.cases, summary.errors, summary.warned, args.output)
 
 
+def _select(args):
+    """``terra select``: the tires and pressures that keep a machine moving (docs/machine.md,
+    "Choosing tires and pressures")."""
+    from .files import check_output, remove_stale_temps  # lazy: as in _predict
+    from .io import catalogue, parameters, tables
+    from .io.machine import read_machine
+    from .selection import frame, recommendation, select
+
+    suffix = Path(args.output).suffix.lower()
+    if suffix not in tables.WRITE_SUFFIXES:
+        raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
+                                problem=f"unknown output type {suffix or '(none)'!r}")
+    check_output(args.output, [("machine file", args.machine), ("soils file", args.soils),
+                               ("tire catalogue", args.tires)])
+    samples = None
+    if args.uncertainty is not None:
+        samples = parameters.check_samples(args.uncertainty, "--uncertainty")
+    if args.seed is not None:
+        parameters.check_seed(args.seed, "--seed", ", with --uncertainty N",
+                              usable=args.uncertainty is not None)
+    if args.per_axle and samples:
+        raise ValueError("--per-axle is not allowed with --uncertainty; allowed: one of them "
+                         "(per-axle pressures are tried without uncertainty)")
+    pressures = None if args.pressures is None else parameters.check_pressures(args.pressures)
+    machine = read_machine(args.machine)
+    soils = catalogue.argument(args.soils, "soil", "--soils")
+    tires = None if args.tires is None else catalogue.argument(args.tires, "tire", "--tires")
+    output = Path(args.output)
+    remove_stale_temps(output.parent, output.name)
+    with _sigterm_unwinds():
+        sel = select(machine, soils, pressures, tires, per_axle=args.per_axle,
+                     samples=samples, seed=args.seed)
+        tables.write_table(frame(sel, args.units), args.output)
+    if sel.samples:
+        print(f"uncertainty: {sel.samples} samples per case, seed {sel.seed}", file=sys.stderr)
+    print(recommendation(sel), file=sys.stderr)
+    moving = f"{len(sel.order)} tire" + ("s move" if len(sel.order) != 1 else " moves")
+    print(f"{len(sel.tires)} tires × {len(sel.soils)} soils × {len(sel.pressures)} pressures: "
+          f"{moving} on every soil; written to {args.output}", file=sys.stderr)
+    return 0
+
+
 def _reports(args):
     from .reports import build      # lazy: the report machinery stays out of `terra predict`
 
@@ -274,6 +316,33 @@ def build_parser():
     p.add_argument("--partition-rows", type=int, default=None, metavar="N",
                    help="rows per partition with --scheduler (default 50000)")
     p.set_defaults(run=_predict)
+
+    s = sub.add_parser("select", help="choose a machine's tires and inflation pressures",
+                       description="Try each candidate tire on the whole machine at each "
+                                   "pressure, keep those within its δ/h limit, and rank the "
+                                   "tires that move on every soil (docs/machine.md).")
+    s.add_argument("machine", help="machine file (.yaml or .xlsx, docs/machine.md)")
+    s.add_argument("--soils", required=True, metavar="IDS|FILE",
+                   help="'all' (Table 2), comma-separated Table 2 soil ids, or a soils file "
+                        "(a soil id and/or soil inputs per row)")
+    s.add_argument("--tires", metavar="IDS|FILE",
+                   help="candidates: comma-separated Table 1 ids, or a catalogue file in "
+                        "Table 1's columns (default: every Table 1 tire)")
+    s.add_argument("--pressures", metavar="LOW:HIGH:STEP",
+                   help="pressures to try, with a unit, e.g. '0.8:2.4:0.2 kgf/cm**2' "
+                        "(default: 20 over the machine's pressure_range)")
+    s.add_argument("--per-axle", action="store_true",
+                   help="try every combination of the pressures over the axles (one "
+                        "pressure per axle), without --uncertainty")
+    s.add_argument("--uncertainty", type=int, metavar="N",
+                   help="count a pressure as moving where the machine moves with "
+                        "probability ≥ 95 %% over N Latin-hypercube samples")
+    s.add_argument("--seed", type=int, default=None,
+                   help="seed of the uncertainty sample (default: a fresh one, printed)")
+    s.add_argument("--units", choices=("si", "paper"), default="si",
+                   help="units of the output: SI (default) or the paper's")
+    s.add_argument("-o", "--output", required=True, help="results file (.csv or .xlsx)")
+    s.set_defaults(run=_select)
 
     r = sub.add_parser("reports", help="build the design reports (HTML and PDF) and the index")
     r.add_argument("--cases", help="cases file (one report per row); default: every Table 1 "

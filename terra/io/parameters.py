@@ -77,3 +77,38 @@ def check_report(slip_range=(0.0, 1.0), uncertainty_samples=4000, uncertainty_se
     check_slip_range(slip_range, "slip_range")
     check_samples(uncertainty_samples, "uncertainty_samples")
     check_seed(uncertainty_seed, "uncertainty_seed")
+
+
+#: Pressures a selection tries at most (per axle, with per-axle pressures).
+MAX_PRESSURES = 200
+PRESSURE_RANGE = ("LOW:HIGH:STEP with a unit, 0 < LOW ≤ HIGH, STEP > 0, e.g. "
+                  f"'0.8:2.4:0.2 kgf/cm**2' or '80kPa:240kPa:20kPa' (at most {MAX_PRESSURES} "
+                  "pressures)")
+
+
+def check_pressures(text, name="--pressures"):
+    """The pressures [Pa] of ``LOW:HIGH:STEP`` (ends included), each end with its unit or
+    one unit after the step; a ParameterError naming ``name`` otherwise."""
+    import numpy as np
+
+    parts = str(text).split(":")
+    if len(parts) != 3:
+        raise ParameterError(PRESSURE_RANGE, column=name, value=text)
+    last = parts[2].strip()
+    number = last.split()[0] if last.split() else ""
+    unit = last[len(number):].strip()
+    try:
+        float(number)
+    except ValueError:              # the step has its unit attached ("20kPa"): each its own
+        unit = ""
+    try:
+        lo, hi, step = (to_si("inflation_pressure", p.strip(), unit) for p in parts)
+    except InputError:
+        raise ParameterError(PRESSURE_RANGE, column=name, value=text) from None
+    if not (0 < lo <= hi and step > 0 and np.isfinite(hi)):
+        raise ParameterError(PRESSURE_RANGE, column=name, value=text)
+    count = int(np.floor((hi - lo) / step * (1 + 1e-9))) + 1
+    if count > MAX_PRESSURES:
+        raise ParameterError(PRESSURE_RANGE, column=name, value=text,
+                             problem=f"{text!r} gives {count} pressures")
+    return lo + step * np.arange(count)

@@ -116,6 +116,15 @@ _FIELDS = [
     Field("source", "", "", "", "who measured it, or the figure it was digitised from",
           "label", "label"),
     Field("notes", "", "", "", "free text, kept but not used", "label", "label"),
+    # a tire catalogue in Table 1's columns (terra/io/catalogue.py): descriptive columns
+    Field("id", "", "", "", "the tire's name (a Table 1 id takes its bundled estimates)",
+          "catalogue", "label"),
+    Field("designation", "", "", "", "size and ply rating, e.g. 23.5-25 12PR (gives the rim "
+          "diameter)", "catalogue", "label"),
+    Field("d_over_b", "", "", "D/b", "diameter over width, kept but not used", "catalogue",
+          "label"),
+    Field("tread", "", "", "", "tread pattern, kept but not used", "catalogue", "label"),
+    Field("maker", "", "", "", "the tire's maker, kept but not used", "catalogue", "label"),
 ]
 #: Inputs whose uncertainty range a case may set with ``<name>_low`` and ``<name>_high``.
 RANGED = ("shear_modulus", "carcass_pressure", "k", "rigid_rolling_resistance_coefficient",
@@ -176,6 +185,14 @@ TABLES = {
                 and f.name != "inflation_pressure")
         + tuple(f"{n}_{end}" for n in RANGED if FIELDS[n].owner == "tire"
                 for end in ("low", "high")), sheet="machine", only_sheet=False),
+    # one candidate tire per row, in Table 1's columns (terra/io/catalogue.py)
+    "catalogue": TableKind(
+        "catalogue", ("id", "tire", "designation", "d_over_b", "tread", "maker", "load",
+                      "inflation_pressure")
+        + tuple(f.name for f in _FIELDS if f.owner == "tire" and f.kind == "quantity"
+                and f.name != "inflation_pressure")
+        + tuple(f"{n}_{end}" for n in RANGED if FIELDS[n].owner == "tire"
+                for end in ("low", "high")), sheet="tires"),
 }
 
 
