@@ -118,9 +118,15 @@ class Redraw:
     cpu_seconds: float    #: the process's CPU time in it (the same on a busy machine)
 
 
-def panel(d, case=None, slip_range=(0.0, 1.0)):
-    """The :class:`WhatIf` panel of a Design (``case``, the report's case, for its title)."""
-    return WhatIf(d, case, slip_range)
+def panel(d, case=None, slip_range=(0.0, 1.0), words=None, after=()):
+    """The :class:`WhatIf` panel of a Design (``case``, the report's case, for its title and
+    the input layer)."""
+    return WhatIf(d, case, slip_range, words, after)
+
+
+#: The panel's words where it sits in a design report; another page (the app) gives its own.
+WORDS = {"caption": CAPTION, "reference": "report's case", "value": "the report's value",
+         "reset": "back to the report's values"}
 
 
 class WhatIf:
@@ -132,46 +138,78 @@ class WhatIf:
     redraw and returns the :class:`Redraw`; :attr:`last` is the latest one. ``figure`` is
     a matplotlib Figure (not pyplot's: the inline backend does not show it) drawn into
     the ``image`` widget; ``lines`` and ``markers`` are its Line2D objects by result.
+
+    With the case's mapping (``case``), every redraw resolves the case with the moved
+    inputs through the input layer (:func:`terra.io.cases.resolve_case`): a value it
+    refuses shows its one-line message. :meth:`rebase` puts another case in the panel.
+    ``after`` are callables given each redraw's Design (None when refused), run within
+    its time; ``words`` replace those of :data:`WORDS`.
     """
 
-    def __init__(self, d, case=None, slip_range=(0.0, 1.0)):
+    def __init__(self, d, case=None, slip_range=(0.0, 1.0), words=None, after=()):
         import ipywidgets as widgets
 
         lo, hi = check_slip_range(slip_range)
-        self.base = d
-        self.case = case
+        self.words = {**WORDS, **(words or {})}
+        self.after = list(after)
         self.slip = np.linspace(lo, hi, SWEEP_POINTS)
         self._holding = False
         self.history = []
-        #: inputs given directly at one load and pressure (δ, R0/W): pi and W stay fixed
-        self.fixed = [n for n in ("deflection", "rigid_rolling_resistance_coefficient")
-                      if n in d.inputs]
         self.scale = {n: float(convert(1.0, paper_unit(FIELDS[n].si), FIELDS[n].si))
                       for n in INPUTS}
-        self.initial = {n: d.value(n) for n in INPUTS}
         self.sliders = {}
         for name in INPUTS:
-            low, high = self._range(name)
-            value = self.initial[name] / self.scale[name]
             spec = FIELDS[name]
             unit = pretty(paper_unit(spec.si))
             slider = widgets.FloatSlider(
-                value=value, min=low, max=high, step=STEPS[name],
+                step=STEPS[name],
                 description=f"{spec.symbol} [{unit}]" if spec.si else f"{spec.symbol} [–]",
-                readout_format=READOUT[name],
-                continuous_update=False, disabled=name in ("inflation_pressure", "load")
-                and bool(self.fixed), style={"description_width": "7em"},
-                layout=widgets.Layout(width="26em"),
-                tooltip=f"{spec.description}; the report's value {value:.4g} {unit}")
+                readout_format=READOUT[name], continuous_update=False,
+                style={"description_width": "7em"}, layout=widgets.Layout(width="26em"))
             slider.observe(self._changed, names="value")
             self.sliders[name] = slider
-        self.reset_button = widgets.Button(description="back to the report's values",
+        self.reset_button = widgets.Button(description=self.words["reset"],
                                            layout=widgets.Layout(width="26em"))
         self.reset_button.on_click(lambda _: self.reset())
         self.status = widgets.HTML()
         self.table_widget = widgets.HTML()
         self.image = widgets.Image(format="png")
-        notes = CAPTION
+        self.notes = widgets.HTML()
+        self.widget = widgets.VBox([
+            self.notes,
+            widgets.HBox([widgets.VBox(list(self.sliders.values())
+                                       + [self.reset_button, self.status]),
+                          self.table_widget]),
+            self.image])
+        self._configure(d, case)
+        self._build_figure()
+        self.redraw()
+
+    def _configure(self, d, case, keep=()):
+        """The sliders' ranges, values (but those of ``keep``) and notes for case ``d``."""
+        self.base = d
+        self.case = case
+        #: inputs given directly at one load and pressure (δ, R0/W): pi and W stay fixed
+        self.fixed = [n for n in ("deflection", "rigid_rolling_resistance_coefficient")
+                      if n in d.inputs]
+        self.initial = {n: d.value(n) for n in INPUTS}
+        self._holding = True
+        try:
+            for name, slider in self.sliders.items():
+                low, high = self._range(name)
+                value = slider.value if name in keep else self.initial[name] / self.scale[name]
+                if low > slider.max:          # bounds in an order the slider accepts
+                    slider.max, slider.min = high, low
+                else:
+                    slider.min, slider.max = low, high
+                slider.value = value
+                slider.disabled = name in ("inflation_pressure", "load") and bool(self.fixed)
+                unit = pretty(paper_unit(FIELDS[name].si))
+                slider.tooltip = (f"{FIELDS[name].description}; {self.words['value']} "
+                                  f"{self.initial[name] / self.scale[name]:.4g} {unit}")
+        finally:
+            self._holding = False
+        notes = self.words["caption"]
         if self.fixed:
             notes += (" <i>pi and W are fixed: this case gives "
                       f"{' and '.join(FIELDS[n].symbol for n in self.fixed)} directly, which "
@@ -179,14 +217,17 @@ class WhatIf:
         title = ""
         if case is not None:
             title = f"<b>{case_title(d, case)}</b><br>"
-        self.widget = widgets.VBox([
-            widgets.HTML(title + notes),
-            widgets.HBox([widgets.VBox(list(self.sliders.values())
-                                       + [self.reset_button, self.status]),
-                          self.table_widget]),
-            self.image])
-        self._build_figure()
-        self.redraw()
+        self.notes.value = title + notes
+
+    def rebase(self, d, case=None, keep=("slip",)):
+        """Put case ``d`` (its mapping ``case``) in the panel: the sliders at its values
+        (those of ``keep`` where they are), its curves as the grey reference; redraw."""
+        self._configure(d, case, keep)
+        base = _sweep_of(d, self.slip)
+        for column, line in self.references.items():
+            line.set_ydata(base[column].values * self._scales[column])
+        self._background = None               # the axes' background: drawn anew
+        return self.redraw()
 
     # ------------------------------------------------------------------ inputs
 
@@ -244,27 +285,44 @@ class WhatIf:
     def compute(self, si):
         """The Design and slip sweep for the panel's inputs ``si`` (SI), in one model call.
 
-        The case's arguments with ``si`` replaced (:func:`terra.io.cases.replaced`), at
-        s = 0, 1, the chosen slip and the sweep's slips. Raises ValueError where the model
-        refuses the inputs.
+        The case with the moved inputs, resolved by the input layer (without the case's
+        mapping: its arguments with ``si`` replaced, :func:`terra.io.cases.replaced`), at
+        s = 0, 1, the chosen slip and the sweep's slips. Raises ValueError (an InputError
+        from the input layer) where the inputs are refused.
         """
         d = self.base
-        moved = {n: v for n, v in si.items() if n != "slip"}
-        arguments = cases.replaced(d.arguments, **moved, slip=float(si["slip"]))
+        moved = {n: v for n, v in si.items() if v != d.value(n)}
+        if self.case is None:
+            table = d.table
+            arguments = cases.replaced(d.arguments, **{n: v for n, v in si.items()
+                                                       if n != "slip"}, slip=float(si["slip"]))
+        else:
+            table = cases.resolve_case(self._case_with(moved))
+            arguments = cases.case_arguments(table)
         slips = np.r_[0.0, 1.0, si["slip"], self.slip]
         with np.errstate(all="ignore"):
             r = predict(*cases.replaced(arguments, slip=slips))
         inputs = dict(d.inputs)
-        for name, value in si.items():
-            if value != d.value(name):
-                inputs[name] = Value(float(value), "what-if", "set in the what-if panel")
-        new = replace(d, inputs=inputs, arguments=arguments, towed=_pick(r, 0),
+        for name, value in moved.items():
+            inputs[name] = Value(float(value), "what-if", "set in the what-if panel")
+        new = replace(d, inputs=inputs, table=table, arguments=arguments, towed=_pick(r, 0),
                       spinning=_pick(r, 1), at_slip=_pick(r, 2))
         sweep = pd.DataFrame({"drawbar_pull": r.drawbar_pull[3:],
                               "net_drawbar_pull": r.net_drawbar_pull[3:],
                               "torque": r.torque[3:], "sinkage": r.sinkage[3:],
                               "state": r.state[3:]}, index=pd.Index(self.slip, name="slip"))
         return new, sweep
+
+    def _case_with(self, moved):
+        """The case's mapping with the moved inputs ({name: SI}) written as a user would,
+        in the sliders' units (12 figures: the layer's message repeats the value)."""
+        case = {k: v for k, v in self.case.items()
+                if str(k).split("[")[0].strip() not in moved}
+        for name, value in moved.items():
+            unit = paper_unit(FIELDS[name].si)
+            number = f"{value / self.scale[name]:.12g}"
+            case[name] = f"{number} {unit}" if unit else float(number)
+        return case
 
     # ------------------------------------------------------------------ drawing
 
@@ -283,9 +341,11 @@ class WhatIf:
         else:
             table = table_of(new)
             html = _state_line(new) + table.to_html(index=False, border=0, justify="left",
-                                                    na_rep="—")
+                                                    na_rep="—") + _warnings(new.table)
         self.table_widget.value = html
         self._draw_curves(new, sweep, si["slip"])
+        for hook in self.after:
+            hook(new)
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
         self.status.value = f"<small>redrawn in {1000 * seconds:.0f} ms</small>"
         self.last = Redraw(si, new, table, html, sweep, error, seconds, cpu)
@@ -310,9 +370,11 @@ class WhatIf:
                  (axes[1], "torque", 1 / KGF, "-", "torque T′ [kgf·m]", KGF / 1000, "[kN·m]"),
                  (axes[2], "sinkage", 100.0, "-", "sinkage z′0 [cm]", 10.0, "[mm]")]
         self._scales = {}
+        self.references = {}
         for ax, column, scale, style, label, si, si_label in specs:
-            ax.plot(s, base[column].values * scale, color="0.7", ls=style, lw=1.2,
-                    label="report's case" if column == "drawbar_pull" else None)
+            (self.references[column],) = ax.plot(
+                s, base[column].values * scale, color="0.7", ls=style, lw=1.2,
+                label=self.words["reference"] if column == "drawbar_pull" else None)
             (self.lines[column],) = ax.plot(s, np.full_like(s, np.nan), color="k", ls=style,
                                             lw=1.5, label={"drawbar_pull": "P′ (eq. 21)",
                                                            "net_drawbar_pull": "net P′ − f′W"
@@ -416,7 +478,7 @@ class WhatIf:
 
     def close(self):
         """Close the widgets (frees their comms in a kernel)."""
-        for w in [self.widget, self.image, self.table_widget, self.status,
+        for w in [self.widget, self.image, self.table_widget, self.status, self.notes,
                   self.reset_button, *self.sliders.values()]:
             w.close()
 
@@ -461,6 +523,12 @@ def _state_line(d):
     return (f"<p>State: towed <b>{d.towed.state}</b>, at s = {d.value('slip'):.2f} "
             f"<b>{d.at_slip.state}</b>, at s = 1 <b>{d.spinning.state}</b>; critical "
             f"pressure q − p0 = {crit:.3g} kgf/cm².</p>")
+
+
+def _warnings(table):
+    """The input layer's warnings on the case (legal but implausible values), or ""."""
+    found = table.warnings.get(0, []) if table is not None else []
+    return "".join(f"<p><small>Note: {_escape(w)}</small></p>" for w in found)
 
 
 def _pick(result, i):
