@@ -1,4 +1,4 @@
-"""The ``terra`` command: ``predict``, ``reports`` and ``calibrate``.
+"""The ``terra`` command: ``predict``, ``reports``, ``calibrate`` and ``app``.
 
 >>> args = build_parser().parse_args(["predict", "cases.csv", "-o", "out.csv", "--units", "paper"])
 >>> args.command, args.output, args.units
@@ -226,6 +226,101 @@ def calibrate(args):
     return 0
 
 
+#: The app's port when --port is not given (Voilà's own; the next free one if taken).
+APP_PORT = 8866
+#: The app's only address: this machine (the page runs the model for whoever reaches it).
+APP_HOST = "127.0.0.1"
+#: A kernel no page is connected to is shut down after this long idle [s].
+APP_IDLE = 600
+
+
+def _app(args):
+    """``terra app``: serve notebooks/app.ipynb with Voilà on 127.0.0.1 until Ctrl-C or
+    SIGTERM, which stop the server and shut its kernels down (Voilà's own clean-up)."""
+    try:
+        from voila.app import Voila     # lazy: the app extra, for this command only
+    except ImportError:
+        print("terra app: error: the app needs Voilà, which is not installed: "
+              "pip install 'terra[app]'", file=sys.stderr)
+        return 2
+    from .resources import notebook     # lazy: as in every command
+
+    if args.port is not None:
+        _check_port(args.port)
+    with _sigterm_unwinds():            # until Voilà's loop runs: SIGTERM unwinds as Ctrl-C does
+        return _serve(Voila(), notebook("app.ipynb"), args)
+
+
+def _serve(server, page, args):
+    """Run Voilà's ``server`` on ``page`` until its loop is stopped; the exit status."""
+    from tornado.ioloop import IOLoop   # lazy: Voilà's server loop (tornado comes with it)
+
+    server.initialize([str(page), f"--port={args.port or APP_PORT}",
+                       f"--Voila.ip={APP_HOST}", f"--Voila.port_retries={0 if args.port else 50}",
+                       "--VoilaConfiguration.strip_sources=True",
+                       "--VoilaConfiguration.show_tracebacks=False",
+                       # the kernels on Unix sockets: no TCP port but the page's
+                       "--KernelManager.transport=ipc",
+                       # a page closed without a word (a crash, a lost network) leaves its
+                       # kernel: shut down after APP_IDLE s without a page
+                       f"--MappingKernelManager.cull_idle_timeout={APP_IDLE}",
+                       "--MappingKernelManager.cull_interval=60"]
+                      + ["--no-browser"] * args.no_browser)
+    # jupyter_server gives tornado its websocket ping timeout in ms where tornado reads s,
+    # and tornado warns on every page; equal to the ping interval (30 s) it has no cause
+    server.tornado_settings = {**server.tornado_settings, "ws_ping_timeout": 30_000}
+    stopped = []
+
+    def stop(signum, frame):
+        # once: a second signal is ignored, so it cannot cut the kernels' shutdown short
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, signal.SIG_IGN)
+        stopped.append(signum)
+        loop = IOLoop.current()             # the loop Voilà runs (or is about to run)
+        loop.asyncio_loop.call_soon_threadsafe(loop.stop)
+
+    # after initialize, which installs Voilà's own SIGTERM handler; Ctrl-C the same way
+    previous = {number: signal.signal(number, stop) for number in (signal.SIGINT, signal.SIGTERM)}
+    IOLoop.current().add_callback(lambda: print(
+        f"terra app: http://{APP_HOST}:{server.port}/ (Ctrl-C to stop)", file=sys.stderr))
+    try:
+        server.start()          # returns once the loop has stopped and the kernels are shut
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    if not stopped:
+        return 0
+    how = "interrupted" if stopped[0] == signal.SIGINT else "terminated (SIGTERM)"
+    print(f"terra app: {how}; the server and its kernels are stopped", file=sys.stderr)
+    return 128 + stopped[0]
+
+
+def _check_port(port):
+    """Refuse a taken port at once (Voilà would only log it and exit)."""
+    import socket
+
+    with socket.socket() as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # as the server binds
+        try:
+            probe.bind((APP_HOST, port))
+        except OSError as err:
+            raise OSError(f"--port {port}: {APP_HOST}:{port} is taken ({err.strerror}); "
+                          "allowed: a free port, or leave --port out") from None
+
+
+def _port(text):
+    """``--port``: a whole number 1–65535 (argparse reports anything else, status 2)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: a port number "
+                                         f"1–65535 (leave --port out for {APP_PORT}, or the "
+                                         "next free one)")
+    return n
+
+
 def _workers(text):
     """``--jobs``: a whole number ≥ 1; argparse reports anything else as its own error,
     ``argument --jobs: ...``, with status 2."""
@@ -308,6 +403,16 @@ def build_parser():
                                         "hard-ground law δ0, a1, α")
     c.add_argument("--overrides", help="overrides file to start from (a previous calibration)")
     c.set_defaults(run=calibrate)
+
+    a = sub.add_parser("app", help="the app for people who don't code: a tire, a soil and "
+                                   "sliders in the browser (needs terra[app])",
+                       description="Serves the app's page with Voilà on 127.0.0.1 (this "
+                                   "machine only) until Ctrl-C; see docs/app.md.")
+    a.add_argument("--port", type=_port, default=None,
+                   help=f"port on 127.0.0.1 (default {APP_PORT}, or the next free one)")
+    a.add_argument("--no-browser", action="store_true",
+                   help="do not open the page in a web browser")
+    a.set_defaults(run=_app)
     return parser
 
 
@@ -322,8 +427,8 @@ def main(argv=None):
         print(f"terra {args.command}: interrupted", file=sys.stderr)
         return 130
     except Terminated:
-        print(f"terra {args.command}: terminated (SIGTERM); nothing written to "
-              f"{args.output}", file=sys.stderr)
+        written = f"; nothing written to {args.output}" if getattr(args, "output", None) else ""
+        print(f"terra {args.command}: terminated (SIGTERM){written}", file=sys.stderr)
         return 128 + signal.SIGTERM
 
 
