@@ -259,7 +259,7 @@ def _serve(server, page, args):
                        f"--Voila.ip={APP_HOST}", f"--Voila.port_retries={0 if args.port else 50}",
                        "--VoilaConfiguration.strip_sources=True",
                        "--VoilaConfiguration.show_tracebacks=False",
-                       # the kernels on Unix sockets: no TCP port but the page's
+                       # the kernels' channels on Unix sockets, not TCP ports
                        "--KernelManager.transport=ipc",
                        # a page closed without a word (a crash, a lost network) leaves its
                        # kernel: shut down after APP_IDLE s without a page

@@ -13,6 +13,7 @@ server and every kernel it started.
 import argparse
 import asyncio
 import html
+import json
 import os
 import re
 import signal
@@ -406,6 +407,16 @@ def test_sigterm_stops_the_server_and_every_kernel(server, page):
     kernels = [p for p in psutil.Process(server.proc.pid).children(recursive=True)
                if "ipykernel" in " ".join(p.cmdline())]
     assert kernels, "the page's kernel is not running"
+    # on 127.0.0.1 only: the server on the page's port alone, its kernels' channels on Unix
+    # sockets (ipykernel keeps a loopback port of its own)
+    listening = {p.pid: {(c.laddr.ip, c.laddr.port) for c in p.net_connections("inet")
+                         if c.status == psutil.CONN_LISTEN}
+                 for p in (psutil.Process(server.proc.pid), *kernels)}
+    assert listening.pop(server.proc.pid) == {("127.0.0.1", server.port)}
+    assert {ip for found in listening.values() for ip, _ in found} <= {"127.0.0.1"}
+    files = [Path(k.cmdline()[k.cmdline().index("-f") + 1]) for k in kernels]
+    assert all(f.parent.parent == server.tmp for f in files)     # voila_*/kernel-*.json
+    assert all(json.loads(f.read_text())["transport"] == "ipc" for f in files)
     server.proc.send_signal(signal.SIGTERM)
     assert server.proc.wait(60) == 128 + signal.SIGTERM
     err = server.stderr()
