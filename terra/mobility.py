@@ -180,7 +180,7 @@ def evaluate(args, rows=None, q=None, slip=None, keep=None):
     q, slip = np.broadcast_to(q, shape), np.broadcast_to(slip, shape)
     extra = (1,) * (len(shape) - 1)
     parts = []
-    for start in range(0, len(rows), step):
+    for start in range(0, max(len(rows), 1), step):      # no rows: one empty call
         sel = rows[start:start + step]
         col = lambda a: a[sel].reshape((len(sel),) + extra)  # noqa: E731
         t = Tire(*(col(getattr(tire, f.name)) for f in fields(Tire)))

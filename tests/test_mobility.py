@@ -176,3 +176,11 @@ def test_a_pull_that_jumps_from_immobilised_is_reported_as_a_jump():
     assert mb.evaluate(mb.flat_arguments(args), slip=slip).net_drawbar_pull[0] > 0.01 * 5000 * KGF
     assert "jumps" in notes[0][0]
 
+
+
+def test_a_tire_immobilised_at_every_slip_has_no_efficiency_and_says_why():
+    args = _case(tire="10.00-20-10PR-FG", soil="volcanic-clay-w115.5")
+    m = mb.mobility(args)
+    assert np.isnan(m.maximum_tractive_efficiency[0]) and np.isnan(m.operating_slip[0])
+    assert "immobilised at every slip" in m.notes[0]
+    assert np.isfinite(m.minimum_q_self_propelled[0])

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..equations.cone_index import cone_index_from_radial_stress
 from ..io import cases, paper
-from ..mobility import MAXIMUM_SLIP, Q_SCAN, flat_arguments, limits, mobility, moves_at
+from ..mobility import MAXIMUM_SLIP, Q_SCAN, flat_arguments, mobility, moves_at
 from ..units import KGF_CM2
 from . import whatif
 from .design import build_case, design
@@ -77,17 +77,11 @@ def go_no_go(d):
     ``here`` says it in words; ``notes``: terra.mobility's own notes on the limits.
     """
     args = flat_arguments(d.arguments)
-    try:
-        m = mobility(args)
-        q_limits = (m.minimum_q_self_propelled, m.minimum_q_towed)
-        best, at = float(m.maximum_tractive_efficiency[0]), \
-            float(m.slip_at_maximum_tractive_efficiency[0])
-        notes = str(m.notes[0])
-    except IndexError:
-        # terra.mobility.best_efficiency fails where no slip gives a positive tractive
-        # efficiency; the limits need no efficiency
-        towed_q, self_q, found = limits(args)
-        q_limits, best, at, notes = (self_q, towed_q), np.nan, np.nan, "; ".join(found[0])
+    m = mobility(args)
+    q_limits = (m.minimum_q_self_propelled, m.minimum_q_towed)
+    best, at = float(m.maximum_tractive_efficiency[0]), \
+        float(m.slip_at_maximum_tractive_efficiency[0])
+    notes = str(m.notes[0])
     towed, driven = moves_at(args, None, args[1].radial_stress)
     shown = [(float(q[0]), float(cone_index_from_radial_stress(q)[0])) for q in q_limits]
     line = (f"self-propels at most {100 * MAXIMUM_SLIP:.0f} % slip (assumed) "
