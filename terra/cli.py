@@ -353,6 +353,16 @@ def build_parser():
     r.add_argument("--no-pdf", action="store_true", help="HTML only")
     r.add_argument("--measured", help="measured-data CSV for the validation report")
     r.add_argument("--overrides", help="overrides file (e.g. from terra calibrate)")
+    r.add_argument("--selection", metavar="MACHINE",
+                   help="build the selection report of a machine file (docs/machine.md) "
+                        "instead of the default design reports (beside those of --cases)")
+    r.add_argument("--soils", metavar="IDS|FILE",
+                   help="with --selection: as terra select's --soils (default: all)")
+    r.add_argument("--tires", metavar="IDS|FILE",
+                   help="with --selection: as terra select's --tires (default: every "
+                        "Table 1 tire)")
+    r.add_argument("--pressures", metavar="LOW:HIGH:STEP",
+                   help="with --selection: as terra select's --pressures")
     r.add_argument("--no-wait", action="store_true",
                    help="if another build is using the output folder, stop at once with exit "
                         "status 1 instead of waiting for it to finish")

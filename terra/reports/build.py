@@ -183,6 +183,25 @@ def validation_job(measured=None, overrides_path=None):
                cost=VALIDATION_COST)
 
 
+SELECTION_NOTEBOOK = notebook("selection_report.ipynb")
+SELECTION_KEY = "selection"
+#: The selection report's PDF: page one the recommendation (see Job.page_budget).
+SELECTION_PAGE_BUDGET = 5
+
+
+def selection_job(machine, soils="all", tires=None, pressures=None):
+    """The selection report of ``terra reports --selection MACHINE``: its options as
+    ``terra select`` takes them, files as absolute paths (the notebook runs elsewhere)."""
+    def given(text):
+        return str(Path(text).resolve()) if text and Path(text).is_file() else text
+
+    return Job(SELECTION_KEY, SELECTION_NOTEBOOK,
+               {"machine": str(Path(machine).resolve()), "soils": given(soils),
+                "tires": given(tires), "pressures": pressures},
+               title="Selection of tires and pressures",
+               subtitle=f"machine: {Path(machine).name}", page_budget=SELECTION_PAGE_BUDGET)
+
+
 def fingerprint_extra(*paths):
     """What every report depends on beyond its notebook: data, terra's code and version."""
     digest = hashlib.sha256(paper.data_fingerprint().encode())
@@ -198,25 +217,42 @@ def fingerprint_extra(*paths):
 def main(args):
     """Entry point of ``terra reports``; returns the exit status."""
     out = Path(args.output)
+    selection = getattr(args, "selection", None)
+    chosen = [(f"--{n}", getattr(args, n, None)) for n in ("soils", "tires", "pressures")]
+    if not selection and any(v is not None for _, v in chosen):
+        raise ValueError(f"{next(n for n, v in chosen if v is not None)} is not allowed "
+                         "without --selection; allowed: with --selection MACHINE")
+    files = [f for _, f in chosen[:2] if f and Path(f).is_file()]
     inputs = [("cases file", args.cases), ("measured-data file", args.measured),
-              ("overrides file", args.overrides)]
+              ("overrides file", args.overrides), ("machine file", selection)] + [
+        ("soils or tires file", f) for f in files]
     check_out_dir(out, (), inputs)    # before reading: the folder and its tables, index
+    if selection:
+        from .selection import prepare  # lazy: the machine's input layer, with --selection only
+
+        prepare(selection, args.soils or "all", args.tires, args.pressures)  # refused here,
+        # in one line, before any report is built
     overrides = load_overrides(args.overrides) if args.overrides else None
     if args.cases:
         jobs, refused = case_jobs(args.cases, overrides)
         for message in refused:
             print(message, file=sys.stderr)
+    elif selection:
+        jobs = []         # the selection report alone, or beside the cases' reports
     else:
         jobs = default_jobs(overrides)
     extra_links = []
-    if VALIDATION_NOTEBOOK.exists():
+    if selection:
+        jobs.append(selection_job(selection, args.soils or "all", args.tires, args.pressures))
+        extra_links.append(("Selection report", f"{SELECTION_KEY}/{SELECTION_KEY}.html"))
+    elif VALIDATION_NOTEBOOK.exists():
         jobs.append(validation_job(args.measured, args.overrides))
         extra_links.append(("Validation report", f"{VALIDATION_KEY}/{VALIDATION_KEY}.html"))
     no_wait = getattr(args, "no_wait", False)
     try:
         result = build(jobs, out, n_jobs=args.jobs, pdf=not args.no_pdf,
                        extra_fingerprint=fingerprint_extra(args.cases, args.measured,
-                                                           args.overrides),
+                                                           args.overrides, selection, *files),
                        index=IndexSpec(title=f"terra {__version__} — design reports "
                                              "(Fujimoto 1977)",
                                        columns=INDEX_COLUMNS, extra_links=extra_links,
