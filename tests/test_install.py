@@ -45,6 +45,7 @@ _NOT_SOURCES = ("__pycache__", "*.egg-info", ".ipynb_checkpoints", ".pytest_cach
 REQUIRED = [
     "terra/notebooks/design_report.ipynb",
     "terra/notebooks/validation.ipynb",
+    "terra/notebooks/selection_report.ipynb",
     "terra/templates/terra_html/conf.json",
     "terra/templates/terra_html/index.html.j2",
     "terra/templates/terra_html/static/report.css",

@@ -230,8 +230,8 @@ def main(args):
     if selection:
         from .selection import prepare  # lazy: the machine's input layer, with --selection only
 
-        prepare(selection, args.soils or "all", args.tires, args.pressures)  # refused here,
-        # in one line, before any report is built
+        prepare(selection, args.soils or "all", args.tires, args.pressures, "--")  # refused
+        # here, in one line, before any report is built
     overrides = load_overrides(args.overrides) if args.overrides else None
     if args.cases:
         jobs, refused = case_jobs(args.cases, overrides)

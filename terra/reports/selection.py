@@ -34,15 +34,16 @@ LOAD_POINTS = 11
 LINES = 6
 
 
-def prepare(machine, soils, tires=None, pressures=None):
+def prepare(machine, soils, tires=None, pressures=None, prefix=""):
     """The report's parameters through ``terra select``'s input layer: ``(machine, soils,
     pressures, tires)`` for :func:`select`. ``machine`` a machine file; ``soils`` and
     ``tires`` as ``--soils``/``--tires`` (None: every Table 1 tire); ``pressures`` as
-    ``--pressures`` (None: the machine's own sweep)."""
+    ``--pressures`` (None: the machine's own sweep). A bad one's message names it with
+    ``prefix`` ("--" for the command line's options, "" for the notebook's parameters)."""
     m = read_machine(machine)
-    s = catalogue.argument(soils, "soil", "soils")
-    t = None if tires is None else catalogue.argument(tires, "tire", "tires")
-    p = None if pressures is None else parameters.check_pressures(pressures, "pressures")
+    s = catalogue.argument(soils, "soil", f"{prefix}soils")
+    t = None if tires is None else catalogue.argument(tires, "tire", f"{prefix}tires")
+    p = None if pressures is None else parameters.check_pressures(pressures, f"{prefix}pressures")
     return m, s, p, t
 
 

@@ -1,0 +1,155 @@
+"""The selection report (terra.reports.selection, notebooks/selection_report.ipynb).
+
+In-process checks of the report's tables and load line against terra.selection.select on
+the bundled dumper (3 tires × 2 soils × 5 pressures, one tire that does not move on every
+soil), and one real build of the report through ``terra reports --selection``.
+"""
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from terra import machine as machine_model, selection
+from terra.batch import pdf_available
+from terra.cli import main
+from terra.reports import selection as report
+from terra.units import KGF_CM2
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+DUMPER = str(EXAMPLES / "dumper.yaml")
+TIRES = "23.5-25-12PR-Y103,66x43-25-6PR-SupTG,14.00-24-10PR-FG"
+SOILS = "sandy-loam-w6.9,volcanic-clay-w98.2"
+PRESSURES = "0.8:2.4:0.4 kgf/cm**2"
+CHROMIUM = shutil.which("chromium")
+
+
+@pytest.fixture(scope="module")
+def sel():
+    return report.select(*report.prepare(DUMPER, SOILS, TIRES, PRESSURES))
+
+
+def test_the_subset_has_a_ranked_pair_and_an_unranked_tire(sel):
+    # what the checks below need of it: a runner-up with a reason, and a tire left out
+    assert len(sel.order) == 2 and len(sel.tires) == 3
+    assert "Runner-up:" in selection.recommendation(sel)
+
+
+def test_ranking_table_is_the_selections(sel):
+    table = report.ranking_table(sel)
+    labels = [selection.tire_label(t) for t in sel.tires]
+    rest = [t for t in range(len(sel.tires)) if t not in sel.order]
+    assert table["Tire"].tolist() == [labels[t] for t in list(sel.order) + rest]
+    assert table["Rank"].tolist() == [1, 2, "—"]
+    for row, t in zip(table.itertuples(index=False), sel.order):
+        np.testing.assert_allclose(float(row[2]), sel.softest[t] / KGF_CM2, rtol=5e-3)
+        np.testing.assert_allclose(float(row[3]), sel.mean_energy[t] / 1000, rtol=5e-3)
+    t = rest[0]
+    fails = [selection.soil_name(s) for s, c in zip(sel.soils, sel.chosen[t]) if c < 0]
+    assert table["Not on"].iloc[-1] == ", ".join(fails) and fails
+    assert table["Moves on"].iloc[-1] == f"{len(sel.soils) - len(fails)} of 2 soils"
+
+
+def test_the_schedule_is_the_chosen_pressures(sel):
+    tables = report.schedule_tables(sel)
+    assert [n for n, _ in tables] == [selection.soil_name(s) for s in sel.soils]
+    labels = [selection.tire_label(t) for t in sel.tires]
+    for j, (_, table) in enumerate(tables):
+        for row in table.itertuples(index=False):
+            t = labels.index(row.Tire)
+            if sel.chosen[t, j] < 0:
+                assert row[2] == "none" and row.Note == sel.why_not(t, j) != ""
+                continue
+            np.testing.assert_allclose(float(row[2]), sel.pressures[sel.chosen[t, j]] /
+                                       KGF_CM2, rtol=5e-3)
+            np.testing.assert_allclose(float(row[4]), sel.energy[t, j] / 1000, rtol=5e-3)
+            np.testing.assert_allclose(float(row[6]), sel.minimum_cone_index[t, j] /
+                                       KGF_CM2, rtol=5e-3)
+            assert float(row[5]) <= sel.machine.maximum_deflection_ratio and row.Note == ""
+
+
+def test_the_load_line_passes_through_the_machines_own_softest_soil(sel):
+    factors, lines = report.load_lines(sel, factors=[0.5, 1.0, 1.5])
+    assert list(lines) == [selection.tire_label(sel.tires[t]) for t in sel.order]
+    for t in sel.order:
+        soil, pressure, ci = lines[selection.tire_label(sel.tires[t])]
+        s = [selection.soil_name(x) for x in sel.soils].index(soil)
+        # its hardest soil, the one that ranks it, at the chosen pressure there
+        np.testing.assert_allclose(sel.minimum_cone_index[t, s], sel.softest[t], rtol=1e-12)
+        assert pressure == sel.pressures[sel.chosen[t, s]]
+        np.testing.assert_allclose(ci[1], sel.minimum_cone_index[t, s], rtol=1e-6)
+        assert ci[0] < ci[1] < ci[2]           # a heavier machine needs a firmer soil
+    alt = report.load_lines_alt(factors, lines, sel.machine)
+    assert all(name in alt for name in lines) and len(alt) > 100
+
+
+def test_assumptions_state_the_machines_limits(sel):
+    lines = report.assumptions(sel)
+    assert lines[:len(machine_model.ASSUMPTIONS)] == list(machine_model.ASSUMPTIONS)
+    assert f"δ/h ≤ {sel.machine.maximum_deflection_ratio:.3g}" in " ".join(lines)
+
+
+def test_selection_options_need_selection_and_a_bad_machine_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["reports", "--soils", "all", "-o", str(out), "--no-pdf"]) == 2
+    err = capsys.readouterr().err
+    assert "--soils is not allowed without --selection" in err and "Traceback" not in err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(Path(DUMPER).read_text().replace("wheels: 2 ", "wheels: 1.5 ", 1))
+    assert main(["reports", "--selection", str(bad), "-o", str(out), "--no-pdf"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "axle 1: wheels: '1.5' is not allowed" in err and len(err.splitlines()) == 1, err
+    assert main(["reports", "--selection", DUMPER, "--pressures", "2:1:0.1 kgf/cm**2",
+                 "-o", str(out), "--no-pdf"]) == 2
+    assert "--pressures" in capsys.readouterr().err
+    assert not (out / "selection").exists()               # nothing built
+
+
+# --- one real build --------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    out = tmp_path_factory.mktemp("selection") / "reports"
+    code = main(["reports", "--selection", DUMPER, "--soils", SOILS, "--tires", TIRES,
+                 "--pressures", PRESSURES, "-o", str(out), "--jobs", "1"]
+                + ([] if pdf_available() else ["--no-pdf"]))
+    assert code == 0
+    return out
+
+
+def _squeezed(text):
+    return re.sub(r"\s+", "", text)
+
+
+@pytest.mark.slow
+@pytest.mark.browser
+@pytest.mark.xdist_group("reports")
+def test_the_built_report_answers_on_page_one(built, sel, tmp_path):
+    html = (built / "selection" / "selection.html").read_text(encoding="utf-8")
+    assert "<script" not in html.lower()
+    alts = re.findall(r"<img [^>]*?alt=\"([^\"]*)\"", html)
+    assert len(alts) == html.count("<img ") == 1 and len(alts[0]) > 100, alts
+    index = (built / "index.html").read_text(encoding="utf-8")
+    assert 'href="selection/selection.html"' in index
+    if CHROMIUM:
+        from browser import probe_attributes
+
+        script = ('<script>window.addEventListener("load", function () { var r = '
+                  'document.documentElement; r.setAttribute("data-scroll-width", '
+                  'r.scrollWidth); r.setAttribute("data-inner-width", window.innerWidth); '
+                  '});</script>')
+        attrs = probe_attributes(CHROMIUM, built / "selection" / "selection.html", script,
+                                 tmp_path)
+        assert int(attrs["scroll-width"]) <= int(attrs["inner-width"]) <= 1366, attrs
+    if not pdf_available():
+        pytest.skip("Chromium missing (apt-get install chromium): HTML checked only")
+    text = subprocess.run(["pdftotext", "-layout", str(built / "selection" / "selection.pdf"),
+                           "-"], capture_output=True, text=True, check=True).stdout
+    pages = [p for p in text.split("\f") if p.strip()]
+    assert len(pages) <= 5, len(pages)
+    # the same sentence terra select prints, on page one (line breaks aside)
+    assert _squeezed(selection.recommendation(sel)) in _squeezed(pages[0])
+    assert "Inflation schedule on" in text and "Softest soil against load" in text
