@@ -55,20 +55,24 @@ def test_ranking_table_is_the_selections(sel):
 
 def test_the_schedule_is_the_chosen_pressures(sel):
     tables = report.schedule_tables(sel)
-    assert [n for n, _ in tables] == [selection.soil_name(s) for s in sel.soils]
+    assert [n for n, *_ in tables] == [selection.soil_name(s) for s in sel.soils]
     labels = [selection.tire_label(t) for t in sel.tires]
-    for j, (_, table) in enumerate(tables):
+    left_out = 0
+    for j, (_, table, sentence) in enumerate(tables):
+        shown = [labels.index(n) for n in table["Tire"]]
+        assert sorted(shown) == sorted(np.flatnonzero(sel.chosen[:, j] >= 0).tolist())
+        for t in set(range(len(labels))) - set(shown):     # named, with why, below it
+            assert labels[t] in sentence and sel.why_not(t, j).split(";")[0] in sentence
+            left_out += 1
         for row in table.itertuples(index=False):
             t = labels.index(row.Tire)
-            if sel.chosen[t, j] < 0:
-                assert row[2] == "none" and row.Note == sel.why_not(t, j) != ""
-                continue
             np.testing.assert_allclose(float(row[2]), sel.pressures[sel.chosen[t, j]] /
                                        KGF_CM2, rtol=5e-3)
             np.testing.assert_allclose(float(row[4]), sel.energy[t, j] / 1000, rtol=5e-3)
             np.testing.assert_allclose(float(row[6]), sel.minimum_cone_index[t, j] /
                                        KGF_CM2, rtol=5e-3)
-            assert float(row[5]) <= sel.machine.maximum_deflection_ratio and row.Note == ""
+            assert float(row[5]) <= sel.machine.maximum_deflection_ratio
+    assert left_out >= 1
 
 
 def test_the_load_line_passes_through_the_machines_own_softest_soil(sel):

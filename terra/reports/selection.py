@@ -67,6 +67,7 @@ def ranking_table(sel):
         t = [selection.tire_label(x) for x in sel.tires].index(tire)
         moves = int((sel.chosen[t] >= 0).sum())
         fails = [selection.soil_name(s) for s, c in zip(sel.soils, sel.chosen[t]) if c < 0]
+        fails = ["any of them"] if len(fails) == len(sel.soils) > 1 else fails
         cost = part[energy].iloc[0]
         rows.append({
             "Rank": part["rank [-]"].iloc[0] or "—", "Tire": tire,
@@ -80,27 +81,36 @@ def ranking_table(sel):
 
 
 def schedule_tables(sel):
-    """The inflation schedule: per soil, ``(soil name, table)`` of each candidate's chosen
-    pressure there, ranked tires first, and what it costs; why not where it has none."""
+    """The inflation schedule: per soil, ``(soil name, table, sentence)``: the chosen
+    pressure of each tire that moves there, ranked tires first, and what it costs; the
+    sentence names the others, grouped by why not (their full notes are terra select's)."""
     f = _paper(sel)
     driven = sel.machine.driven
+    labels = [selection.tire_label(x) for x in sel.tires]
     out = []
     for j, soil in enumerate(sel.soils):
         part = f[f["soil [-]"] == (soil.ident or soil.label)]
-        t = [[selection.tire_label(x) for x in sel.tires].index(n) for n in part["tire [-]"]]
-        p = np.array([sel.chosen_pressures(i)[j] for i in t], dtype=float)
+        t = np.array([labels.index(n) for n in part["tire [-]"]])
+        moving = sel.chosen[t, j] >= 0
+        part, t = part[moving], t[moving]
         table = pd.DataFrame({
             "Rank": [r or "—" for r in part["rank [-]"]],
             "Tire": part["tire [-]"].tolist(),
-            "Pressure [kgf/cm²]": [_pressures(x) for x in p],
+            "Pressure [kgf/cm²]": [_pressures(sel.chosen_pressures(i)[j]) for i in t],
             "Slip": [number(x, 3) for x in part["operating_slip [-]"]],
             ("Energy [kJ/m]" if driven else "Towing force [kN]"): [
                 number(x * KGF / 1000, 3) for x in part[
                     "energy_per_metre [kgf*m/m]" if driven else "towing_force [kgf]"]],
             "δ/h": [number(x, 3) for x in part["deflection_ratio [-]"]],
-            "Min CI [kgf/cm²]": [number(x, 3) for x in part["minimum_cone_index [kgf/cm**2]"]],
-            "Note": [sel.why_not(i, j) or "" for i in t]})
-        out.append((selection.soil_name(soil), table))
+            "Min CI [kgf/cm²]": [number(x, 3) for x in part["minimum_cone_index [kgf/cm**2]"]]})
+        why = {}
+        for i in range(len(sel.tires)):
+            if sel.chosen[i, j] < 0:
+                why.setdefault(sel.why_not(i, j).split(";")[0], []).append(labels[i])
+        sentence = ("Not moving here: " + "; ".join(f"{', '.join(n)} ({w})"
+                                                    for w, n in why.items()) + "."
+                    if why else "Every candidate moves here.")
+        out.append((selection.soil_name(soil), table, sentence))
     return out
 
 
