@@ -1,4 +1,4 @@
-"""The ``terra`` command: ``predict``, ``reports`` and ``calibrate``.
+"""The ``terra`` command: ``predict``, ``select``, ``reports``, ``calibrate`` and ``app``.
 
 >>> args = build_parser().parse_args(["predict", "cases.csv", "-o", "out.csv", "--units", "paper"])
 >>> args.command, args.output, args.units
@@ -68,24 +68,36 @@ def _predict(args):
         return _predict_whole(args, models)
 
 
+#: Good rows (times samples, with --uncertainty) from which a one-pass --mobility shows a
+#: progress bar: about 5 s of work.
+MOBILITY_BAR_ROWS = 20_000
+
+
 def _predict_whole(args, models):
     """``terra predict`` in one pass."""
     from .io import cases, tables           # lazy: as in _predict
     from .output import predict_output
 
     table = cases.read_cases(args.cases)
-    progress = None
-    bar = _bar(args, total=int(table.ok.sum()), unit="case", desc="uncertainty") \
-        if args.uncertainty and table.n * args.uncertainty >= 5_000_000 else None
-    if bar is not None:
-        progress = bar.update
+    good = int(table.ok.sum())
+    # bars where a stage takes more than a few seconds
+    samples = args.uncertainty or 0
+    bars = [_bar(args, total=good, unit="case", desc="uncertainty")
+            if samples and table.n * samples >= 5_000_000 else None,
+            _bar(args, total=good, unit="case", desc="mobility")
+            if args.mobility and good >= MOBILITY_BAR_ROWS else None,
+            _bar(args, total=good, unit="case", desc="mobility uncertainty")
+            if args.mobility and good * samples >= MOBILITY_BAR_ROWS else None]
+    updates = [None if bar is None else bar.update for bar in bars]
     try:
         frame, propagation = predict_output(
             table, args.units, models, args.uncertainty,
-            args.seed if args.uncertainty else None, progress=progress)
+            args.seed if args.uncertainty else None, progress=updates[0],
+            mobile=args.mobility, mobility_progress=updates[1], spread_progress=updates[2])
     finally:
-        if bar is not None:
-            bar.close()
+        for bar in bars:
+            if bar is not None:
+                bar.close()
     if propagation is not None:
         print(f"uncertainty: {args.uncertainty} samples per case, seed {propagation.seed}",
               file=sys.stderr)
@@ -132,7 +144,7 @@ def _predict_in_parts(args, models, suffix):
         print(f"uncertainty: {args.uncertainty} samples per case, seed {seed}",
               file=sys.stderr)
     options = partitioned.Options(str(args.cases), args.units, models, args.uncertainty, seed,
-                                  csv=suffix == ".csv")
+                                  csv=suffix == ".csv", mobility=args.mobility)
     bar = []                      # made at the first part, after any note of the cluster's
 
     def progress(n):
@@ -158,6 +170,48 @@ def _predict_in_parts(args, models, suffix):
         if bar and bar[0] is not None:
             bar[0].close()
     return _predicted(summary.cases, summary.errors, summary.warned, args.output)
+
+
+def _select(args):
+    """``terra select``: the tires and pressures that keep a machine moving (docs/machine.md,
+    "Choosing tires and pressures")."""
+    from .files import check_output, remove_stale_temps  # lazy: as in _predict
+    from .io import catalogue, parameters, tables
+    from .io.machine import read_machine
+    from .selection import frame, recommendation, select
+
+    suffix = Path(args.output).suffix.lower()
+    if suffix not in tables.WRITE_SUFFIXES:
+        raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
+                                problem=f"unknown output type {suffix or '(none)'!r}")
+    check_output(args.output, [("machine file", args.machine), ("soils file", args.soils),
+                               ("tire catalogue", args.tires)])
+    samples = None
+    if args.uncertainty is not None:
+        samples = parameters.check_samples(args.uncertainty, "--uncertainty")
+    if args.seed is not None:
+        parameters.check_seed(args.seed, "--seed", ", with --uncertainty N",
+                              usable=args.uncertainty is not None)
+    if args.per_axle and samples:
+        raise ValueError("--per-axle is not allowed with --uncertainty; allowed: one of them "
+                         "(per-axle pressures are tried without uncertainty)")
+    pressures = None if args.pressures is None else parameters.check_pressures(args.pressures)
+    machine = read_machine(args.machine)
+    soils = catalogue.argument(args.soils, "soil", "--soils")
+    tires = None if args.tires is None else catalogue.argument(args.tires, "tire", "--tires")
+    output = Path(args.output)
+    remove_stale_temps(output.parent, output.name)
+    with _sigterm_unwinds():
+        sel = select(machine, soils, pressures, tires, per_axle=args.per_axle,
+                     samples=samples, seed=args.seed)
+        tables.write_table(frame(sel, args.units), args.output)
+    if sel.samples:
+        print(f"uncertainty: {sel.samples} samples per case, seed {sel.seed}", file=sys.stderr)
+    print(recommendation(sel), file=sys.stderr)
+    moving = f"{len(sel.order)} tire" + ("s move" if len(sel.order) != 1 else " moves")
+    print(f"{len(sel.tires)} tires × {len(sel.soils)} soils × {len(sel.pressures)} pressures: "
+          f"{moving} on every soil; written to {args.output}", file=sys.stderr)
+    return 0
 
 
 def _reports(args):
@@ -214,6 +268,101 @@ def calibrate(args):
     return 0
 
 
+#: The app's port when --port is not given (Voilà's own; the next free one if taken).
+APP_PORT = 8866
+#: The app's only address: this machine (the page runs the model for whoever reaches it).
+APP_HOST = "127.0.0.1"
+#: A kernel no page is connected to is shut down after this long idle [s].
+APP_IDLE = 600
+
+
+def _app(args):
+    """``terra app``: serve notebooks/app.ipynb with Voilà on 127.0.0.1 until Ctrl-C or
+    SIGTERM, which stop the server and shut its kernels down (Voilà's own clean-up)."""
+    try:
+        from voila.app import Voila     # lazy: the app extra, for this command only
+    except ImportError:
+        print("terra app: error: the app needs Voilà, which is not installed: "
+              "pip install 'terra[app]'", file=sys.stderr)
+        return 2
+    from .resources import notebook     # lazy: as in every command
+
+    if args.port is not None:
+        _check_port(args.port)
+    with _sigterm_unwinds():            # until Voilà's loop runs: SIGTERM unwinds as Ctrl-C does
+        return _serve(Voila(), notebook("app.ipynb"), args)
+
+
+def _serve(server, page, args):
+    """Run Voilà's ``server`` on ``page`` until its loop is stopped; the exit status."""
+    from tornado.ioloop import IOLoop   # lazy: Voilà's server loop (tornado comes with it)
+
+    server.initialize([str(page), f"--port={args.port or APP_PORT}",
+                       f"--Voila.ip={APP_HOST}", f"--Voila.port_retries={0 if args.port else 50}",
+                       "--VoilaConfiguration.strip_sources=True",
+                       "--VoilaConfiguration.show_tracebacks=False",
+                       # the kernels' channels on Unix sockets, not TCP ports
+                       "--KernelManager.transport=ipc",
+                       # a page closed without a word (a crash, a lost network) leaves its
+                       # kernel: shut down after APP_IDLE s without a page
+                       f"--MappingKernelManager.cull_idle_timeout={APP_IDLE}",
+                       "--MappingKernelManager.cull_interval=60"]
+                      + ["--no-browser"] * args.no_browser)
+    # jupyter_server gives tornado its websocket ping timeout in ms where tornado reads s,
+    # and tornado warns on every page; equal to the ping interval (30 s) it has no cause
+    server.tornado_settings = {**server.tornado_settings, "ws_ping_timeout": 30_000}
+    stopped = []
+
+    def stop(signum, frame):
+        # once: a second signal is ignored, so it cannot cut the kernels' shutdown short
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, signal.SIG_IGN)
+        stopped.append(signum)
+        loop = IOLoop.current()             # the loop Voilà runs (or is about to run)
+        loop.asyncio_loop.call_soon_threadsafe(loop.stop)
+
+    # after initialize, which installs Voilà's own SIGTERM handler; Ctrl-C the same way
+    previous = {number: signal.signal(number, stop) for number in (signal.SIGINT, signal.SIGTERM)}
+    IOLoop.current().add_callback(lambda: print(
+        f"terra app: http://{APP_HOST}:{server.port}/ (Ctrl-C to stop)", file=sys.stderr))
+    try:
+        server.start()          # returns once the loop has stopped and the kernels are shut
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    if not stopped:
+        return 0
+    how = "interrupted" if stopped[0] == signal.SIGINT else "terminated (SIGTERM)"
+    print(f"terra app: {how}; the server and its kernels are stopped", file=sys.stderr)
+    return 128 + stopped[0]
+
+
+def _check_port(port):
+    """Refuse a taken port at once (Voilà would only log it and exit)."""
+    import socket
+
+    with socket.socket() as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # as the server binds
+        try:
+            probe.bind((APP_HOST, port))
+        except OSError as err:
+            raise OSError(f"--port {port}: {APP_HOST}:{port} is taken ({err.strerror}); "
+                          "allowed: a free port, or leave --port out") from None
+
+
+def _port(text):
+    """``--port``: a whole number 1–65535 (argparse reports anything else, status 2)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: a port number "
+                                         f"1–65535 (leave --port out for {APP_PORT}, or the "
+                                         "next free one)")
+    return n
+
+
 def _workers(text):
     """``--jobs``: a whole number ≥ 1; argparse reports anything else as its own error,
     ``argument --jobs: ...``, with status 2."""
@@ -247,6 +396,11 @@ def build_parser():
                    help="propagate the declared ranges of the estimates and assumptions with "
                         "N Latin-hypercube samples per case: adds 5/50/95 %% percentiles and "
                         "the probability of each state")
+    p.add_argument("--mobility", action="store_true",
+                   help="add the softest soil each tire crosses towed and driven (minimum q "
+                        "and cone index), its operating slip and tractive efficiency, for "
+                        "the rows' required_pull (default 0) and maximum_slip (default 0.2, "
+                        "an assumption); see docs/mobility.md")
     p.add_argument("--seed", type=int, default=None,
                    help="seed of the uncertainty sample (default: a fresh one, written to "
                         "the output)")
@@ -258,6 +412,33 @@ def build_parser():
                    help="rows per partition with --scheduler (default 50000)")
     p.set_defaults(run=_predict)
 
+    s = sub.add_parser("select", help="choose a machine's tires and inflation pressures",
+                       description="Try each candidate tire on the whole machine at each "
+                                   "pressure, keep those within its δ/h limit, and rank the "
+                                   "tires that move on every soil (docs/machine.md).")
+    s.add_argument("machine", help="machine file (.yaml or .xlsx, docs/machine.md)")
+    s.add_argument("--soils", required=True, metavar="IDS|FILE",
+                   help="'all' (Table 2), comma-separated Table 2 soil ids, or a soils file "
+                        "(a soil id and/or soil inputs per row)")
+    s.add_argument("--tires", metavar="IDS|FILE",
+                   help="candidates: comma-separated Table 1 ids, or a catalogue file in "
+                        "Table 1's columns (default: every Table 1 tire)")
+    s.add_argument("--pressures", metavar="LOW:HIGH:STEP",
+                   help="pressures to try, with a unit, e.g. '0.8:2.4:0.2 kgf/cm**2' "
+                        "(default: 20 over the machine's pressure_range)")
+    s.add_argument("--per-axle", action="store_true",
+                   help="try every combination of the pressures over the axles (one "
+                        "pressure per axle), without --uncertainty")
+    s.add_argument("--uncertainty", type=int, metavar="N",
+                   help="count a pressure as moving where the machine moves with "
+                        "probability ≥ 95 %% over N Latin-hypercube samples")
+    s.add_argument("--seed", type=int, default=None,
+                   help="seed of the uncertainty sample (default: a fresh one, printed)")
+    s.add_argument("--units", choices=("si", "paper"), default="si",
+                   help="units of the output: SI (default) or the paper's")
+    s.add_argument("-o", "--output", required=True, help="results file (.csv or .xlsx)")
+    s.set_defaults(run=_select)
+
     r = sub.add_parser("reports", help="build the design reports (HTML and PDF) and the index")
     r.add_argument("--cases", help="cases file (one report per row); default: every Table 1 "
                                    "tire on every Table 2 soil")
@@ -267,6 +448,16 @@ def build_parser():
     r.add_argument("--no-pdf", action="store_true", help="HTML only")
     r.add_argument("--measured", help="measured-data CSV for the validation report")
     r.add_argument("--overrides", help="overrides file (e.g. from terra calibrate)")
+    r.add_argument("--selection", metavar="MACHINE",
+                   help="build the selection report of a machine file (docs/machine.md) "
+                        "instead of the default design reports (beside those of --cases)")
+    r.add_argument("--soils", metavar="IDS|FILE",
+                   help="with --selection: as terra select's --soils (default: all)")
+    r.add_argument("--tires", metavar="IDS|FILE",
+                   help="with --selection: as terra select's --tires (default: every "
+                        "Table 1 tire)")
+    r.add_argument("--pressures", metavar="LOW:HIGH:STEP",
+                   help="with --selection: as terra select's --pressures")
     r.add_argument("--no-wait", action="store_true",
                    help="if another build is using the output folder, stop at once with exit "
                         "status 1 instead of waiting for it to finish")
@@ -291,6 +482,16 @@ def build_parser():
                                         "hard-ground law δ0, a1, α")
     c.add_argument("--overrides", help="overrides file to start from (a previous calibration)")
     c.set_defaults(run=calibrate)
+
+    a = sub.add_parser("app", help="the app for people who don't code: a tire, a soil and "
+                                   "sliders in the browser (needs terra[app])",
+                       description="Serves the app's page with Voilà on 127.0.0.1 (this "
+                                   "machine only) until Ctrl-C; see docs/app.md.")
+    a.add_argument("--port", type=_port, default=None,
+                   help=f"port on 127.0.0.1 (default {APP_PORT}, or the next free one)")
+    a.add_argument("--no-browser", action="store_true",
+                   help="do not open the page in a web browser")
+    a.set_defaults(run=_app)
     return parser
 
 
@@ -305,8 +506,8 @@ def main(argv=None):
         print(f"terra {args.command}: interrupted", file=sys.stderr)
         return 130
     except Terminated:
-        print(f"terra {args.command}: terminated (SIGTERM); nothing written to "
-              f"{args.output}", file=sys.stderr)
+        written = f"; nothing written to {args.output}" if getattr(args, "output", None) else ""
+        print(f"terra {args.command}: terminated (SIGTERM){written}", file=sys.stderr)
         return 128 + signal.SIGTERM
 
 

@@ -163,7 +163,7 @@ def full_demand(demand, m):
                     for v, f, d in zip(values, fields(Demand), (0.0, MAXIMUM_SLIP, np.nan))))
 
 
-def _evaluate(args, rows=None, q=None, slip=None, keep=None):
+def evaluate(args, rows=None, q=None, slip=None, keep=None):
     """predict for the cases ``rows`` (all by default) at q and slip of shape (len(rows), G)
     or (len(rows),); the case's own value where None. Chunked by :data:`CHUNK`; ``keep``,
     if given, maps each chunk's Result (and its rows' positions) to what is kept, joined.
@@ -180,7 +180,7 @@ def _evaluate(args, rows=None, q=None, slip=None, keep=None):
     q, slip = np.broadcast_to(q, shape), np.broadcast_to(slip, shape)
     extra = (1,) * (len(shape) - 1)
     parts = []
-    for start in range(0, len(rows), step):
+    for start in range(0, max(len(rows), 1), step):      # no rows: one empty call
         sel = rows[start:start + step]
         col = lambda a: a[sel].reshape((len(sel),) + extra)  # noqa: E731
         t = Tire(*(col(getattr(tire, f.name)) for f in fields(Tire)))
@@ -197,14 +197,14 @@ def _evaluate(args, rows=None, q=None, slip=None, keep=None):
                             for f in fields(parts[0])})
 
 
-def _within(value, limit):
+def within(value, limit):
     """``value ≤ limit``, NaN limit meaning none (NaN value: not within)."""
     return np.isnan(limit) | (value <= limit)
 
 
 def moves_towed(result, demand):
     """The towed tire moves: not immobilised, its rut within ``maximum_sinkage``."""
-    return (result.state != "immobilised") & _within(result.sinkage, demand.maximum_sinkage)
+    return (result.state != "immobilised") & within(result.sinkage, demand.maximum_sinkage)
 
 
 def makes_pull(result, demand):
@@ -214,10 +214,10 @@ def makes_pull(result, demand):
 
 def self_propelling(result, demand):
     """Makes the pull (:func:`makes_pull`) with its rut within ``maximum_sinkage``."""
-    return makes_pull(result, demand) & _within(result.sinkage, demand.maximum_sinkage)
+    return makes_pull(result, demand) & within(result.sinkage, demand.maximum_sinkage)
 
 
-def _column(demand, rows, ndim):
+def demand_rows(demand, rows, ndim):
     return Demand(*(np.asarray(getattr(demand, f.name))[rows].reshape((-1,) + (1,) * (ndim - 1))
                     for f in fields(Demand)))
 
@@ -227,14 +227,14 @@ def moves_at(args, demand, q, rows=None, which=(0, 1)):
     default) at the strengths q, of shape (len(rows),) or (len(rows), points); with
     ``which`` = (0,) or (1,), only that one (the other is None)."""
     rows = np.arange(len(args[2])) if rows is None else rows
-    d = _column(full_demand(demand, len(args[2])), rows, np.ndim(q))
+    d = demand_rows(full_demand(demand, len(args[2])), rows, np.ndim(q))
     part = lambda at: Demand(*(getattr(d, f.name)[at] for f in fields(Demand)))  # noqa: E731
     out = [None, None]
     if 0 in which:
-        out[0] = _evaluate(args, rows, q=q, slip=0.0,
+        out[0] = evaluate(args, rows, q=q, slip=0.0,
                            keep=lambda r, at: moves_towed(r, part(at)))
     if 1 in which:
-        out[1] = _evaluate(args, rows, q=q, slip=d.maximum_slip,
+        out[1] = evaluate(args, rows, q=q, slip=d.maximum_slip,
                            keep=lambda r, at: self_propelling(r, part(at)))
     return tuple(out)
 
@@ -252,38 +252,56 @@ def scan(args, demand=None, q_scan=Q_SCAN, points=SCAN_POINTS):
     return q, towed, driven
 
 
-def _limit(args, demand, q, mobile, which):
-    """The smallest q* above which ``mobile`` holds at every scanned q, and notes."""
+def bracket_limit(mobile_at, q, mobile, words):
+    """The smallest q* above which ``mobile`` holds at every q scanned, bisected in log q
+    to :data:`terra.Q_TOLERANCE` in fixed steps (each case's result its own);
+    ``mobile_at(q, rows)`` decides at other strengths. Returns (q*, notes, the last q
+    below q* tried, the rows bisected); ``words`` (what it does, its negation) word the
+    notes, None for none."""
     m = len(mobile)
     out = np.full(m, np.nan)
     notes = [[] for _ in range(m)]
-    name = {0: "moves towed", 1: "self-propels"}[which]
-    unit = lambda x: f"{x / KGF_CM2:.3g}"  # noqa: E731
     always = mobile.all(axis=1)
     out[always] = q[0]
     last = np.where(always, -1, mobile.shape[1] - 1 - np.argmax(~mobile[:, ::-1], axis=1))
     never = ~always & (last == len(q) - 1)
+    if words:
+        scan_notes(notes, q, mobile, always, never, last, *words)
+    rows = np.flatnonzero(~always & ~never)
+    lo = np.empty(0)
+    if rows.size:
+        lo, hi = q[last[rows]], q[last[rows] + 1]
+        steps = int(np.ceil(np.log2(np.log(q[1] / q[0]) / Q_TOLERANCE)))
+        for _ in range(steps):
+            mid = np.sqrt(lo * hi)
+            ok = mobile_at(mid, rows)
+            hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
+        out[rows] = hi
+    return out, notes, lo, rows
+
+
+def scan_notes(notes, q, mobile, always, never, last, name, negation):
+    """The notes on a scan: moves always, never, and on a lower band below a gap."""
+    unit = lambda x: f"{x / KGF_CM2:.3g}"  # noqa: E731
     for i in np.flatnonzero(always):
         notes[i].append(f"{name} at every strength scanned (q ≥ {unit(q[0])} kgf/cm²)")
     for i in np.flatnonzero(never):
-        notes[i].append(f"does not {'move towed' if which == 0 else 'self-propel'} at the top "
-                        f"of the scan (q = {unit(q[-1])} kgf/cm²)")
+        notes[i].append(f"does not {negation} at the top of the scan (q = {unit(q[-1])} "
+                        "kgf/cm²)")
     for i in np.flatnonzero(~always):
         below = mobile[i, :last[i]] if not never[i] else mobile[i]
         if below.any():
             j = np.flatnonzero(below)
             notes[i].append(f"{name} also on a lower band of strength, q ≈ {unit(q[j[0]])}–"
-                            f"{unit(q[j[-1]])} kgf/cm² (to the scan's steps), below a gap where it "
-                            "does not")
-    rows = np.flatnonzero(~always & ~never)
-    if rows.size:
-        lo, hi = q[last[rows]], q[last[rows] + 1]
-        steps = int(np.ceil(np.log2(np.log(q[1] / q[0]) / Q_TOLERANCE)))
-        for _ in range(steps):          # fixed steps: each case's result is its own
-            mid = np.sqrt(lo * hi)
-            ok = moves_at(args, demand, mid, rows, (which,))[which]
-            hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
-        out[rows] = hi
+                            f"{unit(q[j[-1]])} kgf/cm² (to the scan's steps), below a gap where "
+                            "it does not")
+
+
+def _limit(args, demand, q, mobile, which):
+    """The smallest q* above which ``mobile`` holds at every scanned q, and notes."""
+    words = (("moves towed", "move towed"), ("self-propels", "self-propel"))[which]
+    out, notes, _, _ = bracket_limit(
+        lambda at, rows: moves_at(args, demand, at, rows, (which,))[which], q, mobile, words)
     return out, notes
 
 
@@ -326,7 +344,7 @@ def operating_point(args, demand=None):
     m = len(args[2])
     demand = full_demand(demand, m)
     rows = np.arange(m)
-    at = lambda s, r=rows: _evaluate(args, r, slip=s)  # noqa: E731
+    at = lambda s, r=rows: evaluate(args, r, slip=s)  # noqa: E731
     slip = np.full(m, np.nan)
     notes = [[] for _ in range(m)]
     start, top = at(np.zeros(m)), at(np.ones(m))
@@ -337,7 +355,7 @@ def operating_point(args, demand=None):
                         + (" (immobilised at every slip)" if top.state[i] == "immobilised" else ""))
     rows = np.flatnonzero(np.isnan(slip) & ~never)
     if rows.size:
-        d = _column(demand, rows, 1)
+        d = demand_rows(demand, rows, 1)
         lo, hi = np.zeros(rows.size), np.ones(rows.size)
         for _ in range(SLIP_STEPS):
             mid = 0.5 * (lo + hi)
@@ -369,7 +387,7 @@ def best_efficiency(args):
     diameter = args[0].diameter
 
     def te(s, r=rows):
-        res = _evaluate(args, r, slip=s)
+        res = evaluate(args, r, slip=s)
         value = tractive_efficiency(res, s, diameter[r].reshape((-1,) + (1,) * (np.ndim(s) - 1)))
         return np.where(np.isnan(value), -np.inf, value)
 
@@ -384,7 +402,10 @@ def best_efficiency(args):
     r = rows[found]
     c, d = b - golden * (b - a), a + golden * (b - a)
     fc, fd = te(c, r), te(d, r)
-    while r.size and np.max(b - a) > EFFICIENCY_TOLERANCE:
+    # a fixed number of steps, from the widest bracket (two grid steps): each case's own
+    steps = int(np.ceil(np.log(2.0 / (EFFICIENCY_GRID - 1) / EFFICIENCY_TOLERANCE)
+                        / np.log(1.0 / golden)))
+    for _ in range(steps if r.size else 0):
         left = fc >= fd                 # the maximum lies in [a, d]
         b = np.where(left, d, b)
         a = np.where(left, a, c)
