@@ -35,6 +35,7 @@ from terra.io.errors import InputError  # noqa: E402
 from terra.mobility import limits, mobility  # noqa: E402
 from terra.model import predict  # noqa: E402
 from terra.reports import app, whatif  # noqa: E402
+from terra.reports.style import strength  # noqa: E402
 from terra.reports.design import build_case, design  # noqa: E402
 from terra.units import KGF_CM2  # noqa: E402
 
@@ -55,7 +56,7 @@ def shown_ci(q):
     """A q [Pa] as the line shows its cone index (eq. 31), in kgf/cm²."""
     from terra.equations.cone_index import cone_index_from_radial_stress
 
-    return app._ci(float(cone_index_from_radial_stress(np.asarray([q]))[0]))
+    return strength(float(cone_index_from_radial_stress(np.asarray([q]))[0]))
 
 
 def self_propels_here(d):

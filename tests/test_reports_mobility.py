@@ -165,12 +165,7 @@ def _number(text_, before):
 def test_the_summary_line_gives_the_mobility_values(designs, maps, name):
     d = designs[name]
     demand = _demand(d)
-    q_towed, q_self, _ = mb.limits(d.arguments, demand)
-    slip, te, _ = mb.operating_point(d.arguments, demand)
-    # terra.mobility.best_efficiency cannot take a case with no positive efficiency at any
-    # slip (it indexes an empty list): the one immobilised at every slip has none
-    best = (np.array([np.nan]), None) if name == "stuck" else mb.best_efficiency(d.arguments)
-    own = mb.Mobility(q_towed, q_self, slip, te, best[0], best[1], None)
+    own = mb.mobility(d.arguments, demand)
     spread = mobility_spread.spread_arguments(d.arguments, case_ranges(d.table), demand,
                                               M.LIMIT_SAMPLES, SEED)
     c = M.case_limits(d, M.LIMIT_SAMPLES, SEED, maps[name])

@@ -34,6 +34,7 @@ from ..mobility import MAXIMUM_SLIP, Q_SCAN, flat_arguments, mobility, moves_at
 from ..units import KGF_CM2
 from . import whatif
 from .design import build_case, design
+from .style import strength
 
 #: The case the app opens on: a Table 1 tire on a Table 2 soil of the paper.
 TIRE, SOIL = "14.00-24-10PR-FG", "volcanic-clay-w98.2"
@@ -52,19 +53,13 @@ WORDS = {
 COLOURS = {"go": "#2ca02c", "towed only": "#ff7f0e", "no-go": "#d62728"}
 
 
-def _ci(value):
-    """A cone index [Pa] in kgf/cm², three figures (2.30, 12.0)."""
-    v = value / KGF_CM2
-    return f"{v:.3g}" if v >= 10 else f"{v:.2f}"
-
-
 def _down_to(q, ci):
     """"down to CI ≈ 2.30 kgf/cm²", or where the limit is the scan's end."""
     if np.isnan(q):
         return f"on no soil of the scan (up to q = {Q_SCAN[1] / KGF_CM2:.3g} kgf/cm²)"
     if q <= Q_SCAN[0]:
-        return f"on every soil of the scan, down to CI ≈ {_ci(ci)} kgf/cm²"
-    return f"down to CI ≈ {_ci(ci)} kgf/cm²"
+        return f"on every soil of the scan, down to CI ≈ {strength(ci)} kgf/cm²"
+    return f"down to CI ≈ {strength(ci)} kgf/cm²"
 
 
 def go_no_go(d):
@@ -87,8 +82,8 @@ def go_no_go(d):
     line = (f"self-propels at most {100 * MAXIMUM_SLIP:.0f} % slip (assumed) "
             f"{_down_to(*shown[0])}; towed {_down_to(*shown[1])}")
     q = d.value("q")
-    soil = (f"this soil, q = {_ci(q)} kgf/cm² (CI ≈ "
-            f"{_ci(float(cone_index_from_radial_stress(q)))} kgf/cm² by eq. 31)")
+    soil = (f"this soil, q = {strength(q)} kgf/cm² (CI ≈ "
+            f"{strength(float(cone_index_from_radial_stress(q)))} kgf/cm² by eq. 31)")
     if driven[0]:
         verdict, here = "go", f"on {soil} it self-propels"
     elif towed[0]:

@@ -80,33 +80,20 @@ def case_demand(d):
     return mb.table_demand(d.table)
 
 
-def _efficiency(args):
-    """:func:`terra.mobility.best_efficiency`, NaN where no slip of its coarse grid gives a
-    positive efficiency (it cannot take a case without one)."""
-    slips = np.linspace(0.0, 1.0, mb.EFFICIENCY_GRID)[1:]
-    res = mb._evaluate(args, slip=np.broadcast_to(slips, (len(args[2]), slips.size)))
-    te = mb.tractive_efficiency(res, slips, args[0].diameter[:, None])
-    if not (te > 0).any():
-        return np.full(len(args[2]), np.nan), np.full(len(args[2]), np.nan)
-    return mb.best_efficiency(args)
-
-
 def case_mobility(d, demand=None, maps=None):
-    """:class:`terra.mobility.Mobility` of the case (as :func:`terra.mobility.mobility`);
-    with ``maps`` (:func:`mobility_maps`) its limits are their case row's, the same
-    numbers (each case's limits are its own, whatever is computed with it)."""
-    args = mb.flat_arguments(d.arguments)
+    """:class:`terra.mobility.Mobility` of the case (:func:`terra.mobility.mobility`); with
+    ``maps`` (:func:`mobility_maps`) its limits are their case row's, the same numbers
+    (each case's limits are its own, whatever is computed with it)."""
     demand = case_demand(d) if demand is None else demand
     row = None if maps is None else maps[0].case_row
     if row is None:
-        q_towed, q_self, notes = mb.limits(args, demand)
-    else:
-        q_towed, q_self = maps[0].towed_q[[row]], maps[0].self_q[[row]]
-        notes = [list(maps[0].limit_notes[row])]
+        return mb.mobility(d.arguments, demand)
+    args = mb.flat_arguments(d.arguments)
     slip, te, operating_notes = mb.operating_point(args, demand)
-    best, best_slip = _efficiency(args)
-    joined = np.array(["; ".join(a + b) for a, b in zip(notes, operating_notes)], dtype=object)
-    return mb.Mobility(q_towed, q_self, slip, te, best, best_slip, joined)
+    best, best_slip = mb.best_efficiency(args)
+    notes = "; ".join(list(maps[0].limit_notes[row]) + operating_notes[0])
+    return mb.Mobility(maps[0].towed_q[[row]], maps[0].self_q[[row]], slip, te, best, best_slip,
+                       np.array([notes], dtype=object))
 
 
 def case_limits(d, n=LIMIT_SAMPLES, seed=BAND_SEED, maps=None):

@@ -18,13 +18,7 @@ from ..equations.cone_index import cone_index_from_radial_stress
 from ..mobility import Q_SCAN
 from ..units import KGF, KGF_CM2
 from .mobility_map import CONTOURS, pressures_self_propelling
-from .style import percent
-
-
-def _ci(value):
-    """A cone index [Pa] in kgf/cm², three figures kept (2.30, 12.0)."""
-    v = value / KGF_CM2
-    return f"{v:.3g}" if v >= 10 else f"{v:.2f}"
+from .style import percent, strength
 
 
 def _how(d, c):
@@ -47,7 +41,7 @@ def _lowest(c, which, i):
     the scan's lowest q (the samples' CI can fall below where eq. 31 gives q > 0)."""
     v = c.percentile(f"minimum_cone_index_{which}", i)
     floor = float(cone_index_from_radial_stress(Q_SCAN[0]))
-    return f"≤ {_ci(floor)}" if v < floor else _ci(v)
+    return f"≤ {strength(floor)}" if v < floor else strength(v)
 
 
 def _down_to(c, which, confidence=True, short=False):
@@ -57,11 +51,11 @@ def _down_to(c, which, confidence=True, short=False):
     if np.isnan(ci):
         return "on no soil of the scan"
     if q <= Q_SCAN[0]:
-        return f"on every soil of the scan, down to CI ≈ {_ci(ci)}" + ("" if short else " kgf/cm²")
-    text = f"down to {_ci(ci)}" if short else f"down to CI ≈ {_ci(ci)} kgf/cm²"
+        return f"on every soil of the scan, down to CI ≈ {strength(ci)}" + ("" if short else " kgf/cm²")
+    text = f"down to {strength(ci)}" if short else f"down to CI ≈ {strength(ci)} kgf/cm²"
     p95 = c.percentile(f"minimum_cone_index_{which}", 2)
     if confidence and c.spread is not None:
-        text += (f", {_ci(p95)} with 95 % confidence" if np.isfinite(p95)
+        text += (f", {strength(p95)} with 95 % confidence" if np.isfinite(p95)
                  else ", no 95 % figure (over 5 % of the samples never do in the scan)")
     return text
 
@@ -72,8 +66,8 @@ def _needs(d, c, which, short=False):
     if np.isnan(ci):
         return f"a soil firmer than the scan's firmest (q = {Q_SCAN[1] / KGF_CM2:.3g} kgf/cm²)"
     p95 = c.percentile(f"minimum_cone_index_{which}", 2)
-    sure = f" ({_ci(p95)} with 95 % confidence)" if np.isfinite(p95) else ""
-    return (f"CI ≥ {_ci(ci)}{'' if short else ' kgf/cm²'}, q {100 * (q / d.value('q') - 1):.2g} % "
+    sure = f" ({strength(p95)} with 95 % confidence)" if np.isfinite(p95) else ""
+    return (f"CI ≥ {strength(ci)}{'' if short else ' kgf/cm²'}, q {100 * (q / d.value('q') - 1):.2g} % "
             f"higher{'' if short else ' than this soil' + chr(8217) + 's'}{sure}")
 
 
@@ -114,8 +108,8 @@ def softest_soil(d, c, pressure_map=None):
             else:
                 value += f"; nor at any pressure of the map ({span} kgf/cm²)"
     measured = ("" if not np.isfinite(c.measured) or abs(c.measured - c.cone_index) < 0.005 * KGF_CM2
-                else f"; {_ci(c.measured)} measured")
-    note = (f"this soil: q = {_ci(d.value('q'))} kgf/cm² (CI {_ci(c.cone_index)} by "
+                else f"; {strength(c.measured)} measured")
+    note = (f"this soil: q = {strength(d.value('q'))} kgf/cm² (CI {strength(c.cone_index)} by "
             f"eq. 31{measured}); CI limits: q limits through eq. 31, an estimate")
     if c.spread is not None:
         note += f"; {c.spread.n:,} samples"
@@ -132,11 +126,11 @@ def limits_table(d, c):
         if c.spread is not None:
             lo, hi = (c.percentile(f"minimum_cone_index_{which}", i) for i in (0, 2))
             low = _lowest(c, which, 0)
-            band = f"{low} – {_ci(hi)}" if np.isfinite(lo) and np.isfinite(hi) else \
+            band = f"{low} – {strength(hi)}" if np.isfinite(lo) and np.isfinite(hi) else \
                 f"{low} – none in the scan" if np.isfinite(lo) else "none in the scan"
         rows.append({"": label,
                      "limit q* [kgf/cm²]": "none in the scan" if np.isnan(q) else f"{q / KGF_CM2:.3g}",
-                     "limit CI [kgf/cm²] (eq. 31)": "—" if np.isnan(ci) else _ci(ci),
+                     "limit CI [kgf/cm²] (eq. 31)": "—" if np.isnan(ci) else strength(ci),
                      "CI 5–95 %": band, "on this soil": "yes" if here else "no"})
     return pd.DataFrame(rows)
 
@@ -218,12 +212,12 @@ def maps_caption(d, maps):
 def maps_alt(d, maps, c):
     """The maps' alt text: what they show and where this case lies."""
     ci = _limit(c, "self_propelled")[0]
-    limit = "none in the scan" if np.isnan(ci) else f"CI ≈ {_ci(ci)} kgf/cm²"
+    limit = "none in the scan" if np.isnan(ci) else f"CI ≈ {strength(ci)} kgf/cm²"
     return ("Two go/no-go maps over cone index (log scale) against load and against "
             "inflation pressure, coloured by outcome: moves towed and self-propels, "
             "self-propels only, moves towed only, neither; with the 5, 50 and 95 % contours "
             "of the probability of self-propelling, Fujimoto's limits and the cone-index "
-            f"models' limits. This case, at CI ≈ {_ci(c.cone_index)} kgf/cm², "
+            f"models' limits. This case, at CI ≈ {strength(c.cone_index)} kgf/cm², "
             f"{'self-propels' if c.self_here else 'does not self-propel'}; its self-propelled "
             f"limit is {limit}.")
 

@@ -54,6 +54,17 @@ def kgf_cm2(value):
     return to_paper(value, "Pa")[0]
 
 
+def strength(value):
+    """A cone index or radial stress [Pa] in kgf/cm², as mobility limits are read:
+    two decimals below 10, three significant figures from there.
+
+    >>> strength(2.3 * 98066.5), strength(12.4 * 98066.5)
+    ('2.30', '12.4')
+    """
+    v = kgf_cm2(value)
+    return f"{v:.3g}" if v >= 10 else f"{v:.2f}"
+
+
 def force(value):
     """"1,050 kgf" and its SI form "10.29 kN"."""
     return f"{number(kgf(value))} kgf", f"{number(value / 1000)} kN"
