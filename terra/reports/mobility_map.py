@@ -30,7 +30,7 @@ from ..io import cases
 from ..model import rigid_ground
 from ..uncertainty import case_ranges, outside_model
 from ..units import KGF, KGF_CM2
-from .design import BAND_SEED
+from .design import BAND_SEED, pressure_grid
 
 #: Rows and columns of each map (loads or pressures × cone indices).
 MAP_CELLS = 25
@@ -38,8 +38,8 @@ MAP_CELLS = 25
 #: summary's "with 95 % confidence" (the same seed as the report's bands).
 MAP_SAMPLES = 200
 LIMIT_SAMPLES = MAP_SAMPLES
-#: The maps' rows: the case's load (or pressure) times 2^x, x from −2 to 1, so that one
-#: row is the case itself.
+#: The load map's rows: the case's load times 2^x, x from −2 to 1, so that one row is the
+#: case itself.
 MAP_SPAN = (-2.0, 1.0)
 #: The probability of self-propelling is computed on every second row (the case's among
 #: them) and column, the contours drawn over those cells.
@@ -153,9 +153,20 @@ class MobilityMap:
 
 
 def map_values(d, axis, rows=MAP_CELLS):
-    """The case's ``axis`` value times 2^x, x evenly from −2 to 1 (with 3k + 1 rows, one
-    is the case's own value, exactly)."""
-    return d.value(axis) * 2.0 ** np.linspace(*MAP_SPAN, rows)
+    """A map's rows [SI], one of them the case's own value, exactly.
+
+    Loads: the case's times 2^x, x evenly from −2 to 1. Inflation pressures: over the
+    range of the report's pressure curve (:func:`terra.reports.design.pressure_grid`, so
+    that page one's pressures and the map's agree), geometric on either side of the
+    case's own.
+    """
+    own = d.value(axis)
+    if axis == "load":
+        return own * 2.0 ** np.linspace(*MAP_SPAN, rows)
+    low, high = pressure_grid(d, 2)
+    below = int(round((rows - 1) * np.log(own / low) / np.log(high / low)))
+    below = min(max(below, 1), rows - 2)
+    return np.r_[np.geomspace(low, own, below + 1)[:-1], np.geomspace(own, high, rows - below)]
 
 
 def _row_limits(args, demand, inside):
@@ -293,8 +304,14 @@ OUTCOME_LABELS = {BOTH: "moves towed and self-propels", SELF_ONLY: "self-propels
                   OUTSIDE: "outside the model (δ ≥ r)"}
 #: Line styles of the probability contours, by level.
 CONTOUR_STYLES = {0.05: ":", 0.5: "--", 0.95: "-"}
-#: Ticks of the cone-index axis [kgf/cm²] (log scale), those within its range.
-CI_TICKS = (1, 1.5, 2, 3, 4, 5, 6, 8, 10, 15, 20, 30)
+
+
+def _log_ticks(low, high):
+    """Round values for a log axis from ``low`` to ``high``: 1-2-5 per decade, or 1, 1.5,
+    2, 3, 5, 7 where the axis spans less than a decade and a half."""
+    steps = (1, 2, 5) if high / low > 30 else (1, 1.5, 2, 3, 5, 7)
+    decades = range(int(np.floor(np.log10(low))), int(np.ceil(np.log10(high))) + 1)
+    return [v for e in decades for m in steps if low <= (v := m * 10.0 ** e) <= high]
 
 
 def _edges(values):
@@ -329,11 +346,13 @@ def _panel(ax, m, scale, label):
     ax.plot(m.case[0] / KGF_CM2, m.case[1] * scale, marker="*", ms=11, color="k", mec="w",
             mew=0.8, ls="none")
     ax.set_xscale("log")
+    ax.set_yscale("log")             # the rows are geometric: each as tall as the next
     ax.set_xlim(x[0] / (x[1] / x[0]) ** 0.5, x[-1] * (x[1] / x[0]) ** 0.5)
     ax.set_ylim(_edges(y)[0], _edges(y)[-1])
-    ticks = [t for t in CI_TICKS if ax.get_xlim()[0] <= t <= ax.get_xlim()[1]]
-    ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
-    ax.set_xticks([], minor=True)
+    for limits, set_ticks in ((ax.get_xlim(), ax.set_xticks), (ax.get_ylim(), ax.set_yticks)):
+        ticks = _log_ticks(*limits)
+        set_ticks(ticks, [f"{t:,.0f}" if t >= 100 else f"{t:g}" for t in ticks])
+        set_ticks([], minor=True)
     ax.set_xlabel("cone index CI [kgf/cm²]")
     ax.set_ylabel(label)
 

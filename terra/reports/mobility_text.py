@@ -202,8 +202,9 @@ def maps_caption(d, maps):
     samples = (f"; the {levels} % contours of the probability of self-propelling "
                f"({load.samples:,} samples, eq. 31's scatter included, seed {load.seed})"
                if load.samples else "")
-    return (f"**Go/no-go maps** from a quarter to twice the case's load (left) and inflation "
-            f"pressure (right): each cell a soil of this type with q from CI by eq. 31"
+    return (f"**Go/no-go maps** from a quarter to twice the case's load (left) and over the "
+            f"inflation pressures of the pressure curve (right): each cell a soil of this type "
+            f"with q from CI by eq. 31"
             f"{samples}; the limits of Fujimoto (black) and of the cone-index models "
             "(RCI = CI assumed; empirical fits to other tires and soils)."
             f"{_missing_peers(maps)}{held}")
