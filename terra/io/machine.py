@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..units import KGF
+from ..units import KGF  # noqa: F401 (the doctests)
 from . import paper
 from .cases import resolve_case
 from .errors import MISSING, InputError, TableError, echo

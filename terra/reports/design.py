@@ -23,7 +23,7 @@ from ..io.errors import InputError
 from ..io.parameters import check_slip_range
 from ..mobility import tractive_efficiency
 from ..model import Result, predict, rigid_ground
-from ..units import KGF, KGF_CM2, to_paper
+from ..units import KGF  # noqa: F401 (the doctests)
 
 
 @dataclass(frozen=True)
