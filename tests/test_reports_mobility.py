@@ -298,3 +298,19 @@ def test_the_limits_on_a_cone_index_axis_are_eq_31_of_the_q_limits(maps):
     # a heavier load needs a firmer soil, towed
     towed = m.towed_q[np.isfinite(m.towed_q)]
     assert (np.diff(towed) > 0).all()
+
+
+@pytest.mark.parametrize("given, message", [
+    ({"required_pull": "-5 kgf"}, "required_pull: '-5 kgf' is not allowed; allowed: ≥ 0 N"),
+    ({"required_pull": "500"}, "required_pull: '500' is not allowed; allowed: a value with a unit"),
+    ({"maximum_slip": 1.5}, "maximum_slip: '1.5' is not allowed; allowed: > 0 and ≤ 1"),
+    ({"maximum_sinkage": "0 cm"}, "maximum_sinkage: '0 cm' is not allowed; allowed: > 0 m")])
+def test_the_notebook_demand_goes_through_the_input_layer(given, message):
+    """The notebook's required_pull, maximum_slip and maximum_sinkage are checked as a
+    cases file's columns are: one line naming the input, its value and what is allowed."""
+    from terra.io.errors import InputError
+
+    with pytest.raises(InputError) as err:
+        design.design(design.build_case(tire="14.00-24-10PR-FG", soil="volcanic-clay-w98.2",
+                                        **given))
+    assert str(err.value).startswith(message)
