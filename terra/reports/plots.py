@@ -326,8 +326,9 @@ def _mark_states(ax, x, states):
             start = i
 
 
-def pressure_curve(d, seed=D.BAND_SEED):
-    """Towed R′ split into R′1 and f′W against inflation pressure, critical and best marked."""
+def pressure_curve(d, seed=D.BAND_SEED, best=None):
+    """Towed R′ split into R′1 and f′W against inflation pressure, critical and best marked;
+    ``best``, :func:`terra.reports.design.least_resistance_pressure` where it is known."""
     sweep = D.pressure_sweep(d)
     _require_finite(sweep["rolling_resistance"], "towed at every pressure in the range")
     p = sweep.index.values / KGF_CM2
@@ -351,7 +352,7 @@ def pressure_curve(d, seed=D.BAND_SEED):
         ax.axvline(crit, color=STATE_COLOURS["rigid"], ls="--", lw=1)
         ax.text(crit, ax.get_ylim()[1] * 0.97, f" critical q − p0 = {crit:.2f}", fontsize=8,
                 va="top", color=STATE_COLOURS["rigid"])
-    best_p, best_r = D.least_resistance_pressure(d)
+    best_p, best_r = D.least_resistance_pressure(d) if best is None else best
     if best_p is not None:
         ax.plot(best_p / KGF_CM2, best_r / KGF, "v", color="#d62728", ms=9,
                 label=f"least R′: {best_r / KGF:.0f} kgf at {best_p / KGF_CM2:.2f} kgf/cm²")
