@@ -51,7 +51,8 @@ def _down_to(c, which, confidence=True, short=False):
     if np.isnan(ci):
         return "on no soil of the scan"
     if q <= Q_SCAN[0]:
-        return f"on every soil of the scan, down to CI ≈ {strength(ci)}" + ("" if short else " kgf/cm²")
+        unit = "" if short else " kgf/cm²"
+        return f"on every soil of the scan, down to CI ≈ {strength(ci)}{unit}"
     text = f"down to {strength(ci)}" if short else f"down to CI ≈ {strength(ci)} kgf/cm²"
     p95 = c.percentile(f"minimum_cone_index_{which}", 2)
     if confidence and c.spread is not None:
@@ -67,7 +68,8 @@ def _needs(d, c, which, short=False):
         return f"a soil firmer than the scan's firmest (q = {Q_SCAN[1] / KGF_CM2:.3g} kgf/cm²)"
     p95 = c.percentile(f"minimum_cone_index_{which}", 2)
     sure = f" ({strength(p95)} with 95 % confidence)" if np.isfinite(p95) else ""
-    return (f"CI ≥ {strength(ci)}{'' if short else ' kgf/cm²'}, q {100 * (q / d.value('q') - 1):.2g} % "
+    higher = 100 * (q / d.value("q") - 1)
+    return (f"CI ≥ {strength(ci)}{'' if short else ' kgf/cm²'}, q {higher:.2g} % "
             f"higher{'' if short else ' than this soil' + chr(8217) + 's'}{sure}")
 
 
@@ -107,8 +109,8 @@ def softest_soil(d, c, pressure_map=None):
                           "this soil")
             else:
                 value += f"; nor at any pressure of the map ({span} kgf/cm²)"
-    measured = ("" if not np.isfinite(c.measured) or abs(c.measured - c.cone_index) < 0.005 * KGF_CM2
-                else f"; {strength(c.measured)} measured")
+    same = not np.isfinite(c.measured) or abs(c.measured - c.cone_index) < 0.005 * KGF_CM2
+    measured = "" if same else f"; {strength(c.measured)} measured"
     note = (f"this soil: q = {strength(d.value('q'))} kgf/cm² (CI {strength(c.cone_index)} by "
             f"eq. 31{measured}); CI limits: q limits through eq. 31, an estimate")
     if c.spread is not None:
@@ -129,7 +131,8 @@ def limits_table(d, c):
             band = f"{low} – {strength(hi)}" if np.isfinite(lo) and np.isfinite(hi) else \
                 f"{low} – none in the scan" if np.isfinite(lo) else "none in the scan"
         rows.append({"": label,
-                     "limit q* [kgf/cm²]": "none in the scan" if np.isnan(q) else f"{q / KGF_CM2:.3g}",
+                     "limit q* [kgf/cm²]": ("none in the scan" if np.isnan(q)
+                                            else f"{q / KGF_CM2:.3g}"),
                      "limit CI [kgf/cm²] (eq. 31)": "—" if np.isnan(ci) else strength(ci),
                      "CI 5–95 %": band, "on this soil": "yes" if here else "no"})
     return pd.DataFrame(rows)
@@ -143,7 +146,8 @@ def operating_sentences(d, c):
     out = []
     if pull > 0:
         out.append(f"Pulling {pull / KGF:,.0f} kgf on this soil it runs at s = {100 * slip:.3g} %"
-                   + (f", with a tractive efficiency of {100 * te:.0f} %" if np.isfinite(te) else "")
+                   + (f", with a tractive efficiency of {100 * te:.0f} %" if np.isfinite(te)
+                      else "")
                    + "." if np.isfinite(slip) else
                    f"No slip up to 100 % gives a net pull of {pull / KGF:,.0f} kgf on this soil.")
     out.append(f"The best tractive efficiency, {100 * best:.0f} %, is at s = {100 * at:.3g} %."

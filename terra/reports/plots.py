@@ -233,7 +233,8 @@ def slip_curves(d, slip_range=(0.0, 1.0), n=D.BAND_SAMPLES, seed=D.BAND_SEED, li
     band = D.spread(d, n, seed, slip=band_slip)
     for ax, (col, scale, label, si, si_label) in zip(axes, specs):
         _band(ax, 100 * band_slip, band.percentiles[col] * scale)
-        ax.plot(s, sweep[col].values * scale, color="k", label="P′ (eq. 21)" if ax is axes[0] else None)
+        ax.plot(s, sweep[col].values * scale, color="k",
+                label="P′ (eq. 21)" if ax is axes[0] else None)
         _mark_states(ax, s, sweep["state"].values)
         ax.set_ylabel(label)
         si_axis(ax, si, si_label)
