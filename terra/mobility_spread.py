@@ -52,11 +52,6 @@ class MobilitySpread:
     excluded: np.ndarray                #: (m,) share of samples outside the model
 
 
-def _flat_samples(sampled):
-    """Sampled arguments of shape (m, n) as flat (m·n,) cases."""
-    return mobility.flat_arguments(sampled)
-
-
 def limit_cone_index(q_limit, u):
     """CI* with 0.7 CI* − 0.6 + ε(CI*) = q*, ε = t⁻¹(u) × the Fig. 20 standard error at CI*;
     at least the line's zero, 0.6/0.7 kgf/cm².
@@ -101,7 +96,7 @@ def spread_arguments(arguments, ranges, demand=None, n=400, seed=0):
         tire, soil, load, slip, law, k = sample_arguments(mobility.take(args, rows),
                                                           ranges.take(rows), u)
         tire, bad = outside_model(tire, load)
-        flat = _flat_samples((tire, soil, load, slip, law, k))
+        flat = mobility.flat_arguments((tire, soil, load, slip, law, k))
         d = mobility.Demand(*(np.repeat(getattr(demand, f)[rows], n) for f in
                               ("required_pull", "maximum_slip", "maximum_sinkage")))
         q_towed, q_self, _ = mobility.limits(flat, d)
@@ -177,7 +172,7 @@ def probability_self_propelled(arguments, ranges, demand=None, n=400, seed=0, co
     demand = mobility.full_demand(demand, m)
     sampled = sample_arguments((tire, soil, load, slip, law, k), ranges, u)
     s_tire, bad = outside_model(sampled[0], sampled[2])
-    flat = _flat_samples((s_tire,) + tuple(sampled[1:]))
+    flat = mobility.flat_arguments((s_tire,) + tuple(sampled[1:]))
     d = mobility.Demand(*(np.repeat(getattr(demand, f), n) for f in
                           ("required_pull", "maximum_slip", "maximum_sinkage")))
     moves = mobility.moves_at(flat, d, flat[1].radial_stress, which=(1,))[1].reshape(m, n)
