@@ -261,13 +261,16 @@ def test_models_shapes_and_batch_independence():
     # More pull, or less slip allowed, needs a firmer soil.
     for v in grid.values.values():
         assert np.all(np.diff(v, axis=0) > 0) and np.all(np.diff(v, axis=1) < 0)
-    # Each case's limit does not depend on what it is computed with.
+    # Each case's limit does not depend on what it is computed with. Alone means a part
+    # of one row, as partitions cut them: a 0-d scalar would take numpy's scalar math
+    # path, which on AVX-512 machines differs from the array path in the last bit.
     case = random_cases(5, 300)
     together = minimum_cone_index(case[0] * case[4], *case[1:])
     for i in (0, 17, 123, 299):
-        alone = minimum_cone_index(case[0][i] * case[4][i], *(a[i] for a in case[1:]))
+        alone = minimum_cone_index(case[0][i:i + 1] * case[4][i:i + 1],
+                                   *(a[i:i + 1] for a in case[1:]))
         for column, value in together.values.items():
-            np.testing.assert_array_equal(alone.values[column], value[i])
+            np.testing.assert_array_equal(alone.values[column], value[i:i + 1])
         assert alone.notes.item() == together.notes[i]
 
 
