@@ -178,14 +178,26 @@ def _select(args):
     from .files import check_output, remove_stale_temps  # lazy: as in _predict
     from .io import catalogue, parameters, tables
     from .io.machine import read_machine
-    from .selection import frame, recommendation, select
+    from .selection import frame, recommendation, select, tire_label
 
     suffix = Path(args.output).suffix.lower()
     if suffix not in tables.WRITE_SUFFIXES:
         raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
                                 problem=f"unknown output type {suffix or '(none)'!r}")
-    check_output(args.output, [("machine file", args.machine), ("soils file", args.soils),
-                               ("tire catalogue", args.tires)])
+    inputs = [("machine file", args.machine), ("soils file", args.soils),
+              ("tire catalogue", args.tires), ("site file", args.site)]
+    check_output(args.output, inputs)
+    site_output = None
+    if args.site_output and not args.site:
+        raise ValueError("--site-output is not allowed without --site; allowed: with "
+                         "--site SITE")
+    if args.site:
+        site_output = Path(args.site_output or Path(args.output).with_name(
+            f"{Path(args.output).stem}-site{suffix}"))
+        if site_output.suffix.lower() not in tables.WRITE_SUFFIXES:
+            raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=site_output,
+                                    problem=f"unknown output type {site_output.suffix!r}")
+        check_output(site_output, inputs + [("results file", args.output)])
     samples = None
     if args.uncertainty is not None:
         samples = parameters.check_samples(args.uncertainty, "--uncertainty")
@@ -197,6 +209,11 @@ def _select(args):
                          "(per-axle pressures are tried without uncertainty)")
     pressures = None if args.pressures is None else parameters.check_pressures(args.pressures)
     machine = read_machine(args.machine)
+    site = None
+    if args.site:
+        from .io.site import read_site  # lazy: with --site only
+
+        site = read_site(args.site)
     soils = catalogue.argument(args.soils, "soil", "--soils")
     tires = None if args.tires is None else catalogue.argument(args.tires, "tire", "--tires")
     output = Path(args.output)
@@ -205,12 +222,23 @@ def _select(args):
         sel = select(machine, soils, pressures, tires, per_axle=args.per_axle,
                      samples=samples, seed=args.seed)
         tables.write_table(frame(sel, args.units), args.output)
+        if site is not None:
+            from . import site as on_site  # lazy: with --site only
+
+            remove_stale_temps(site_output.parent, site_output.name)
+            there = on_site.for_selection(sel, site, samples=sel.samples or None,
+                                          seed=sel.seed)
+            tables.write_table(on_site.frame(there, args.units), site_output)
     if sel.samples:
         print(f"uncertainty: {sel.samples} samples per case, seed {sel.seed}", file=sys.stderr)
     print(recommendation(sel), file=sys.stderr)
     moving = f"{len(sel.order)} tire" + ("s move" if len(sel.order) != 1 else " moves")
     print(f"{len(sel.tires)} tires × {len(sel.soils)} soils × {len(sel.pressures)} pressures: "
           f"{moving} on every soil; written to {args.output}", file=sys.stderr)
+    if site is not None:
+        print(f"site: {len(site)} points, tire {tire_label(there.tire)}: no-go on "
+              f"{there.share_no_go:.1%} of its {there.share_of}; written to {site_output}",
+              file=sys.stderr)
     return 0
 
 
@@ -436,6 +464,11 @@ def build_parser():
                    help="seed of the uncertainty sample (default: a fresh one, printed)")
     s.add_argument("--units", choices=("si", "paper"), default="si",
                    help="units of the output: SI (default) or the paper's")
+    s.add_argument("--site", metavar="FILE",
+                   help="a site file of points (docs/machine.md): each point's go/no-go "
+                        "for the recommended tire, written to --site-output")
+    s.add_argument("--site-output", metavar="FILE",
+                   help="with --site: the points' table (default: OUTPUT's name + '-site')")
     s.add_argument("-o", "--output", required=True, help="results file (.csv or .xlsx)")
     s.set_defaults(run=_select)
 
@@ -458,6 +491,11 @@ def build_parser():
                         "Table 1 tire)")
     r.add_argument("--pressures", metavar="LOW:HIGH:STEP",
                    help="with --selection: as terra select's --pressures")
+    r.add_argument("--site", metavar="FILE",
+                   help="with --selection: a site file; the report adds its go/no-go map")
+    r.add_argument("--uncertainty", type=int, metavar="N",
+                   help="with --selection: as terra select's --uncertainty (the report's "
+                        "seed is fixed, so a rebuild gives the same report)")
     r.add_argument("--no-wait", action="store_true",
                    help="if another build is using the output folder, stop at once with exit "
                         "status 1 instead of waiting for it to finish")

@@ -145,10 +145,12 @@ def pressure_grid(machine, pressures, per_axle=False):
 
 
 def select(machine, soils, pressures=None, tires=None, per_axle=False, samples=None,
-           seed=None):
+           seed=None, with_limits=True):
     """The :class:`Selection` of ``machine`` on ``soils`` over ``pressures`` [Pa] (None:
     the machine's own sweep) and candidate ``tires`` (None: every Table 1 tire).
-    ``samples``: with uncertainty, N Latin-hypercube samples (not with ``per_axle``)."""
+    ``samples``: with uncertainty, N Latin-hypercube samples (not with ``per_axle``).
+    ``with_limits=False`` leaves out the softest soils (NaN), and so the ranking's first
+    key: for a site's points, where only each one's go/no-go is asked."""
     from . import machine_spread   # lazy: the uncertainty machinery only when asked for
 
     if per_axle and samples:
@@ -180,11 +182,11 @@ def select(machine, soils, pressures=None, tires=None, per_axle=False, samples=N
     energy = np.where(chosen >= 0, cost[t, s, at], np.nan)
     flat = np.ravel_multi_index((t, s, at), mc.shape)[chosen >= 0]
     minimum_q = np.full((T, S), np.nan)
-    if flat.size:
+    if flat.size and with_limits:
         minimum_q[chosen >= 0] = machine_model.limits(_subset(mc.wheels, flat))[0]
     minimum_ci = cone_index_from_radial_stress(minimum_q)
     percentiles = {}
-    if samples and flat.size:
+    if samples and flat.size and with_limits:
         only = np.ones(mc.wheels.m, dtype=bool)
         only[flat] = False
         sure = machine_spread.spread(replace(mc, outside=mc.outside | only), n=samples,
@@ -270,6 +272,16 @@ def _closest(sel):
 
 # --------------------------------------------------------------------------- the table
 
+def target_unit(unit, system):
+    """A column's unit in ``system`` ("si" or "paper"). The paper has no energy unit:
+    kgf·m per metre, as its torques are kgf·m."""
+    from .units import paper_unit  # lazy: with the table only
+
+    if system != "paper":
+        return unit
+    return PAPER_ENERGY if unit == "J/m" else paper_unit(unit)
+
+
 def soil_name(soil):
     return paper.soil_label(soil.ident) if soil.ident else soil.label
 
@@ -279,7 +291,7 @@ def frame(sel, system="si"):
     first), then the others; columns ``name [unit]`` in SI or the paper's units."""
     import pandas as pd     # lazy: pandas only for the table, not for the ranking
 
-    from .units import convert, paper_unit  # lazy: with the table only
+    from .units import convert  # lazy: with the table only
 
     T, S = sel.chosen.shape
     order = list(sel.order) + [t for t in range(T) if t not in sel.order]
@@ -291,9 +303,7 @@ def frame(sel, system="si"):
     data = {}
 
     def put(name, values, unit):
-        # the paper has no energy unit: kgf·m per metre, as its torques are kgf·m
-        target = (PAPER_ENERGY if unit == "J/m" else paper_unit(unit)) if system == "paper" \
-            else unit
+        target = target_unit(unit, system)
         values = np.where(none, np.nan, np.asarray(values, dtype=float)) if np.ndim(
             values) == 1 and len(values) == len(t) else values
         data[f"{name} [{target or '-'}]"] = convert(values, unit, target)

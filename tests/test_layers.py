@@ -24,7 +24,7 @@ LAYERS = (
     ("io", ("terra.io", "terra.io.*")),
     ("beside the paper", ("terra.fig20", "terra.crosscheck", "terra.uncertainty", "terra.mobility",
                           "terra.mobility_spread", "terra.machine", "terra.machine_spread",
-                          "terra.selection")),
+                          "terra.selection", "terra.site")),
     ("output", ("terra.output", "terra.partitioned")),
     ("analysis", ("terra.analysis", "terra.analysis.*")),
     ("report content", ("terra.reports", "terra.reports.*")),

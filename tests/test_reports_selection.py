@@ -13,14 +13,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from terra import machine as machine_model, selection
+from terra import machine as machine_model, selection, site as on_site
 from terra.batch import pdf_available
 from terra.cli import main
+from terra.io.site import read_site
 from terra.reports import selection as report
+from terra.reports.style import percent
 from terra.units import KGF_CM2
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 DUMPER = str(EXAMPLES / "dumper.yaml")
+SITE = str(EXAMPLES / "site-synthetic.csv")
 TIRES = "23.5-25-12PR-Y103,66x43-25-6PR-SupTG,14.00-24-10PR-FG"
 SOILS = "sandy-loam-w6.9,volcanic-clay-w98.2"
 PRESSURES = "0.8:2.4:0.4 kgf/cm**2"
@@ -29,7 +32,9 @@ CHROMIUM = shutil.which("chromium")
 
 @pytest.fixture(scope="module")
 def sel():
-    return report.select(*report.prepare(DUMPER, SOILS, TIRES, PRESSURES))
+    sel, there = report.select(*report.prepare(DUMPER, SOILS, TIRES, PRESSURES))
+    assert there is None            # no site given
+    return sel
 
 
 def test_the_subset_has_a_ranked_pair_and_an_unranked_tire(sel):
@@ -48,8 +53,11 @@ def test_ranking_table_is_the_selections(sel):
         np.testing.assert_allclose(float(row[2]), sel.softest[t] / KGF_CM2, rtol=5e-3)
         np.testing.assert_allclose(float(row[3]), sel.mean_energy[t] / 1000, rtol=5e-3)
     t = rest[0]
-    fails = [selection.soil_name(s) for s, c in zip(sel.soils, sel.chosen[t]) if c < 0]
-    assert table["Not on"].iloc[-1] == ", ".join(fails) and fails
+    fails = [s for s, c in zip(sel.soils, sel.chosen[t]) if c < 0]
+    # Table 2's soils grouped by type, their water contents listed
+    assert table["Not on"].iloc[-1] == "; ".join(
+        f"{s.ident.split('-w')[0].replace('-', ' ')}, w = {s.ident.split('-w')[1]} %"
+        for s in fails) and fails
     assert table["Moves on"].iloc[-1] == f"{len(sel.soils) - len(fails)} of 2 soils"
 
 
@@ -118,7 +126,7 @@ def test_selection_options_need_selection_and_a_bad_machine_is_refused(tmp_path,
 def built(tmp_path_factory):
     out = tmp_path_factory.mktemp("selection") / "reports"
     code = main(["reports", "--selection", DUMPER, "--soils", SOILS, "--tires", TIRES,
-                 "--pressures", PRESSURES, "-o", str(out), "--jobs", "1"]
+                 "--pressures", PRESSURES, "--site", SITE, "-o", str(out), "--jobs", "1"]
                 + ([] if pdf_available() else ["--no-pdf"]))
     assert code == 0
     return out
@@ -135,7 +143,8 @@ def test_the_built_report_answers_on_page_one(built, sel, tmp_path):
     html = (built / "selection" / "selection.html").read_text(encoding="utf-8")
     assert "<script" not in html.lower()
     alts = re.findall(r"<img [^>]*?alt=\"([^\"]*)\"", html)
-    assert len(alts) == html.count("<img ") == 1 and len(alts[0]) > 100, alts
+    assert len(alts) == html.count("<img ") == 2 and min(map(len, alts)) > 100, alts
+    assert "no-go hatched" in alts[1]     # the site's map, after the load line
     index = (built / "index.html").read_text(encoding="utf-8")
     assert 'href="selection/selection.html"' in index
     if CHROMIUM:
@@ -157,3 +166,24 @@ def test_the_built_report_answers_on_page_one(built, sel, tmp_path):
     # the same sentence terra select prints, on page one (line breaks aside)
     assert _squeezed(selection.recommendation(sel)) in _squeezed(pages[0])
     assert "Inflation schedule on" in text and "Softest soil against load" in text
+    # the site: its share no-go on page one and in its section, as terra.site computes it
+    there = on_site.for_selection(sel, read_site(SITE))
+    share = f"no-go on {percent(there.share_no_go)} of its area"
+    assert _squeezed(share) in _squeezed(pages[0]) and "On the site" in text
+    assert "synthetic example: not measured" in text
+
+
+def test_with_uncertainty_the_report_says_so_and_its_seed_is_fixed(capsys, tmp_path):
+    args = report.prepare(DUMPER, "volcanic-clay-w98.2", "66x43-25-6PR-SupTG",
+                          "1.0:1.4:0.4 kgf/cm**2", uncertainty=20)
+    a, _ = report.select(*args)
+    b, _ = report.select(*args)
+    assert a.samples == 20 and a.seed == b.seed == report.SEED
+    np.testing.assert_array_equal(a.probability, b.probability)   # a rebuild: the same
+    facts = " ".join(report.machine_facts(a))
+    assert "over 20 Latin-hypercube samples" in facts and "95th percentile" in facts
+    assert main(["reports", "--uncertainty", "20", "-o", str(tmp_path), "--no-pdf"]) == 2
+    assert "--uncertainty is not allowed without --selection" in capsys.readouterr().err
+    assert main(["reports", "--selection", DUMPER, "--uncertainty", "0", "-o", str(tmp_path),
+                 "--no-pdf"]) == 2
+    assert "--uncertainty" in capsys.readouterr().err

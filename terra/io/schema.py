@@ -125,6 +125,17 @@ _FIELDS = [
           "label"),
     Field("tread", "", "", "", "tread pattern, kept but not used", "catalogue", "label"),
     Field("maker", "", "", "", "the tire's maker, kept but not used", "catalogue", "label"),
+    # a site file of points (terra/io/site.py): where each point is and what its soil is
+    Field("point", "", "", "", "a label for the site's point, carried through", "site",
+          "label"),
+    _q("x", "m", "m", "x", "easting of the point", "site"),
+    _q("y", "m", "m", "y", "northing of the point", "site"),
+    _q("lat", "rad", "deg", "lat", "latitude of the point (a bare number: degrees)", "site"),
+    _q("lon", "rad", "deg", "lon", "longitude of the point (a bare number: degrees)", "site"),
+    Field("soil_type", "", "", "", "a soil type of Table 2, with water_content", "site",
+          "text"),
+    _q("water_content", "percent", "%", "w", "water content (a bare number: percent), from "
+       "which c′ and φ′ are interpolated within the soil type", "site"),
 ]
 #: Inputs whose uncertainty range a case may set with ``<name>_low`` and ``<name>_high``.
 RANGED = ("shear_modulus", "carcass_pressure", "k", "rigid_rolling_resistance_coefficient",
@@ -141,7 +152,7 @@ FIELDS = {f.name: f for f in _FIELDS}
 
 #: Model inputs a case may give (quantities), in the order outputs list them.
 INPUTS = tuple(f.name for f in _FIELDS if f.kind == "quantity"
-               and f.owner not in ("measured", "machine"))
+               and f.owner not in ("measured", "machine", "site"))
 #: The ``<name>_low``/``<name>_high`` pairs, by input.
 RANGE_BOUNDS = {name: (f"{name}_low", f"{name}_high") for name in RANGED}
 #: What a tire must do to count as moving: inputs of ``terra predict --mobility`` only.
@@ -193,6 +204,12 @@ TABLES = {
                 and f.name != "inflation_pressure")
         + tuple(f"{n}_{end}" for n in RANGED if FIELDS[n].owner == "tire"
                 for end in ("low", "high")), sheet="tires"),
+    # one point per row (terra/io/site.py)
+    "site": TableKind(
+        "site", tuple(f.name for f in _FIELDS if f.owner == "site") + ("source", "notes")
+        + tuple(f.name for f in _FIELDS if f.owner == "soil")
+        + tuple(f"{n}_{end}" for n in RANGED if FIELDS[n].owner == "soil"
+                for end in ("low", "high")), sheet="site"),
 }
 
 

@@ -200,7 +200,8 @@ SELECTION_KEY = "selection"
 SELECTION_PAGE_BUDGET = 5
 
 
-def selection_job(machine, soils="all", tires=None, pressures=None):
+def selection_job(machine, soils="all", tires=None, pressures=None, site=None,
+                  uncertainty=None):
     """The selection report of ``terra reports --selection MACHINE``: its options as
     ``terra select`` takes them, files as absolute paths (the notebook runs elsewhere)."""
     def given(text):
@@ -208,7 +209,8 @@ def selection_job(machine, soils="all", tires=None, pressures=None):
 
     return Job(SELECTION_KEY, SELECTION_NOTEBOOK,
                {"machine": str(Path(machine).resolve()), "soils": given(soils),
-                "tires": given(tires), "pressures": pressures},
+                "tires": given(tires), "pressures": pressures, "site": given(site),
+                "uncertainty": uncertainty},
                title="Selection of tires and pressures",
                subtitle=f"machine: {Path(machine).name}", page_budget=SELECTION_PAGE_BUDGET)
 
@@ -229,20 +231,23 @@ def main(args):
     """Entry point of ``terra reports``; returns the exit status."""
     out = Path(args.output)
     selection = getattr(args, "selection", None)
-    chosen = [(f"--{n}", getattr(args, n, None)) for n in ("soils", "tires", "pressures")]
+    chosen = [(f"--{n}", getattr(args, n, None)) for n in ("soils", "tires", "pressures",
+                                                           "site", "uncertainty")]
     if not selection and any(v is not None for _, v in chosen):
         raise ValueError(f"{next(n for n, v in chosen if v is not None)} is not allowed "
                          "without --selection; allowed: with --selection MACHINE")
-    files = [f for _, f in chosen[:2] if f and Path(f).is_file()]
+    site, samples = getattr(args, "site", None), getattr(args, "uncertainty", None)
+    files = [f for _, f in chosen[:2] if f and Path(f).is_file()] + ([site] if site else [])
     inputs = [("cases file", args.cases), ("measured-data file", args.measured),
               ("overrides file", args.overrides), ("machine file", selection)] + [
-        ("soils or tires file", f) for f in files]
+        ("soils, tires or site file", f) for f in files]
     check_out_dir(out, (), inputs)    # before reading: the folder and its tables, index
     if selection:
         from .selection import prepare  # lazy: the machine's input layer, with --selection only
 
-        prepare(selection, args.soils or "all", args.tires, args.pressures, "--")  # refused
-        # here, in one line, before any report is built
+        # refused here, in one line, before any report is built
+        prepare(selection, args.soils or "all", args.tires, args.pressures, "--", site,
+                samples)
     overrides = load_overrides(args.overrides) if args.overrides else None
     if args.cases:
         jobs, refused = case_jobs(args.cases, overrides)
@@ -254,7 +259,8 @@ def main(args):
         jobs = default_jobs(overrides)
     extra_links = []
     if selection:
-        jobs.append(selection_job(selection, args.soils or "all", args.tires, args.pressures))
+        jobs.append(selection_job(selection, args.soils or "all", args.tires, args.pressures,
+                                  site, samples))
         extra_links.append(("Selection report", f"{SELECTION_KEY}/{SELECTION_KEY}.html"))
     elif VALIDATION_NOTEBOOK.exists():
         jobs.append(validation_job(args.measured, args.overrides))

@@ -11,45 +11,61 @@ loads are scaled (:func:`load_lines`), in one call of :func:`terra.machine.limit
 ...                             Axle(2, 4500 * KGF, True, 0, np.nan)),
 ...                  (Spec("tire", "23.5-25-12PR-Y103"),), np.nan,
 ...                  (0.8 * KGF_CM2, 2.5 * KGF_CM2), grade=0.05)
->>> sel = select(dumper, ["sandy-loam-w6.9"], np.array([0.8, 1.2, 1.6]) * KGF_CM2,
-...              ["23.5-25-12PR-Y103", "66x43-25-6PR-SupTG"])
+>>> sel, _ = select(dumper, ["sandy-loam-w6.9"], np.array([0.8, 1.2, 1.6]) * KGF_CM2,
+...                 ["23.5-25-12PR-Y103", "66x43-25-6PR-SupTG"])
 >>> ranking_table(sel)["Tire"].tolist()
 ['66x43-25-6PR-SupTG', '23.5-25-12PR-Y103']
 """
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
-from .. import machine as machine_model, mobility, selection
+from .. import machine as machine_model, mobility, selection, site as on_site
 from ..equations.cone_index import cone_index_from_radial_stress
-from ..io import catalogue, parameters
+from ..io import catalogue, paper, parameters
 from ..io.machine import read_machine
+from ..io.site import read_site
+from ..uncertainty import DEFAULT_SEED
 from ..units import KGF, KGF_CM2
-from .style import number
+from .style import number, percent
 
 #: The load factors of the softest-soil line: the machine's loads × these.
 LOAD_FACTORS = (0.5, 1.5)
 LOAD_POINTS = 11
 #: At most this many ranked tires get a line (the figure stays readable).
 LINES = 6
+#: The seed of the report's uncertainty samples: the design reports' bands' own.
+SEED = DEFAULT_SEED
 
 
-def prepare(machine, soils, tires=None, pressures=None, prefix=""):
+def prepare(machine, soils, tires=None, pressures=None, prefix="", site=None,
+            uncertainty=None):
     """The report's parameters through ``terra select``'s input layer: ``(machine, soils,
-    pressures, tires)`` for :func:`select`. ``machine`` a machine file; ``soils`` and
-    ``tires`` as ``--soils``/``--tires`` (None: every Table 1 tire); ``pressures`` as
-    ``--pressures`` (None: the machine's own sweep). A bad one's message names it with
+    pressures, tires, samples, site)`` for :func:`select`. ``machine`` a machine file;
+    ``soils`` and ``tires`` as ``--soils``/``--tires`` (None: every Table 1 tire);
+    ``pressures`` as ``--pressures`` (None: the machine's own sweep); ``site`` a site file
+    or None; ``uncertainty`` a sample count or None. A bad one's message names it with
     ``prefix`` ("--" for the command line's options, "" for the notebook's parameters)."""
+    if uncertainty is not None:
+        uncertainty = parameters.check_samples(uncertainty, f"{prefix}uncertainty")
     m = read_machine(machine)
     s = catalogue.argument(soils, "soil", f"{prefix}soils")
     t = None if tires is None else catalogue.argument(tires, "tire", f"{prefix}tires")
     p = None if pressures is None else parameters.check_pressures(pressures, f"{prefix}pressures")
-    return m, s, p, t
+    return m, s, p, t, uncertainty, None if site is None else read_site(site)
 
 
-def select(machine, soils, pressures=None, tires=None):
-    """:func:`terra.selection.select`, as ``terra select`` calls it without uncertainty."""
-    return selection.select(machine, soils, pressures, tires)
+def select(machine, soils, pressures=None, tires=None, samples=None, site=None):
+    """``(Selection, SiteResult or None)``: :func:`terra.selection.select` as ``terra
+    select`` calls it, with the report's fixed seed under uncertainty (a rebuild gives the
+    same report), and the site's go/no-go for the tire it recommends."""
+    sel = selection.select(machine, soils, pressures, tires, samples=samples,
+                           seed=SEED if samples else None)
+    there = None if site is None else on_site.for_selection(sel, site, samples=samples,
+                                                             seed=SEED if samples else None)
+    return sel, there
 
 
 def _paper(sel):
@@ -66,8 +82,8 @@ def ranking_table(sel):
     for tire, part in f.groupby("tire [-]", sort=False):
         t = [selection.tire_label(x) for x in sel.tires].index(tire)
         moves = int((sel.chosen[t] >= 0).sum())
-        fails = [selection.soil_name(s) for s, c in zip(sel.soils, sel.chosen[t]) if c < 0]
-        fails = ["any of them"] if len(fails) == len(sel.soils) > 1 else fails
+        fails = [s for s, c in zip(sel.soils, sel.chosen[t]) if c < 0]
+        fails = "any of them" if len(fails) == len(sel.soils) > 1 else _soil_list(fails)
         cost = part[energy].iloc[0]
         rows.append({
             "Rank": part["rank [-]"].iloc[0] or "—", "Tire": tire,
@@ -76,8 +92,22 @@ def ranking_table(sel):
             ("Mean energy [kJ/m]" if sel.machine.driven else "Mean towing force [kN]"):
                 number(cost * (KGF / 1000), 3),
             "Moves on": f"{moves} of {len(sel.soils)} soils",
-            "Not on": ", ".join(fails) or "—"})
+            "Not on": fails or "—"})
     return pd.DataFrame(rows)
+
+
+def _soil_list(soils):
+    """Soils in few words: Table 2's grouped by type ("volcanic clay, w = 98.2, 115.5 %"),
+    the others by name; a ranking table's column stays narrow."""
+    table = paper.table2()
+    groups, others = {}, []
+    for soil in soils:
+        if soil.ident in table.index and not soil.values:
+            row = table.loc[soil.ident]
+            groups.setdefault(row["soil"], []).append(f"{row['water_content']:g}")
+        else:
+            others.append(selection.soil_name(soil))
+    return "; ".join([f"{k}, w = {', '.join(v)} %" for k, v in groups.items()] + others)
 
 
 def schedule_tables(sel):
@@ -205,7 +235,10 @@ def machine_facts(sel):
         f"pressures from {p.min():.3g} to {p.max():.3g} kgf/cm² (one pressure for every axle), "
         f"keeping only pressures with δ/h ≤ {m.maximum_deflection_ratio:.3g}.",
         f"{len(sel.order)} of the {len(sel.tires)} tires move the machine on every soil.",
-    ]
+    ] + ([f"Uncertainty: a pressure counts as moving where the machine moves with "
+          f"probability ≥ {percent(selection.CONFIDENCE)} over {sel.samples} Latin-hypercube "
+          f"samples (seed {sel.seed}); the ranking uses the 95th percentile of each tire's "
+          "softest soil."] if sel.samples else [])
 
 
 def assumptions(sel):
@@ -218,10 +251,19 @@ def assumptions(sel):
         "a cone index through eq. 31 (q = 0.7 CI − 0.6 kgf/cm²) inverted: an estimate."]
 
 
-def summary(sel):
+def site_fact(there):
+    """Page one's line on the site: the share no-go with the tire it is drawn for."""
+    return (f"On the site {Path(there.site.path).name}: no-go on "
+            f"{percent(there.share_no_go)} of its {there.share_of} with tire "
+            f"{selection.tire_label(there.tire)} (see \"On the site\").")
+
+
+def summary(sel, there=None):
     """The batch's summary record of the report."""
     best = sel.order[0] if sel.order else None
     return {"machine": sel.machine.name, "tires": len(sel.tires), "soils": len(sel.soils),
+            "samples": sel.samples,
+            "site_no_go_share": None if there is None else there.share_no_go,
             "pressures": len(sel.pressures), "tires_moving": len(sel.order),
             "best_tire": selection.tire_label(sel.tires[best]) if best is not None else None,
             "softest_soil_cone_index_kgf_cm2":
