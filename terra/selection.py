@@ -324,7 +324,9 @@ def frame(sel, system="si"):
     put("energy_per_metre" if sel.machine.driven else "towing_force",
         sel.energy[t, s], "J/m" if sel.machine.driven else "N")
     put("tractive_efficiency", r.tractive_efficiency[t, s, at], "")
-    put("deflection_ratio", np.nanmax(r.axles["deflection_ratio"][:, t, s, at], axis=0), "")
+    # fmax: NaN where every axle's is (a tire outside the model), without a warning
+    put("deflection_ratio", np.fmax.reduce(r.axles["deflection_ratio"][:, t, s, at], axis=0),
+        "")
     put("minimum_cone_index", sel.minimum_cone_index[t, s], "Pa")
     put("minimum_q", sel.minimum_q[t, s], "Pa")
     for name, values in sel.percentiles.items():

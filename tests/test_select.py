@@ -152,6 +152,29 @@ def test_a_catalogue_tire_not_in_table_1_needs_its_constants(tmp_path, capsys, d
     assert dict(mine.values)["section_height"] == pytest.approx(0.5 * (1.625 - 25 * 0.0254))
 
 
+def test_a_soft_catalogue_tire_is_judged_at_the_machines_loads_not_a_stand_in(tmp_path,
+                                                                                capsys):
+    # a1 large: δ ≥ D/2 at 1000 kgf (the load a tire alone is checked at) but not near zero
+    path = tmp_path / "tires.csv"
+    header = CATALOGUE.splitlines()[0]
+    path.write_text(f"{header}\nsoft,6.00-9 8PR,500,150,0,0.5,1,0.5,0.01\n")
+    out = tmp_path / "sel.csv"
+    assert main(["select", str(EXAMPLES / "dumper.yaml"), "--soils", SOILS[0], "--tires",
+                 str(path), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "1000 kgf" not in err and "Warning" not in err, err
+    frame = pd.read_csv(out)
+    assert frame["pressures_within_deflection [-]"].tolist() == [0]
+    assert "δ/h within 0.35" in frame["notes [-]"][0]
+    # δ0 alone past the radius: wrong at any load, and the message names δ0
+    path.write_text(f"{header}\nsoft,6.00-9 8PR,500,150,30,0.5,1,0.5,0.01\n")
+    assert main(["select", str(EXAMPLES / "dumper.yaml"), "--soils", SOILS[0], "--tires",
+                 str(path), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "1000 kgf" not in err, err
+    assert "row 1: tire: deflection_offset [cm]: near zero load δ = 30" in err, err
+
+
 def test_per_axle_pressures_try_every_combination(dumper):
     sel = selection.select(dumper, SOILS[:1], PRESSURES[:3], TIRES[:1], per_axle=True)
     assert sel.pressures.shape == (9, 2)

@@ -33,6 +33,7 @@ terra.io.machine.MachineError: .../bad.yaml: axle 2: wheels: '1.5' is not allowe
 """
 
 import difflib
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -411,6 +412,10 @@ def _pressure_range(entry, place):
 
 # --------------------------------------------------------------------------- tires and soils
 
+#: The load and pressure a tire alone is checked at, where the caller gives none; a
+#: tire refused at the load is checked again near zero load (see :func:`spec`).
+STAND_INS = {"load": "1000 kgf", "inflation_pressure": "1 kgf/cm**2"}
+NEAR_ZERO_LOAD = "0.001 kgf"
 #: The soil a tire is resolved with when only the tire is checked (any will do).
 _ANY_SOIL = "volcanic-clay-w98.2"
 _ANY_TIRE = "14.00-24-10PR-FG"
@@ -467,13 +472,32 @@ def spec(kind, given, where="", check=True):
     other = {"tire": _ANY_TIRE, "soil": _ANY_SOIL}
     row.setdefault("soil" if kind == "tire" else "tire", other["soil" if kind == "tire"
                                                                else "tire"])
+    stand_ins = {}
     if kind == "tire":                  # any load and pressure: the tire is checked
-        row.setdefault("load", "1000 kgf")
-        row.setdefault("inflation_pressure", "1 kgf/cm**2")
+        stand_ins = {n: v for n, v in STAND_INS.items() if n not in row}
+        row.update(stand_ins)
     try:
         table = resolve_case(row)
     except InputError as err:
-        raise place.error(err.allowed, err.column, err.value, err.problem) from None
+        if err.field not in stand_ins:
+            raise place.error(err.allowed, err.column, err.value, err.problem) from None
+        # the stand-in load is not the user's: only a tire whose δ reaches the radius at
+        # a load near zero is wrong in itself (the machine's loads are checked with it)
+        try:
+            table = resolve_case({**row, "load": NEAR_ZERO_LOAD})
+        except InputError as again:
+            if again.field not in stand_ins:
+                raise place.error(again.allowed, again.column, again.value,
+                                  again.problem) from None
+            culprit = next((e for n, e in entries.items()
+                            if n in ("deflection", "deflection_offset")), None)
+            found = re.search(r"here (δ = [^;)]*)", again.allowed)
+            raise place.error(
+                "a deflection on rigid ground below the radius D/2 at small loads (eq. 13: "
+                "δ = δ0 + a1 W/(pi + p0)^α)", culprit.header if culprit else "tire",
+                culprit.value if culprit else given,
+                f"near zero load {found.group(1) if found else 'δ ≥ D/2'}: the tire's "
+                "deflection reaches its radius at any load") from None
     values = tuple(sorted((n, float(table.values[n][0])) for n in entries if n != kind
                           and table.sources[n][0] == 1))
     return Spec(kind, str(table.text[kind][0]), values)
