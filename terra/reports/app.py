@@ -82,6 +82,9 @@ MACHINE_CAPTION = (
     "axle at each pressure of the machine's range (or at its own pressure, where its file "
     "sets one), on each soil; the tires that move the machine on every soil are ranked by "
     "the softest soil they cross, then by energy per metre. No 5–95 % ranges here.")
+#: Tire ids and numbers on one line each; the tables' last column ("Not on") wraps.
+MACHINE_STYLE = (".terra-machine td, .terra-machine th {white-space: nowrap; padding-right: "
+                 "1em} .terra-machine td:last-child {white-space: normal}")
 
 
 def _down_to(q, ci):
@@ -309,7 +312,7 @@ class MachineTab:
 
         self.machine = widgets.Dropdown(options=[(_machine_label(n), n) for n in MACHINES],
                                         value=machine, description="machine",
-                                        layout=widgets.Layout(width="32em"),
+                                        layout=widgets.Layout(width="38em"),
                                         style={"description_width": "5em"})
         self.soils = {i: widgets.Checkbox(value=True, description=paper.soil_label(i),
                                           indent=False) for i in paper.soil_ids()}
@@ -326,7 +329,8 @@ class MachineTab:
         for w in (self.machine, self.tires, *self.soils.values()):
             w.observe(self._changed, names="value")
         self.widget = widgets.VBox([
-            widgets.HTML(f"<p>{MACHINE_CAPTION}</p>"), self.machine,
+            widgets.HTML(f"<style>{MACHINE_STYLE}</style><p>{MACHINE_CAPTION}</p>"),
+            self.machine,
             widgets.HBox([
                 widgets.VBox([widgets.HTML("<b>Soils</b> (Table 2)"), *self.soils.values()]),
                 widgets.VBox([widgets.HTML("<b>Candidate tires</b> (Table 1; Ctrl- or "
