@@ -29,9 +29,10 @@ pytest.importorskip("ipywidgets")
 from support import (kill_session, process_alive, python_env, short_tmpdir, start,  # noqa: E402
                      wait_until)
 
-from terra import cli  # noqa: E402
+from terra import cli, machine, selection  # noqa: E402
 from terra.io import cases, paper  # noqa: E402
 from terra.io.errors import InputError  # noqa: E402
+from terra.io.machine import read_machine  # noqa: E402
 from terra.mobility import limits, mobility  # noqa: E402
 from terra.model import predict  # noqa: E402
 from terra.reports import app, whatif  # noqa: E402
@@ -142,6 +143,84 @@ def test_a_refused_value_shows_the_input_layers_message(page_app):
     assert a.verdict is None and "not computed" in a.go.value
     load.value = 2600.0
     assert a.panel.last.error == "" and a.verdict == "go"
+
+
+# ---------------------------------------------------------------------- the machine tab
+
+#: Three soils of Table 2 for the machine tab's tests (a selection over them: ~0.1 s).
+MACHINE_SOILS = ["sandy-loam-w12.9", "volcanic-clay-w98.2", "volcanic-clay-w103.7"]
+
+
+def test_the_machine_tab_shows_terra_selection_on_a_click(page_app):
+    a = page_app
+    tab = a.machine_tab
+    assert a.tabs.titles == app.TABS and a.tabs.children[1] is tab.widget
+    assert [v for _, v in tab.machine.options] == list(app.MACHINES)
+    assert list(tab.soils) == paper.soil_ids() and all(b.value for b in tab.soils.values())
+    assert tab.tires.value == tuple(paper.tire_ids())              # every Table 1 tire
+    run = tab.run(machine="dumper", soils=MACHINE_SOILS)
+    sel = selection.select(read_machine(app.EXAMPLES / "dumper.yaml"), MACHINE_SOILS,
+                           pressures=None, tires=paper.tire_ids())
+    best = sel.order[0]
+    tire = paper.tire_ids()[best]
+    assert run.error == "" and run.recommendation == selection.recommendation(sel)
+    assert run.recommendation.startswith(f"Use tire {tire} at ")
+    assert f"<b>{html.escape(run.recommendation)}</b>" in tab.output.value
+    # the ranking: the ranked tires best first, their softest soil and mean energy
+    ranked = run.ranking.iloc[:len(sel.order)]
+    assert ranked["Tire"].tolist() == [paper.tire_ids()[t] for t in sel.order]
+    assert ranked["Rank"].tolist() == list(range(1, len(sel.order) + 1))
+    assert [float(x) for x in ranked["Softest soil, CI [kgf/cm²]"]] == pytest.approx(
+        sel.softest[list(sel.order)] / KGF_CM2, rel=5e-3)
+    assert [float(x) for x in ranked["Mean energy [kJ/m]"]] == pytest.approx(
+        sel.mean_energy[list(sel.order)] / 1000, rel=5e-3)
+    # the schedule: one chosen pressure per soil, the recommended tire's, within the range
+    chosen = sel.chosen_pressures(best) / KGF_CM2
+    assert run.schedule["Soil"].tolist() == [paper.soil_label(i) for i in MACHINE_SOILS]
+    assert [float(x) for x in run.schedule["Pressure [kgf/cm²]"]] == pytest.approx(chosen,
+                                                                                 rel=5e-3)
+    assert np.all((chosen >= 0.8 - 1e-9) & (chosen <= 2.5 + 1e-9))   # dumper.yaml's range
+    assert [float(x) for x in run.schedule["Energy [kJ/m]"]] == pytest.approx(
+        sel.energy[best] / 1000, rel=5e-3)
+    assert f"Inflation schedule of {tire}" in tab.output.value
+    assert all(html.escape(x) in tab.output.value for x in machine.ASSUMPTIONS)
+    assert "computed in" in tab.status.value and not tab.button.disabled
+    tab.soils[MACHINE_SOILS[0]].value = False                # a change: not recomputed
+    assert tab.last is run and "click Choose tires again" in tab.status.value
+
+
+def test_the_machine_tab_says_computing_while_it_runs(page_app, monkeypatch):
+    tab = page_app.machine_tab
+    seen, real = [], selection.select
+    monkeypatch.setattr(selection, "select", lambda *args, **kw: seen.append(
+        (tab.status.value, tab.button.disabled)) or real(*args, **kw))
+    tab.run(machine="trailer", soils=MACHINE_SOILS[:1], tires=paper.tire_ids()[:3])
+    assert seen == [("<small>computing…</small>", True)]
+    assert not tab.button.disabled
+    # a towed machine: its cost is the towing force, as in the selection report
+    assert "Mean towing force [kN]" in tab.last.ranking.columns
+    assert "least towing force" in tab.output.value
+
+
+def test_the_machine_tab_refuses_in_one_line(page_app, monkeypatch, tmp_path):
+    tab = page_app.machine_tab
+    assert tab.run(soils=[]).error == "choose at least one soil"
+    assert tab.output.value == ("<p style='color:#d62728'><b>Not computed:</b> choose at "
+                                "least one soil</p>")
+    assert tab.run(soils=MACHINE_SOILS, tires=[]).error == "choose at least one candidate tire"
+    monkeypatch.setattr(app, "EXAMPLES", tmp_path)           # as in a wheel: no examples/
+    run = tab.run(machine="dumper", tires=paper.tire_ids())
+    assert run.error == (f"{tmp_path / 'dumper.yaml'}: no such file; allowed: an existing "
+                         "file") and run.selection is None
+    monkeypatch.undo()
+
+    def broken(*args, **kw):
+        raise RuntimeError("something unforeseen")
+    monkeypatch.setattr(selection, "select", broken)
+    tab.button.click()                                       # the page's path: no traceback
+    assert tab.output.value == ("<p style='color:#d62728'><b>Not computed:</b> "
+                                "RuntimeError: something unforeseen</p>")
+    assert not tab.button.disabled and tab.status.value == ""
 
 
 # ---------------------------------------------------------------------- the command
@@ -329,6 +408,18 @@ class Page:
             mouse("mouseMoved", x + dx * step / 10, buttons=1)
         mouse("mouseReleased", x + dx, clickCount=1)
 
+    def click(self, selector, text):
+        """Click, with the mouse, the element of ``selector`` whose text is ``text``."""
+        x, y = self.js(f"""(() => {{
+            const e = Array.from(document.querySelectorAll({selector!r}))
+                      .find(e => e.innerText.trim() === {text!r});
+            e.scrollIntoView({{block: 'center'}});
+            const r = e.getBoundingClientRect();
+            return [r.x + r.width / 2, r.y + r.height / 2]; }})()""")
+        for kind in ("mouseMoved", "mousePressed", "mouseReleased"):
+            self.call("Input.dispatchMouseEvent", {"type": kind, "x": x, "y": y,
+                                                   "button": "left", "clickCount": 1})
+
     def close(self):
         self.browser.close()
 
@@ -354,7 +445,7 @@ def test_the_page_loads_with_the_panel_and_no_code(server, page):
     sliders = page.js("Array.from(document.querySelectorAll('.widget-slider'))"
                       ".map(s => s.querySelector('.widget-label').innerText.trim())")
     assert sliders == ["pi [kgf/cm²]", "W [kgf]", "s [–]", "K [cm]", "p0 [kgf/cm²]"]
-    choices = page.js("Array.from(document.querySelectorAll('select'))"     # ipywidgets
+    choices = page.js("Array.from(document.querySelectorAll('.terra-one-tire select'))"
                       ".map(s => s.options[s.selectedIndex].text.replace(/\u00a0/g, ' '))")  # nbsp
     assert choices == [paper.tire_label(TIRE), paper.soil_label(SOIL)]
     text = page.js("document.body.innerText")
@@ -381,6 +472,26 @@ def test_a_slider_dragged_in_chromium_changes_the_rut_depth(server, page):
     d = design(build_case(tire=TIRE, soil=SOIL, inflation_pressure=f"{pressure:.2f} kgf/cm**2"))
     line = app.go_no_go(d)[1]
     page.wait(f"document.body.innerText.includes({line!r})", "the new go/no-go line", 60)
+
+
+@pytest.mark.slow
+@pytest.mark.browser
+def test_the_machine_tab_in_chromium_chooses_on_a_click(server, page):
+    page.wait(RUT, "the results table on the page", proc=server.proc)
+    sel = selection.select(read_machine(app.EXAMPLES / "dumper.yaml"), paper.soil_ids())
+    expected = selection.recommendation(sel)                  # the tab's defaults
+    page.click(".lm-TabBar-tab", "Machine")
+    visible = ("Array.from(document.querySelectorAll('.terra-machine button'))"
+               ".some(b => b.offsetParent !== null && b.innerText.trim() === 'Choose tires')")
+    page.wait(visible, "the machine tab shown", timeout=30)
+    page.click(".terra-machine button", "Choose tires")
+    page.wait(f"document.body.innerText.includes({expected!r})", "the recommendation", 60)
+    best = paper.tire_ids()[sel.order[0]]
+    text = page.js("document.body.innerText")
+    assert f"Inflation schedule of {best}" in text and "computed in" in text
+    page.click(".lm-TabBar-tab", "One tire")
+    page.wait("document.querySelector('.terra-one-tire .widget-slider').offsetParent !== null",
+              "the first tab shown again", timeout=30)
 
 
 @pytest.mark.slow
