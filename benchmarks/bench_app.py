@@ -9,9 +9,11 @@ Two measures:
 - **in the kernel**: :class:`terra.reports.app.App` driven without a frontend, as the
   page's kernel runs it. For each slider, ``--changes`` moves across its range; each
   redraw's wall and CPU time (the panel's own clock: input layer, model, table, curves,
-  PNG and the go/no-go line); and a change of tire or soil (a new case, its grey curves
-  and the redraw). The first App is built before timing, so imports and compilation are
-  not counted.
+  PNG and the go/no-go line); a change of tire or soil (a new case, its grey curves
+  and the redraw); and the machine tab's "Choose tires", :data:`CLICKS` times per example
+  machine on every Table 2 soil and every Table 1 tire (terra.selection.select, the
+  ranking, the schedule and their HTML). The first App is built and each path run once
+  before timing, so imports and compilation are not counted.
 - **in the browser** (unless ``--no-browser``; needs Voilà and Chromium): ``terra app``
   on a free port and headless Chromium over the DevTools protocol; the pressure slider
   dragged ``--changes`` times, :data:`QUIET` s apart, each timed in the page from the
@@ -39,12 +41,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from terra.io import paper  # noqa: E402
 from terra.reports import app  # noqa: E402
 
 TARGET = 0.3                # [s] one change to its redraw
 #: [s] between two drags in the browser: the kernel ends the previous redraw (the curves
 #: and the go/no-go line follow the table) before the next change is timed.
 QUIET = 1.0
+#: Clicks of the machine tab's "Choose tires" timed per example machine.
+CLICKS = 5
 
 
 def line(label, seconds, cpu=None):
@@ -79,6 +84,12 @@ def in_kernel(changes):
         a.choose(tire=tire[1], soil=soil[1])
         choices.append(time.perf_counter() - begin)
     print("  " + line("another tire or soil", choices))
+    tab = a.machine_tab
+    every = dict(soils=paper.soil_ids(), tires=paper.tire_ids())
+    tab.run(**every)                                       # warm-up
+    for name in app.MACHINES:
+        clicks = [tab.run(machine=name, **every).seconds for _ in range(CLICKS)]
+        print("  " + line(f"machine tab: {name}", clicks))
     a.close()
     return max(worst)
 
