@@ -1,13 +1,15 @@
 """The app for people who don't code (terra.reports.app, ``terra app``).
 
 In-process, without a frontend: the page's drop-downs, the go/no-go line against
-terra.mobility and the model, the input layer's message for a refused value, and the
-command's refusals (no Voilà, a taken or bad port) and its Ctrl-C. Then one real server
-(``terra app`` on 127.0.0.1 and a free port, in a subprocess) and one headless Chromium
-driven over the DevTools protocol: the page loads with no code on it, a slider dragged
-with the mouse changes the displayed rut depth to what the report's path gives for the
-new value, no error shows on the page or in the server's stderr, and SIGTERM stops the
-server and every kernel it started.
+terra.mobility and the model, the input layer's message for a refused value, the machine
+tab against terra.selection and its one-line refusals, and the command's refusals (no
+Voilà, a taken or bad port) and its Ctrl-C. Then one real server (``terra app`` on
+127.0.0.1 and a free port, in a subprocess) and one headless Chromium driven over the
+DevTools protocol: the page loads with no code on it, a slider dragged with the mouse
+changes the displayed rut depth to what the report's path gives for the new value, a
+click of the machine tab's "Choose tires" shows terra.selection's recommendation, no
+error shows on the page or in the server's stderr, and SIGTERM stops the server and
+every kernel it started.
 """
 
 import argparse

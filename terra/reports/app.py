@@ -132,11 +132,13 @@ def go_no_go(d):
 
 
 class App:
-    """The app's page: drop-downs for the tire and the soil over the what-if panel.
+    """The app's page: on its first tab, drop-downs for the tire and the soil over the
+    what-if panel; on its second, the :class:`MachineTab` (``machine_tab``).
 
     ``tire`` and ``soil`` are the Dropdowns (Table 1 and Table 2 ids as values);
     ``panel`` the :class:`terra.reports.whatif.WhatIf` (its sliders, table and curves);
-    ``go`` the HTML of the go/no-go line, redrawn within each of the panel's redraws.
+    ``go`` the HTML of the go/no-go line, redrawn within each of the panel's redraws;
+    ``tabs`` the Tab holding both (:data:`TABS`).
     :meth:`choose` changes the tire or the soil (the slip slider is kept; the others
     go to the new case's values).
     """
