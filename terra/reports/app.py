@@ -301,7 +301,8 @@ def machine_html(sel, recommendation, ranking, schedule):
 class MachineTab:
     """The page's second tab: an example machine, soils and candidate tires; on a click of
     "Choose tires", :func:`terra.selection.select` and its recommendation, ranking and
-    inflation schedule (a selection takes about a second: on the click, not on each change).
+    inflation schedule (0.1–0.4 s over every soil and tire: on the click, not on each
+    tick of a check box).
 
     ``machine`` is a Dropdown of :data:`MACHINES`; ``soils`` a Checkbox per Table 2 soil
     (id → Checkbox; all ticked); ``tires`` a SelectMultiple of Table 1 (all chosen);
@@ -348,7 +349,7 @@ class MachineTab:
     def _clicked(self, button):
         try:
             self._compute()
-        except Exception as err:  # noqa: BLE001 -- a page shows one line, never a traceback
+        except Exception as err:          # on the page: one line, never a traceback
             self.button.disabled = False
             self.status.value = ""
             self.output.value = _refused(f"{type(err).__name__}: {err}")
