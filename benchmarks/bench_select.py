@@ -9,7 +9,8 @@ Each run is the real command, ``.venv/bin/terra select examples/dumper.yaml --so
 -o OUT.csv``, as a subprocess (interpreter start-up and imports included), into a
 temporary folder removed at the end. It prints each run's wall time against its target
 (30 s without uncertainty, 120 s with it) with PASS/MISS, and the recommendation the
-command printed.
+command printed; then the run without uncertainty again with the bundled synthetic site
+(``--site``), as a ratio to it.
 """
 
 import argparse
@@ -49,6 +50,13 @@ def main():
                   f"exit {done.returncode})")
             for line in done.stderr.strip().splitlines():
                 print("    " + line)
+            if not uncertain:
+                plain = seconds
+                site = ["--site", str(ROOT / "examples" / "site-synthetic.csv")]
+                seconds, done = run(Path(tmp) / "select.csv", site)
+                print(f"  the same with --site examples/site-synthetic.csv (425 points): "
+                      f"{seconds:.1f} s, {seconds / plain:.2f}× (exit {done.returncode})")
+                print("    " + done.stderr.strip().splitlines()[-1])
 
 
 if __name__ == "__main__":

@@ -158,6 +158,9 @@ def select(machine, soils, pressures=None, tires=None, per_axle=False, samples=N
                          "--per-axle or --uncertainty")
     soils = soil_specs(soils)
     tires = candidate_tires(tires)
+    for name, given in (("soils", soils), ("tires", tires)):
+        if not len(given):
+            raise ValueError(f"{name}: none given; allowed: at least one")
     grid = pressure_grid(machine, pressures, per_axle)
     mc = machine_model.machine_cases(machine, soils, grid, tires)
     r = machine_model.operate(mc, None, with_limits=False)

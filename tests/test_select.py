@@ -194,3 +194,10 @@ def test_with_uncertainty_a_chosen_pressure_moves_with_probability_95(dumper):
     assert (sel.probability[t, s, sel.chosen[picked]] >= selection.CONFIDENCE).all()
     assert np.isfinite(sel.percentiles["minimum_cone_index"][picked]).all()
     assert np.isnan(sel.percentiles["minimum_cone_index"][~picked]).all()
+
+
+def test_no_soil_or_no_tire_is_a_sentence(dumper):
+    with pytest.raises(ValueError, match="soils: none given; allowed: at least one"):
+        selection.select(dumper, [], PRESSURES, TIRES)
+    with pytest.raises(ValueError, match="tires: none given; allowed: at least one"):
+        selection.select(dumper, SOILS, PRESSURES, [])
