@@ -44,11 +44,15 @@ def _predict(args):
     from .crosscheck import parse_models
     from .files import check_output, remove_stale_temps
     from .io import parameters, tables
+    from .output import SUFFIXES
 
     suffix = Path(args.output).suffix.lower()
-    if suffix not in tables.WRITE_SUFFIXES:
-        raise tables.TableError(", ".join(tables.WRITE_SUFFIXES), path=args.output,
+    if suffix not in SUFFIXES:
+        raise tables.TableError(", ".join(SUFFIXES), path=args.output,
                                 problem=f"unknown output type {suffix or '(none)'!r}")
+    if args.compression is not None and suffix != ".parquet":
+        raise ValueError("--compression is not allowed with a " + suffix + " output; "
+                         "allowed: with a .parquet output")
     # before any reading or computing: not the cases file, and a folder that can be written
     check_output(args.output, [("cases file", args.cases)])
     models = ()
@@ -75,10 +79,11 @@ MOBILITY_BAR_ROWS = 20_000
 
 def _predict_whole(args, models):
     """``terra predict`` in one pass."""
-    from .io import cases, tables           # lazy: as in _predict
-    from .output import predict_output
+    from .io import cases                   # lazy: as in _predict
+    from .output import header_layout, predict_output, run_options, write_output
 
     table = cases.read_cases(args.cases)
+    parquet = Path(args.output).suffix.lower() == ".parquet"
     good = int(table.ok.sum())
     # bars where a stage takes more than a few seconds
     samples = args.uncertainty or 0
@@ -93,6 +98,8 @@ def _predict_whole(args, models):
         frame, propagation = predict_output(
             table, args.units, models, args.uncertainty,
             args.seed if args.uncertainty else None, progress=updates[0],
+            layout=header_layout(table.columns.values(), models, args.mobility)
+            if parquet else None,
             mobile=args.mobility, mobility_progress=updates[1], spread_progress=updates[2])
     finally:
         for bar in bars:
@@ -101,7 +108,10 @@ def _predict_whole(args, models):
     if propagation is not None:
         print(f"uncertainty: {args.uncertainty} samples per case, seed {propagation.seed}",
               file=sys.stderr)
-    tables.write_table(frame, args.output)
+    write_output(frame, args.output, run_options(
+        args.cases, args.units, models, args.uncertainty,
+        propagation.seed if propagation is not None else None, args.mobility,
+        table.columns.values()), args.compression)
     problems = cases.messages(table)
     for message in problems:
         print(message, file=sys.stderr)
@@ -128,6 +138,7 @@ def _bar(args, **options):
 def _predict_in_parts(args, models, suffix):
     """``terra predict`` part by part: here with --partition-rows, or on Dask."""
     from . import cluster, partitioned      # lazy: as in _predict
+    from .output import run_options
     from .uncertainty import fresh_seed
 
     rows = partitioned.PART_ROWS if args.partition_rows is None else args.partition_rows
@@ -144,7 +155,10 @@ def _predict_in_parts(args, models, suffix):
         print(f"uncertainty: {args.uncertainty} samples per case, seed {seed}",
               file=sys.stderr)
     options = partitioned.Options(str(args.cases), args.units, models, args.uncertainty, seed,
-                                  csv=suffix == ".csv", mobility=args.mobility)
+                                  csv=suffix == ".csv", mobility=args.mobility,
+                                  parquet=suffix == ".parquet")
+    written = {"metadata": run_options(args.cases, args.units, models, args.uncertainty,
+                                       seed, args.mobility), "compression": args.compression}
     bar = []                      # made at the first part, after any note of the cluster's
 
     def progress(n):
@@ -162,10 +176,10 @@ def _predict_in_parts(args, models, suffix):
     try:
         if args.scheduler is not None:
             summary = partitioned.predict_on_dask(args.scheduler, args.cases, args.output,
-                                                  options, rows, progress, say)
+                                                  options, rows, progress, say, **written)
         else:
             summary = partitioned.predict_file(args.cases, args.output, options, rows=rows,
-                                               progress=progress, say=say)
+                                               progress=progress, say=say, **written)
     finally:
         if bar and bar[0] is not None:
             bar[0].close()
@@ -413,8 +427,12 @@ def build_parser():
     p = sub.add_parser("predict", help="predict every case of a spreadsheet (CSV, XLSX or YAML)",
                        description="One case per row; headers 'name [unit]'. Rows may name a "
                                    "bundled 'tire' and 'soil' id to fill in what they leave out.")
-    p.add_argument("cases", help="cases file (.csv, .xlsx, .yaml)")
-    p.add_argument("-o", "--output", required=True, help="results file (.csv or .xlsx)")
+    p.add_argument("cases", help="cases file (.csv, .xlsx, .yaml, .parquet)")
+    p.add_argument("-o", "--output", required=True,
+                   help="results file (.csv, .xlsx or .parquet)")
+    p.add_argument("--compression", choices=("snappy", "zstd", "gzip", "brotli", "lz4",
+                                             "none"),
+                   help="with a .parquet output: its compression (default snappy)")
     p.add_argument("--units", choices=("si", "paper"), default="si",
                    help="units of the output: SI (default) or the paper's kgf, cm, kgf/cm², kgf·m")
     p.add_argument("--models", metavar="LIST",

@@ -15,6 +15,7 @@ of a file predicted apart agree on them.
 """
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -31,6 +32,36 @@ from .mobility_spread import spread_table
 from .model import Result
 from .uncertainty import PERCENTILES, propagate
 from .units import convert, paper_unit
+
+
+#: What ``terra predict`` writes: the tables' types, and Parquet.
+SUFFIXES = (".csv", ".xlsx", ".parquet")
+
+
+def run_options(cases, system, models=(), samples=None, seed=None, mobile=False,
+                columns=None):
+    """A run's options, as a Parquet output's file metadata keeps them; with the cases
+    file's ``columns``, the inputs it named (what reads back as a cases file)."""
+    from . import __version__  # lazy: the package's own version, at call time
+
+    out = {"terra": __version__, "cases": Path(cases).name, "units": system,
+           "models": list(models), "uncertainty_samples": samples, "seed": seed,
+           "mobility": bool(mobile)}
+    if columns is not None:
+        out["inputs"] = [c.name for c in columns]
+    return out
+
+
+def write_output(frame, path, metadata=None, compression=None):
+    """``terra predict``'s output frame into ``path`` by its suffix, atomically; Parquet
+    with the run's ``metadata`` (:func:`run_options`) and ``compression``."""
+    if Path(path).suffix.lower() == ".parquet":
+        from .parquet_files import DEFAULT_COMPRESSION, write_parquet  # lazy: pyarrow
+
+        return write_parquet(frame, path, metadata, compression or DEFAULT_COMPRESSION)
+    from .table_files import write_table  # lazy: beside the Parquet writer's
+
+    return write_table(frame, path)
 
 
 def predict_output(table, system="si", models=(), samples=None, seed=None, layout=None,
@@ -128,6 +159,20 @@ class Layout:
 
 #: The demand the mobility columns always show (the values used, defaults filled in).
 MOBILITY_SHOWN = ("required_pull", "maximum_slip")
+#: A Layout's α for a1 in one column whose unit keeps ``alpha``: the row's α
+#: (``deflection_exponent``), for an output whose columns are fixed before any row is read.
+ANY_ALPHA = "alpha"
+
+
+def header_layout(columns, models=(), mobile=False):
+    """The :class:`Layout` a file's header fixes before any row is read: the inputs its
+    ``columns`` name, and those the models and the mobility columns always show; a1 in
+    one column whose unit keeps α (:data:`ANY_ALPHA`). A Parquet output's schema."""
+    named = {c.name for c in columns}
+    inputs = tuple(n for n in INPUTS if n in named
+                   or (models and n in ("section_height", "cone_index"))
+                   or (mobile and n in MOBILITY_SHOWN))
+    return Layout(inputs, tuple((n, ANY_ALPHA) for n in inputs if "alpha" in FIELDS[n].si))
 
 
 def _shown_inputs(table, models, mobile=False):
@@ -284,6 +329,15 @@ def _input_columns(name, values, alpha, system, alphas=()):
         return {f"{name} [{unit or '-'}]": convert(values, unit_for(name), unit)}
     out = {}
     given = ~np.isnan(values)
+    if alphas == ANY_ALPHA:
+        si = FIELDS[name].si
+        if system != "paper":
+            return {f"{name} [{si}]": values}
+        column = np.full(len(values), np.nan)
+        for a in np.unique(alpha[given]):
+            rows = given & (alpha == a)
+            column[rows] = values[rows] / factor(unit_for(name, a, "paper"), unit_for(name, a))
+        return {f"{name} [{FIELDS[name].paper}]": column}
     for a in alphas:
         unit = unit_for(name, a, system)
         column = np.where(given & (alpha == a), values, np.nan)

@@ -24,7 +24,9 @@ True
 """
 
 from collections import deque
-from dataclasses import dataclass, field
+from contextlib import ExitStack
+from dataclasses import dataclass, field, replace
+from itertools import chain
 from pathlib import Path
 
 import pandas as pd
@@ -34,7 +36,7 @@ from .files import atomic_file, temp_sibling
 from .io import cases as _cases
 from .io.tables import (XLSX_MAX_ROWS, CsvPart, RawTable, TableError, csv_partitions, no_data,
                         read_table)
-from .output import output_layout, predict_output
+from .output import header_layout, output_layout, predict_output
 
 #: Rows per part unless told otherwise: about 5 MB of cases and 30 MB of results.
 PART_ROWS = 50_000
@@ -49,8 +51,10 @@ class Options:
     models: tuple = ()
     samples: int | None = None
     seed: int | None = None    #: required with ``samples``: one seed for all parts
-    csv: bool = True           #: return the rows as CSV text (else a frame, for XLSX)
+    csv: bool = True           #: return the rows as CSV text (else a frame: XLSX, Parquet)
     mobility: bool = False     #: add the mobility columns (``--mobility``)
+    parquet: bool = False      #: write Parquet: every part with the header's layout
+    layout: object = None      #: the input columns every part shows (None: each its own)
 
 
 @dataclass
@@ -111,6 +115,7 @@ def predict_part(part, options, layout=None):
     if not len(raw.frame):
         return PartResult(first, 0)
     table = _cases.resolve(raw)
+    layout = layout or options.layout
     frame, _ = predict_output(table, options.system, options.models, options.samples,
                               options.seed, layout, mobile=options.mobility)
     out = PartResult(first, table.n,
@@ -141,14 +146,20 @@ def run_here(fn, *args):
 
 
 def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART_ROWS,
-                 progress=None, say=None):
-    """Predict every row of *cases* into *output* (CSV or XLSX), part by part, atomically.
+                 progress=None, say=None, metadata=None, compression=None):
+    """Predict every row of *cases* into *output* (CSV, XLSX or Parquet), part by part,
+    atomically.
 
     ``submit(fn, *args)`` returns a future of ``fn(*args)`` (default: run here); at most
     *in_flight* parts are submitted ahead of the one being written. ``progress(rows)``
     is called after each part is written, and ``say(message)`` with each row's error
-    message, in row order. Returns a :class:`Summary`.
+    message, in row order. Parquet (``options.parquet``, with ``options.layout``) is
+    written part by part as they come, its schema the first part's, with the run's
+    ``metadata`` and ``compression``. Returns a :class:`Summary`.
     """
+    if options.parquet:
+        return _predict_parquet(cases, output, options, submit, in_flight, rows, progress,
+                                say, metadata, compression)
     output = Path(output)
     say = say or (lambda message: None)
     summary = Summary()
@@ -211,6 +222,57 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
     return summary
 
 
+def _predict_parquet(cases, output, options, submit, in_flight, rows, progress, say,
+                     metadata, compression):
+    """:func:`predict_file` into Parquet: each part written as a row group on arrival,
+    so that the client holds at most *in_flight* parts, whatever the file."""
+    from .parquet_files import DEFAULT_COMPRESSION, PartWriter, schema_of  # lazy: pyarrow
+
+    say = say or (lambda message: None)
+    summary = Summary()
+    writer = None
+    parts = partitions(cases, rows)
+    first = next(parts, None)
+    if first is None:
+        raise no_data(str(cases))
+    if options.layout is None:       # the columns the header names: every part's
+        columns = first.columns if isinstance(first, RawTable) else read_table(
+            options.path, "cases", first).columns
+        options = replace(options, layout=header_layout(columns, options.models,
+                                                        options.mobility))
+        metadata = {**(metadata or {}), "inputs": [c.name for c in columns]}
+    with ExitStack() as stack:       # on an error the writer leaves no file behind
+        pending = deque()
+
+        def take():
+            nonlocal writer
+            part = pending.popleft().result()
+            summary.parts += 1
+            summary.cases += part.cases
+            summary.errors += len(part.messages)
+            summary.warned += part.warned
+            for message in part.messages:
+                say(message)
+            if part.frame is not None:
+                if writer is None:      # the schema: the first part's, every part's
+                    writer = stack.enter_context(PartWriter(
+                        output, schema_of(part.frame, metadata),
+                        compression or DEFAULT_COMPRESSION))
+                writer.write(part.frame)
+            if progress is not None:
+                progress(part.cases)
+
+        for part in chain([first], parts):
+            pending.append(submit(predict_part, part, options))
+            while len(pending) > max(0, in_flight - 1):
+                take()
+        while pending:
+            take()
+        if writer is None:
+            raise no_data(str(cases))
+    return summary
+
+
 def _rewrite(tmp, kept, redone):
     """Rewrite the spooled CSV *tmp*: the parts in *redone* replaced, the file's header."""
     fresh = temp_sibling(Path(tmp))
@@ -231,7 +293,8 @@ def _rewrite(tmp, kept, redone):
         fresh.unlink(missing_ok=True)
 
 
-def predict_on_dask(address, cases, output, options, rows, progress=None, say=None):
+def predict_on_dask(address, cases, output, options, rows, progress=None, say=None,
+                    metadata=None, compression=None):
     """``terra predict --scheduler``: :func:`predict_file` on Dask.
 
     Each part is a task; twice as many parts as the cluster has threads are in flight,
@@ -254,7 +317,8 @@ def predict_on_dask(address, cases, output, options, rows, progress=None, say=No
 
         try:
             return predict_file(cases, output, options, submit, in_flight=2 * threads,
-                                rows=rows, progress=progress, say=say)
+                                rows=rows, progress=progress, say=say, metadata=metadata,
+                                compression=compression)
         except cluster.Unavailable as err:  # no worker left: said here, with the outcome
             raise cluster.Unavailable(f"{err}; nothing was written") from None
         except (ValueError, OSError):       # the input's own errors, raised on a worker

@@ -17,8 +17,8 @@ ROOT = Path(__file__).resolve().parents[1] / "terra"
 
 #: (layer, module patterns), lowest first. ``*`` matches one or more name parts.
 LAYERS = (
-    ("foundations", ("terra.files", "terra.table_files", "terra.resources", "terra.units",
-                     "terra.cluster", "terra.data")),
+    ("foundations", ("terra.files", "terra.table_files", "terra.parquet_files",
+                     "terra.resources", "terra.units", "terra.cluster", "terra.data")),
     ("equations", ("terra.equations", "terra.equations.*")),
     ("model", ("terra.model", "terra")),
     ("io", ("terra.io", "terra.io.*")),

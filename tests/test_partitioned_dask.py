@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 pytest.importorskip("distributed", reason="terra predict --scheduler needs dask[distributed]")
@@ -67,6 +68,20 @@ def test_uncertainty_and_mobility_through_the_cluster_are_the_local_result(clust
     header = (tmp_path / "dask.csv").read_text().splitlines()[0]
     assert "minimum_cone_index_self_propelled p95 [kgf/cm**2]" in header
     assert "sinkage p95 [cm]" in header
+    # Parquet from the workers' parts: one schema, the local CSV's numbers
+    parquet = _run([cases, "-o", tmp_path / "dask.parquet", "--scheduler", cluster.address,
+                    "--partition-rows", "30", *common])
+    assert parquet[0] == 1 and parquet[1] == local[1], parquet[2]
+    import pyarrow.parquet as pq
+    assert pq.ParquetFile(tmp_path / "dask.parquet").metadata.num_row_groups == 4
+    table, csv = pd.read_parquet(tmp_path / "dask.parquet"), pd.read_csv(tmp_path / "local.csv")
+    for name in table.columns:
+        if pd.api.types.is_numeric_dtype(table[name].dtype):
+            np.testing.assert_array_equal(table[name].to_numpy(float),
+                                          csv[name].to_numpy(float), err_msg=name)
+        else:
+            assert table[name].astype(str).tolist() == csv[name].astype(object).where(
+                csv[name].notna(), "").astype(str).tolist(), name
 
 
 def test_a_scheduler_that_does_not_answer_is_one_line(capsys, tmp_path, monkeypatch):

@@ -32,11 +32,12 @@ from .values import blank, same_dimension
 from .xlsx import check_ole, read_xlsx
 from .yamlfile import load_yaml
 
-READ_SUFFIXES = (".csv", ".xlsx", ".yaml", ".yml")
+READ_SUFFIXES = (".csv", ".xlsx", ".yaml", ".yml", ".parquet")
 WRITE_SUFFIXES = table_files.SUFFIXES
 DELIMITERS = (",", ";", "\t")
 XLSX_MAX_ROWS = 1_048_575          # Excel's sheet limit, less the header row
 _ZIP_MAGIC = b"PK\x03\x04"
+_PARQUET_MAGIC = b"PAR1"
 #: Longest header that can be a column name; a longer one is a line of something else.
 HEADER_LIMIT = 1000
 NUL_ALLOWED = "text without NUL characters (a NUL byte is a sign of a damaged file)"
@@ -176,6 +177,10 @@ def read_table(path, kind="cases", part=None):
             frame, headers, rows, errors, delimiter = _read_csv(path, kind, part)
         elif suffix == ".xlsx":
             frame, headers, rows, errors, delimiter = (*read_xlsx(path, kind), "")
+        elif suffix == ".parquet":
+            from .parquet import read_parquet  # lazy: pyarrow only for a Parquet file
+
+            frame, headers, rows, errors, delimiter = (*read_parquet(path, kind), "")
         else:
             frame, headers, rows, errors, delimiter = (*_read_yaml(path, kind), "")
     except InputError as err:
@@ -248,6 +253,9 @@ def check_file(path, suffix):
     if suffix == ".csv" and head[:4] == _ZIP_MAGIC:
         raise TableError("rename it to .xlsx, or save it from the spreadsheet as CSV",
                          path=where, problem="this is an XLSX (Excel) file, not CSV")
+    if suffix == ".parquet" and head[:4] != _PARQUET_MAGIC:
+        raise TableError("a Parquet file (it begins with PAR1), or the suffix of its type",
+                         path=where, problem="this is not a Parquet file")
     if suffix == ".xlsx" and head[:4] != _ZIP_MAGIC:
         raise TableError("rename it to .csv if it is text, or save it as XLSX", path=where,
                          problem="this is not an XLSX file (XLSX files are zip archives)")
