@@ -1,4 +1,5 @@
-"""The ``terra`` command: ``predict``, ``select``, ``reports``, ``calibrate`` and ``app``.
+"""The ``terra`` command: ``predict``, ``select``, ``sweep``, ``reports``, ``calibrate``
+and ``app``.
 
 >>> args = build_parser().parse_args(["predict", "cases.csv", "-o", "out.csv", "--units", "paper"])
 >>> args.command, args.output, args.units
@@ -12,6 +13,8 @@ import threading
 from pathlib import Path
 
 from . import __version__
+from .parquet_files import COMPRESSIONS as PARQUET_COMPRESSIONS
+from .serve import APP_PORT
 
 
 class Terminated(BaseException):
@@ -256,6 +259,13 @@ def _select(args):
     return 0
 
 
+def _sweep(args):
+    from . import sweep      # lazy: the sweep's spec and parts, with this command only
+
+    with _sigterm_unwinds():
+        return sweep.main(args, bar=lambda **options: _bar(args, **options))
+
+
 def _reports(args):
     from .reports import build      # lazy: the report machinery stays out of `terra predict`
 
@@ -310,14 +320,6 @@ def calibrate(args):
     return 0
 
 
-#: The app's port when --port is not given (Voilà's own; the next free one if taken).
-APP_PORT = 8866
-#: The app's only address: this machine (the page runs the model for whoever reaches it).
-APP_HOST = "127.0.0.1"
-#: A kernel no page is connected to is shut down after this long idle [s].
-APP_IDLE = 600
-
-
 def _app(args):
     """``terra app``: serve notebooks/app.ipynb with Voilà on 127.0.0.1 until Ctrl-C or
     SIGTERM, which stop the server and shut its kernels down (Voilà's own clean-up)."""
@@ -327,69 +329,13 @@ def _app(args):
         print("terra app: error: the app needs Voilà, which is not installed: "
               "pip install 'terra[app]'", file=sys.stderr)
         return 2
-    from .resources import notebook     # lazy: as in every command
+    from . import serve                 # lazy: as in every command
+    from .resources import notebook
 
     if args.port is not None:
-        _check_port(args.port)
+        serve.check_port(args.port)
     with _sigterm_unwinds():            # until Voilà's loop runs: SIGTERM unwinds as Ctrl-C does
-        return _serve(Voila(), notebook("app.ipynb"), args)
-
-
-def _serve(server, page, args):
-    """Run Voilà's ``server`` on ``page`` until its loop is stopped; the exit status."""
-    from tornado.ioloop import IOLoop   # lazy: Voilà's server loop (tornado comes with it)
-
-    server.initialize([str(page), f"--port={args.port or APP_PORT}",
-                       f"--Voila.ip={APP_HOST}", f"--Voila.port_retries={0 if args.port else 50}",
-                       "--VoilaConfiguration.strip_sources=True",
-                       "--VoilaConfiguration.show_tracebacks=False",
-                       # the kernels' channels on Unix sockets, not TCP ports
-                       "--KernelManager.transport=ipc",
-                       # a page closed without a word (a crash, a lost network) leaves its
-                       # kernel: shut down after APP_IDLE s without a page
-                       f"--MappingKernelManager.cull_idle_timeout={APP_IDLE}",
-                       "--MappingKernelManager.cull_interval=60"]
-                      + ["--no-browser"] * args.no_browser)
-    # jupyter_server gives tornado its websocket ping timeout in ms where tornado reads s,
-    # and tornado warns on every page; equal to the ping interval (30 s) it has no cause
-    server.tornado_settings = {**server.tornado_settings, "ws_ping_timeout": 30_000}
-    stopped = []
-
-    def stop(signum, frame):
-        # once: a second signal is ignored, so it cannot cut the kernels' shutdown short
-        for number in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(number, signal.SIG_IGN)
-        stopped.append(signum)
-        loop = IOLoop.current()             # the loop Voilà runs (or is about to run)
-        loop.asyncio_loop.call_soon_threadsafe(loop.stop)
-
-    # after initialize, which installs Voilà's own SIGTERM handler; Ctrl-C the same way
-    previous = {number: signal.signal(number, stop) for number in (signal.SIGINT, signal.SIGTERM)}
-    IOLoop.current().add_callback(lambda: print(
-        f"terra app: http://{APP_HOST}:{server.port}/ (Ctrl-C to stop)", file=sys.stderr))
-    try:
-        server.start()          # returns once the loop has stopped and the kernels are shut
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
-    if not stopped:
-        return 0
-    how = "interrupted" if stopped[0] == signal.SIGINT else "terminated (SIGTERM)"
-    print(f"terra app: {how}; the server and its kernels are stopped", file=sys.stderr)
-    return 128 + stopped[0]
-
-
-def _check_port(port):
-    """Refuse a taken port at once (Voilà would only log it and exit)."""
-    import socket
-
-    with socket.socket() as probe:
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # as the server binds
-        try:
-            probe.bind((APP_HOST, port))
-        except OSError as err:
-            raise OSError(f"--port {port}: {APP_HOST}:{port} is taken ({err.strerror}); "
-                          "allowed: a free port, or leave --port out") from None
+        return serve.serve(Voila(), notebook("app.ipynb"), args)
 
 
 def _port(text):
@@ -430,8 +376,7 @@ def build_parser():
     p.add_argument("cases", help="cases file (.csv, .xlsx, .yaml, .parquet)")
     p.add_argument("-o", "--output", required=True,
                    help="results file (.csv, .xlsx or .parquet)")
-    p.add_argument("--compression", choices=("snappy", "zstd", "gzip", "brotli", "lz4",
-                                             "none"),
+    p.add_argument("--compression", choices=PARQUET_COMPRESSIONS,
                    help="with a .parquet output: its compression (default snappy)")
     p.add_argument("--units", choices=("si", "paper"), default="si",
                    help="units of the output: SI (default) or the paper's kgf, cm, kgf/cm², kgf·m")
@@ -490,6 +435,29 @@ def build_parser():
     s.add_argument("-o", "--output", required=True, help="results file (.csv or .xlsx)")
     s.set_defaults(run=_select)
 
+    w = sub.add_parser("sweep", help="compute a design space's Cartesian product",
+                       description="Compute the product of a spec's axes (docs/sweep.md) in "
+                                   "parts, into Parquet (a file, or with --dataset a folder of "
+                                   "part files) or CSV, without a cases file.")
+    w.add_argument("spec", help="sweep spec (.yaml): axes and fixed inputs")
+    w.add_argument("-o", "--output", required=True,
+                   help="results: .parquet or .csv, or with --dataset a folder")
+    w.add_argument("--dataset", action="store_true", help="a folder of Parquet part files; "
+                   "run again, only the missing parts are computed")
+    for name, helped in (("--models", "LIST"), ("--uncertainty", "N"), ("--seed", "S")):
+        w.add_argument(name, metavar=helped, type=str if name == "--models" else int,
+                       help=f"as terra predict's {name}")
+    w.add_argument("--units", choices=("si", "paper"), default="si")
+    w.add_argument("--mobility", action="store_true", help="as terra predict's --mobility")
+    w.add_argument("--scheduler", metavar="ADDRESS", help="each part a task on Dask (as "
+                   "terra predict's)")
+    w.add_argument("--partition-rows", type=int, metavar="N", help="cases a part (default "
+                   "as terra predict's)")
+    w.add_argument("--compression", choices=PARQUET_COMPRESSIONS, help="Parquet's (default "
+                   "snappy)")
+    w.add_argument("--max-cases", type=int, metavar="N", help="allow up to N cases × samples "
+                   "(default: the limit docs/sweep.md states)")
+    w.set_defaults(run=_sweep)
     r = sub.add_parser("reports", help="build the design reports (HTML and PDF) and the index")
     r.add_argument("--cases", help="cases file (one report per row); default: every Table 1 "
                                    "tire on every Table 2 soil")

@@ -24,7 +24,7 @@ True
 """
 
 from collections import deque
-from contextlib import ExitStack
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field, replace
 from itertools import chain
 from pathlib import Path
@@ -78,6 +78,7 @@ class Summary:
     warned: int = 0
     parts: int = 0
     recomputed: int = 0        #: parts computed a second time with the file's layout
+    kept: int = 0              #: a sweep dataset's parts already written by an earlier run
 
 
 def partitions(path, rows=PART_ROWS):
@@ -110,7 +111,8 @@ def predict_part(part, options, layout=None):
 
     ``layout`` imposes the file's input columns; by default the part's own.
     """
-    raw = part if isinstance(part, RawTable) else read_table(options.path, "cases", part)
+    raw = part.raw() if hasattr(part, "raw") else part if isinstance(part, RawTable) else \
+        read_table(options.path, "cases", part)      # a sweep's part, a table's, a CSV's
     first = int(raw.rows[0]) if len(raw.rows) else getattr(part, "first_row", 0)
     if not len(raw.frame):
         return PartResult(first, 0)
@@ -146,7 +148,7 @@ def run_here(fn, *args):
 
 
 def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART_ROWS,
-                 progress=None, say=None, metadata=None, compression=None):
+                 progress=None, say=None, metadata=None, compression=None, parts=None):
     """Predict every row of *cases* into *output* (CSV, XLSX or Parquet), part by part,
     atomically.
 
@@ -155,11 +157,13 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
     is called after each part is written, and ``say(message)`` with each row's error
     message, in row order. Parquet (``options.parquet``, with ``options.layout``) is
     written part by part as they come, its schema the first part's, with the run's
-    ``metadata`` and ``compression``. Returns a :class:`Summary`.
+    ``metadata`` and ``compression``. ``parts()`` gives the parts (default: those of
+    the file *cases*, :func:`partitions`). Returns a :class:`Summary`.
     """
+    parts = parts or (lambda: partitions(cases, rows))
     if options.parquet:
-        return _predict_parquet(cases, output, options, submit, in_flight, rows, progress,
-                                say, metadata, compression)
+        return _predict_parquet(cases, output, options, submit, in_flight, parts(),
+                                progress, say, metadata, compression)
     output = Path(output)
     say = say or (lambda message: None)
     summary = Summary()
@@ -193,7 +197,7 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
                 if progress is not None:
                     progress(part.cases)
 
-            for part in partitions(cases, rows):
+            for part in parts():
                 pending.append(submit(predict_part, part, options))
                 while len(pending) > max(0, in_flight - 1):
                     take()
@@ -209,7 +213,7 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
         summary.recomputed = len(redo)
         redone = {}
         if redo:                   # rare: compute those parts again, with the file's layout
-            for i, part in enumerate(partitions(cases, rows)):
+            for i, part in enumerate(parts()):
                 if i in redo:
                     redone[i] = submit(predict_part, part, options, layout).result()
         if options.csv:
@@ -222,7 +226,7 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
     return summary
 
 
-def _predict_parquet(cases, output, options, submit, in_flight, rows, progress, say,
+def _predict_parquet(cases, output, options, submit, in_flight, parts, progress, say,
                      metadata, compression):
     """:func:`predict_file` into Parquet: each part written as a row group on arrival,
     so that the client holds at most *in_flight* parts, whatever the file."""
@@ -231,13 +235,12 @@ def _predict_parquet(cases, output, options, submit, in_flight, rows, progress, 
     say = say or (lambda message: None)
     summary = Summary()
     writer = None
-    parts = partitions(cases, rows)
     first = next(parts, None)
     if first is None:
         raise no_data(str(cases))
     if options.layout is None:       # the columns the header names: every part's
-        columns = first.columns if isinstance(first, RawTable) else read_table(
-            options.path, "cases", first).columns
+        columns = first.columns if isinstance(first, RawTable) or hasattr(first, "raw") \
+            else read_table(options.path, "cases", first).columns
         options = replace(options, layout=header_layout(columns, options.models,
                                                         options.mobility))
         metadata = {**(metadata or {}), "inputs": [c.name for c in columns]}
@@ -294,7 +297,7 @@ def _rewrite(tmp, kept, redone):
 
 
 def predict_on_dask(address, cases, output, options, rows, progress=None, say=None,
-                    metadata=None, compression=None):
+                    metadata=None, compression=None, parts=None):
     """``terra predict --scheduler``: :func:`predict_file` on Dask.
 
     Each part is a task; twice as many parts as the cluster has threads are in flight,
@@ -302,6 +305,16 @@ def predict_on_dask(address, cases, output, options, rows, progress=None, say=No
     parts' results. A part whose worker dies is computed again elsewhere by Dask; a
     cluster left without workers for ``cluster.timeout()`` seconds stops the command.
     """
+    with on_dask(address, rows) as (submit, in_flight):
+        return predict_file(cases, output, options, submit, in_flight=in_flight, rows=rows,
+                            progress=progress, say=say, metadata=metadata,
+                            compression=compression, parts=parts)
+
+
+@contextmanager
+def on_dask(address, rows):
+    """``(submit, in_flight)`` for parts as tasks on the scheduler at ``address``; a
+    cluster's failure, raised in the block, as one line."""
     with cluster.client(address) as dask_client:
         workers = cluster.wait_for_workers(dask_client, address)
         threads = cluster.worker_threads(dask_client)
@@ -316,9 +329,7 @@ def predict_on_dask(address, cases, output, options, rows, progress=None, say=No
             return watch.bounded(future)
 
         try:
-            return predict_file(cases, output, options, submit, in_flight=2 * threads,
-                                rows=rows, progress=progress, say=say, metadata=metadata,
-                                compression=compression)
+            yield submit, 2 * threads
         except cluster.Unavailable as err:  # no worker left: said here, with the outcome
             raise cluster.Unavailable(f"{err}; nothing was written") from None
         except (ValueError, OSError):       # the input's own errors, raised on a worker

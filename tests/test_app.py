@@ -31,7 +31,7 @@ pytest.importorskip("ipywidgets")
 from support import (kill_session, process_alive, python_env, short_tmpdir, start,  # noqa: E402
                      wait_until)
 
-from terra import cli, machine, selection  # noqa: E402
+from terra import cli, machine, selection, serve  # noqa: E402
 from terra.io import cases, paper  # noqa: E402
 from terra.io.errors import InputError  # noqa: E402
 from terra.io.machine import read_machine  # noqa: E402
@@ -247,7 +247,7 @@ def test_a_bad_port_is_refused_by_argparse(port, capsys):
 def test_a_taken_port_is_refused_at_once(capsys):
     pytest.importorskip("voila")
     with socket.socket() as taken:
-        taken.bind((cli.APP_HOST, 0))
+        taken.bind((serve.APP_HOST, 0))
         taken.listen()
         port = taken.getsockname()[1]
         assert cli.main(["app", "--port", str(port), "--no-browser"]) == 2
@@ -286,7 +286,7 @@ def test_ctrl_c_stops_the_loop_and_the_clean_up_runs(capsys):
     asyncio.set_event_loop(loop)
     fake = FakeVoila()
     try:
-        status = cli._serve(fake, Path("app.ipynb"),
+        status = serve.serve(fake, Path("app.ipynb"),
                             argparse.Namespace(port=None, no_browser=True))
         restored = signal.getsignal(signal.SIGINT)
     finally:
@@ -296,7 +296,7 @@ def test_ctrl_c_stops_the_loop_and_the_clean_up_runs(capsys):
     assert status == 130 and fake.shut and caught == []
     assert restored is handler
     assert {"--Voila.ip=127.0.0.1", "--no-browser", "--KernelManager.transport=ipc",
-            "--VoilaConfiguration.strip_sources=True", f"--port={cli.APP_PORT}"} <= set(fake.argv)
+            "--VoilaConfiguration.strip_sources=True", f"--port={serve.APP_PORT}"} <= set(fake.argv)
     err = capsys.readouterr().err
     assert "terra app: http://127.0.0.1:1234/ (Ctrl-C to stop)" in err
     assert err.strip().endswith("terra app: interrupted; the server and its kernels are stopped")

@@ -25,12 +25,12 @@ LAYERS = (
     ("beside the paper", ("terra.fig20", "terra.crosscheck", "terra.uncertainty", "terra.mobility",
                           "terra.mobility_spread", "terra.machine", "terra.machine_spread",
                           "terra.selection", "terra.site")),
-    ("output", ("terra.output", "terra.partitioned")),
+    ("output", ("terra.output", "terra.partitioned", "terra.sweep")),
     ("analysis", ("terra.analysis", "terra.analysis.*")),
     ("report content", ("terra.reports", "terra.reports.*")),
     ("batch", ("terra.batch", "terra.batch.*")),
     ("report build", ("terra.reports.build",)),
-    ("cli", ("terra.cli",)),
+    ("cli", ("terra.cli", "terra.serve")),
 )
 #: What ``batch`` may import of terra besides itself: it knows no physics.
 BATCH_MAY_IMPORT = ("foundations",)

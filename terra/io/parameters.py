@@ -89,11 +89,19 @@ PRESSURE_RANGE = ("LOW:HIGH:STEP with a unit, 0 < LOW ≤ HIGH, STEP > 0, e.g. "
 def check_pressures(text, name="--pressures"):
     """The pressures [Pa] of ``LOW:HIGH:STEP`` (ends included), each end with its unit or
     one unit after the step; a ParameterError naming ``name`` otherwise."""
+    return check_range(text, "inflation_pressure", name, PRESSURE_RANGE, MAX_PRESSURES,
+                       positive=True)
+
+
+def check_range(text, field, name, allowed, maximum, positive=False):
+    """The SI values of input ``field`` that ``LOW:HIGH:STEP`` gives (ends included; each
+    end with its unit, or one unit after the step), at most ``maximum`` of them, LOW > 0
+    when ``positive``; a ParameterError naming ``name`` with ``allowed`` otherwise."""
     import numpy as np
 
     parts = str(text).split(":")
     if len(parts) != 3:
-        raise ParameterError(PRESSURE_RANGE, column=name, value=text)
+        raise ParameterError(allowed, column=name, value=text)
     last = parts[2].strip()
     number = last.split()[0] if last.split() else ""
     unit = last[len(number):].strip()
@@ -102,13 +110,13 @@ def check_pressures(text, name="--pressures"):
     except ValueError:              # the step has its unit attached ("20kPa"): each its own
         unit = ""
     try:
-        lo, hi, step = (to_si("inflation_pressure", p.strip(), unit) for p in parts)
+        lo, hi, step = (to_si(field, p.strip(), unit) for p in parts)
     except InputError:
-        raise ParameterError(PRESSURE_RANGE, column=name, value=text) from None
-    if not (0 < lo <= hi and step > 0 and np.isfinite(hi)):
-        raise ParameterError(PRESSURE_RANGE, column=name, value=text)
+        raise ParameterError(allowed, column=name, value=text) from None
+    if not ((0 < lo if positive else 0 <= lo) and lo <= hi and step > 0 and np.isfinite(hi)):
+        raise ParameterError(allowed, column=name, value=text)
     count = int(np.floor((hi - lo) / step * (1 + 1e-9))) + 1
-    if count > MAX_PRESSURES:
-        raise ParameterError(PRESSURE_RANGE, column=name, value=text,
-                             problem=f"{text!r} gives {count} pressures")
+    if count > maximum:
+        raise ParameterError(allowed, column=name, value=text,
+                             problem=f"{text!r} gives {count} values")
     return lo + step * np.arange(count)

@@ -9,11 +9,15 @@ built, and a key written twice in one mapping is refused. Anchors, aliases and m
 
 >>> load_yaml("- &base {a: 1, b: 2}\\n- {<<: *base, b: 3}\\n")
 [{'a': 1, 'b': 2}, {'a': 1, 'b': 3}]
+>>> load_yaml("range: 0:1:0.25\\nn: 12\\nx: -1.5\\n")  # no base 60, as in YAML 1.2
+{'range': '0:1:0.25', 'n': 12, 'x': -1.5}
 >>> load_yaml("- a: 1\\n  a: 2\\n")
 Traceback (most recent call last):
 ...
 terra.io.errors.TableError: row 1: a: written twice (lines 1 and 2); allowed: each key once in a mapping (YAML keeps only one of the two)
 """
+
+import re
 
 import yaml
 
@@ -72,6 +76,20 @@ class _Loader(yaml.SafeLoader):
                     self.duplicates.append((key.value, seen[key.value], key.start_mark))
                 seen.setdefault(key.value, key.start_mark)
         return node
+
+
+# YAML 1.1 reads 1:30 as 90 and 0:1:0.25 as 60.25 (base 60, dropped by YAML 1.2): no
+# input of terra is written so, and a range LOW:HIGH:STEP must stay text
+_BASE_60 = ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag not in _BASE_60]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver("tag:yaml.org,2002:int", re.compile(
+    r"^(?:[-+]?0b[0-1_]+|[-+]?0[0-7_]+|[-+]?(?:0|[1-9][0-9_]*)|[-+]?0x[0-9a-fA-F_]+)$"),
+    list("-+0123456789"))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(
+    r"^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+][0-9]+)?|\.[0-9][0-9_]*(?:[eE][-+][0-9]+)?"
+    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"), list("-+0123456789."))
 
 
 def load_yaml(text, rows_key=None):
