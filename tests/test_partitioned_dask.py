@@ -7,7 +7,7 @@ of the same synthetic cases file, byte for byte.
 
 import subprocess
 import sys
-import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -123,3 +123,23 @@ def test_a_local_cluster_gives_the_local_bytes(tmp_path):
     assert remote[1] == local[1] and len(local[1]) == 3
     assert "terra: predicting on a local cluster" in remote[2]
     assert "Warning" not in remote[2] and "Traceback" not in remote[2], remote[2]
+
+
+def test_a_sweep_dataset_through_the_cluster_is_the_local_one(cluster, tmp_path):
+    import pandas as pd
+
+    spec = Path(__file__).resolve().parents[1] / "examples" / "sweep.yaml"
+    common = ["--dataset", "--partition-rows", "150", "--mobility"]
+    local = subprocess.run([*TERRA, "sweep", str(spec), "-o", str(tmp_path / "local"),
+                            *common], capture_output=True, text=True, timeout=600)
+    remote = subprocess.run([*TERRA, "sweep", str(spec), "-o", str(tmp_path / "dask"),
+                             "--scheduler", cluster.address, *common], capture_output=True,
+                            text=True, timeout=600)
+    assert local.returncode == remote.returncode == 0, remote.stderr
+    names = sorted(p.name for p in (tmp_path / "dask").glob("part-*.parquet"))
+    assert names == sorted(p.name for p in (tmp_path / "local").glob("part-*.parquet"))
+    assert len(names) == 6 and "800 cases: 800 computed" in remote.stderr
+    a, b = (pd.read_parquet(tmp_path / n) for n in ("local", "dask"))
+    a, b = (f.apply(lambda c: c.astype(str) if isinstance(c.dtype, pd.CategoricalDtype)
+                    else c) for f in (a, b))
+    pd.testing.assert_frame_equal(a, b)
