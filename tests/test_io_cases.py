@@ -1164,3 +1164,22 @@ def test_a_case_given_as_quantities_is_the_case_given_as_text():
                                   "load": Q_(2600.5, "kgf"), "inflation_pressure": Q_(120, "kPa")})
     for name in ("load", "inflation_pressure"):
         assert as_quantities.values[name][0] == as_text.values[name][0]
+
+
+@pytest.mark.parametrize("end", ["\r", "\r\n"])
+def test_a_short_row_is_refused_whatever_the_line_ends(tmp_path, end):
+    """A lone CR ends a record as LF does (old Mac files): a short row is refused there too,
+    in one pass as in parts, and a quoted line break is still no short row."""
+    from terra.io.tables import csv_partitions, read_table
+
+    src = tmp_path / "cases.csv"
+    lines = SHORT.splitlines() + [f'"two\nlines",{TIRE},{SOIL},2600,1.2']
+    src.write_bytes(end.join(lines).encode("utf-8") + end.encode())
+    raw = read_table(src)
+    assert raw.rows.tolist() == [1, 2, 3, 4] and list(raw.errors) == [2]
+    assert "row 2: 4 values in a row of 5 columns" in str(raw.errors[2])
+    assert raw.frame.iat[3, 0] == "two\nlines"
+    parts = [read_table(src, part=p) for p in csv_partitions(src, 1)]
+    assert [p.rows.tolist() for p in parts] == [[1], [2], [3], [4]]
+    assert [list(p.errors) for p in parts] == [[], [2], [], []]
+    assert str(parts[1].errors[2]) == str(raw.errors[2])

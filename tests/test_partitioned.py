@@ -94,6 +94,65 @@ def test_block_edges_do_not_cut_records(monkeypatch, tmp_path):
     assert b"".join(p.data for p in parts) == AWKWARD.encode("utf-8").split(b"\n", 1)[1]
 
 
+# Old Mac (lone CR) and Windows (CRLF) line ends, with a quoted line break of either kind
+# in a label, a blank line, a row too long, a row too short and a bad value.
+def _line_ends(end, inside):
+    return "".join(line + end for line in [
+        "case,tire,soil,load [kgf]",
+        f'"a label{inside}over two lines",{TIRE},{SOIL},2600',
+        f"plain,{TIRE},{SOIL},2700",
+        "",
+        f"too many,{TIRE},{SOIL},2600,7",
+        f"too few,{TIRE},{SOIL}",
+        f"bad,{TIRE},{SOIL},-5",
+        f"last,{TIRE},{SOIL},3000"])[:-len(end)]       # no line break at the end
+
+
+LINE_ENDS = [pytest.param("\r", "\r", id="cr"), pytest.param("\r", "\n", id="cr-quoted-lf"),
+             pytest.param("\r\n", "\r\n", id="crlf"),
+             pytest.param("\r\n", "\r", id="crlf-quoted-cr")]
+
+
+@pytest.mark.parametrize("end, inside", LINE_ENDS)
+def test_cr_and_crlf_files_are_cut_into_parts_as_one_pass_reads_them(
+        capsys, tmp_path, end, inside):
+    cases = tmp_path / "cases.csv"
+    cases.write_bytes(_line_ends(end, inside).encode("utf-8"))
+    options = partitioned.Options(str(cases))
+    summary = partitioned.predict_file(cases, tmp_path / "p.csv", options, rows=2)
+    assert (summary.cases, summary.parts, summary.errors) == (6, 4, 3)  # 7 rows, 1 blank
+    from terra.io import cases as c
+    from terra.output import predict_output
+
+    frame, _ = predict_output(c.read_cases(cases))
+    tables.write_table(frame, tmp_path / "whole.csv")
+    assert (tmp_path / "p.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
+    assert frame["case"].iloc[0] == f"a label{inside}over two lines"
+    # through the command, in parts of 1 to 3 rows: the same bytes, messages and row numbers
+    code, _, lines = _same_as_one_pass(capsys, tmp_path, cases, (1, 2, 3))
+    assert code == 1
+    assert [ln.split(":")[0] for ln in lines] == ["row 4", "row 5", "row 6"]
+
+
+@pytest.mark.parametrize("end, inside", LINE_ENDS)
+def test_cr_and_crlf_records_are_whole_at_every_block_edge(monkeypatch, tmp_path, end, inside):
+    # blocks of 1 to 24 bytes: a CRLF, a quoted line break and the header's end fall on
+    # every block boundary
+    data = _line_ends(end, inside).encode("utf-8")
+    cases = tmp_path / "cases.csv"
+    cases.write_bytes(data)
+    header, records = data[:data.index(end.encode()) + len(end)], data[data.index(end.encode())
+                                                                        + len(end):]
+    for block in range(1, 25):
+        monkeypatch.setattr(tables, "PARTITION_BLOCK", block)
+        parts = list(tables.csv_partitions(cases, 2))
+        assert [(p.first_row, p.records) for p in parts] == [(1, 2), (3, 2), (5, 2), (7, 1)], \
+            block
+        assert all(p.header == header for p in parts), block
+        assert b"".join(p.data for p in parts) == records, block
+        assert parts[0].data.endswith(f"2700{end}".encode()), block
+
+
 def test_parts_with_other_columns_are_computed_again_with_the_files(capsys, tmp_path):
     # a1 given with α = 1 and α = 0.8 in different rows: a column each; one row with a
     # cone index and no q; so each one-row part has a layout of its own
