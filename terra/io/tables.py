@@ -26,6 +26,7 @@ import pandas as pd
 import yaml
 
 from .. import table_files
+from .csvbytes import after_header, blocks, header_line, record_ends
 from .errors import InputError, TableError, quoted
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
@@ -285,12 +286,10 @@ def csv_partitions(path, rows):
     check_file(path, path.suffix.lower())
     rows = max(1, int(rows))
     with path.open("rb") as f:
-        header = _header_line(f)
+        header = header_line(f, PARTITION_BLOCK)
         pieces, count, first, inside = [], 0, 1, 0
-        while block := f.read(PARTITION_BLOCK):
-            while block.endswith(b"\r") and (more := f.read(1)):
-                block += more          # a "\r\n" is one line end: never cut between them
-            ends, inside = _record_ends(block, inside)
+        for block in blocks(f, PARTITION_BLOCK):
+            ends, inside = record_ends(block, inside)
             start = taken = 0
             while len(ends) - taken >= rows - count:
                 taken += rows - count
@@ -303,54 +302,6 @@ def csv_partitions(path, rows):
         tail = b"".join(pieces)
         if tail:
             yield CsvPart(header, tail, first, count + (not tail.endswith((b"\n", b"\r"))))
-
-
-def _header_line(f):
-    """The first line of the binary file *f*, with its line end, *f* left just after it.
-
-    A line ends at ``\\n``, ``\\r\\n`` or a lone ``\\r``, as the text reader of one pass
-    (``newline=""``) ends it; ``readline`` would read a ``\\r``-only file whole.
-    """
-    line = b""
-    while block := f.read(PARTITION_BLOCK):
-        ends = [i for i in (block.find(b"\r"), block.find(b"\n")) if i >= 0]
-        if not ends:
-            line += block
-            continue
-        end = min(ends) + 1
-        if block[end - 1:end] == b"\r":
-            if end == len(block):
-                block += f.read(1)
-            if block[end:end + 1] == b"\n":
-                end += 1
-        f.seek(end - len(block), 1)
-        return line + block[:end]
-    return line
-
-
-def _record_ends(block, inside):
-    """Offsets of the line breaks that end a record in *block*, and the quote state after.
-
-    A line break is ``\\n``, ``\\r\\n`` (its ``\\n`` ends the record) or a lone ``\\r``, as
-    pandas and the csv module read them; a block must not end between ``\\r`` and ``\\n``.
-    *inside* is 1 when the block starts inside a quoted field. In CSV a quote inside a
-    quoted field is doubled, so a line break is outside quotes when the quotes before it
-    are even in number.
-    """
-    b = np.frombuffer(block, dtype=np.uint8)
-    breaks = b == 10                               # ord('\n')
-    if block.find(b"\r") >= 0:
-        lone = b == 13                             # ord('\r'), unless a "\n" follows
-        lone[:-1] &= ~breaks[1:]
-        breaks |= lone
-    if not inside and block.find(b'"') < 0:
-        return np.flatnonzero(breaks), 0           # no quotes: every line break
-    # parity of the quotes so far; uint8 wraps at 256, which keeps the parity
-    odd = np.cumsum(b == 34, dtype=np.uint8)       # ord('"')
-    odd += inside
-    odd &= 1
-    ends = np.flatnonzero(breaks & (odd == 0))
-    return ends, int(odd[-1])
 
 
 def _read_csv(path, kind, part=None):
@@ -400,17 +351,10 @@ def _read_csv(path, kind, part=None):
         errors = {}
         if frame.shape[1] != len(header) or any(
                 issubclass(w.category, pd.errors.ParserWarning) for w in said) or \
-                _short_record(_after_header(path) if part is None else part.data,
+                _short_record(after_header(path) if part is None else part.data,
                               delimiter, _named_width(header)):
             frame, errors = _read_csv_by_line(text, delimiter, header, first, part is None)
     return frame, header, list(range(first, first + len(frame))), errors, delimiter
-
-
-def _after_header(path):
-    """The bytes of the CSV file *path* after its header line: its records."""
-    with path.open("rb") as f:
-        _header_line(f)
-        return f.read()
 
 
 def split_header_safe(header):
@@ -432,8 +376,8 @@ def _short_record(data, delimiter, width):
     b = np.frombuffer(data, dtype=np.uint8)
     outside = True
     if data.find(b'"') >= 0:
-        outside = (np.cumsum(b == 34, dtype=np.uint8) & 1) == 0     # ord('"'); as above
-    ends, _ = _record_ends(data, 0)           # the record ends csv_partitions cuts at
+        outside = (np.cumsum(b == 34, dtype=np.uint8) & 1) == 0     # ord('"'); as record_ends
+    ends, _ = record_ends(data, 0)            # the record ends csv_partitions cuts at
     if not data.endswith((b"\n", b"\r")):
         ends = np.append(ends, len(b))
     starts = np.concatenate(([0], ends[:-1] + 1))

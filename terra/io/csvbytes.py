@@ -1,0 +1,66 @@
+"""Where the lines and records of a CSV file end, found in its bytes (for reading it in parts).
+
+A line ends at ``\\n``, ``\\r\\n`` or a lone ``\\r`` (old Mac files), as pandas, the csv
+module and a text file opened with ``newline=""`` end it; a record ends at a line end
+outside quotes (a quoted field may hold line breaks):
+
+>>> ends, inside = record_ends(b'a\\r"b\\rc"\\r\\nd\\n', 0)
+>>> ends.tolist(), inside
+([1, 8, 10], 0)
+"""
+
+import numpy as np
+
+
+def blocks(f, size):
+    """The bytes of the binary file *f*, *size* at a time, never cut between ``\\r`` and
+    ``\\n`` (a ``\\r\\n`` is one line end: cut there, it would count as two)."""
+    while block := f.read(size):
+        while block.endswith(b"\r") and (more := f.read(1)):
+            block += more
+        yield block
+
+
+def header_line(f, size):
+    """The first line of the binary file *f*, with its line end, *f* left just after it;
+    read *size* bytes at a time (``readline`` would read a ``\\r``-only file whole)."""
+    line = b""
+    for block in blocks(f, size):
+        ends = [i for i in (block.find(b"\r"), block.find(b"\n")) if i >= 0]
+        if ends:
+            end = min(ends) + 1 + (block[min(ends):min(ends) + 2] == b"\r\n")
+            f.seek(end - len(block), 1)
+            return line + block[:end]
+        line += block
+    return line
+
+
+def after_header(path, size=1 << 20):
+    """The bytes of the CSV file *path* after its header line: its records."""
+    with open(path, "rb") as f:
+        header_line(f, size)
+        return f.read()
+
+
+def record_ends(block, inside):
+    """Offsets of the line ends that end a record in *block*, and the quote state after.
+
+    Of a ``\\r\\n``, its ``\\n`` ends the record (*block* must not end between them:
+    :func:`blocks`). *inside* is 1 when the block starts inside a quoted field. In CSV a
+    quote inside a quoted field is doubled, so a line end is outside quotes when the
+    quotes before it are even in number.
+    """
+    b = np.frombuffer(block, dtype=np.uint8)
+    breaks = b == 10                               # ord('\n')
+    if block.find(b"\r") >= 0:
+        lone = b == 13                             # ord('\r'), unless a "\n" follows
+        lone[:-1] &= ~breaks[1:]
+        breaks |= lone
+    if not inside and block.find(b'"') < 0:
+        return np.flatnonzero(breaks), 0           # no quotes: every line end
+    # parity of the quotes so far; uint8 wraps at 256, which keeps the parity
+    odd = np.cumsum(b == 34, dtype=np.uint8)       # ord('"')
+    odd += inside
+    odd &= 1
+    ends = np.flatnonzero(breaks & (odd == 0))
+    return ends, int(odd[-1])
