@@ -137,7 +137,7 @@ def _predict_in_parts(args, models, suffix):
     if args.scheduler is not None:                  # a bad address: refused before any work
         cluster.check_address(args.scheduler)
         cluster.timeout()
-    partitioned.check(args.cases, rows)             # a bad header: refused before any work
+    table = partitioned.check(args.cases, rows)     # a bad header: refused before any work
     seed = None
     if args.uncertainty:
         seed = fresh_seed() if args.seed is None else args.seed
@@ -162,10 +162,10 @@ def _predict_in_parts(args, models, suffix):
     try:
         if args.scheduler is not None:
             summary = partitioned.predict_on_dask(args.scheduler, args.cases, args.output,
-                                                  options, rows, progress, say)
+                                                  options, rows, progress, say, table)
         else:
             summary = partitioned.predict_file(args.cases, args.output, options, rows=rows,
-                                               progress=progress, say=say)
+                                               progress=progress, say=say, table=table)
     finally:
         if bar and bar[0] is not None:
             bar[0].close()

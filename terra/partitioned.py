@@ -27,6 +27,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from . import cluster, table_files
@@ -76,29 +77,45 @@ class Summary:
     recomputed: int = 0        #: parts computed a second time with the file's layout
 
 
-def partitions(path, rows=PART_ROWS):
+def read_whole(path):
+    """The table of an XLSX or YAML cases file, read whole (an XLSX sheet holds at most
+    ~1 million rows); None for a CSV, which is read part by part."""
+    path = Path(path)
+    return None if path.suffix.lower() == ".csv" else read_table(path, "cases")
+
+
+def partitions(path, rows=PART_ROWS, table=None):
     """The parts of a cases file: :class:`CsvPart` of a CSV, else slices of the table.
 
-    XLSX and YAML are read whole (an XLSX sheet holds at most ~1 million rows), then cut.
+    XLSX and YAML are read whole, then cut; *table*, that file's :func:`read_whole`
+    already read, is cut without reading the file again.
     """
-    path = Path(path)
-    if path.suffix.lower() == ".csv":
-        yield from csv_partitions(path, rows)
+    raw = read_whole(path) if table is None else table
+    if raw is None:
+        yield from csv_partitions(Path(path), rows)
         return
-    raw = read_table(path, "cases")
+    refused = np.array(sorted(raw.errors), dtype=np.int64)
     for start in range(0, len(raw.frame), rows):
         numbers = raw.rows[start:start + rows]
+        # the part's refused rows: a bisection of the sorted row numbers, not a scan of all
+        ours = refused[np.searchsorted(refused, numbers[0]):
+                       np.searchsorted(refused, numbers[-1], side="right")]
         yield RawTable(raw.frame.iloc[start:start + rows].reset_index(drop=True), raw.columns,
                        numbers, raw.path, raw.kind, raw.delimiter,
-                       {r: e for r, e in raw.errors.items() if r in set(numbers.tolist())})
+                       {int(r): raw.errors[int(r)] for r in ours[np.isin(ours, numbers)]})
 
 
 def check(path, rows=PART_ROWS):
-    """Read the first part here, so that a bad header is refused before any work starts."""
-    for part in partitions(path, rows):
-        if isinstance(part, CsvPart):
+    """Read the first part here, so that a bad header is refused before any work starts.
+
+    Returns :func:`read_whole` of the file, for :func:`predict_file` (None for a CSV).
+    """
+    table = read_whole(path)
+    if table is None:
+        for part in csv_partitions(Path(path), rows):
             read_table(path, "cases", part)
-        return
+            break
+    return table
 
 
 def predict_part(part, options, layout=None):
@@ -141,15 +158,17 @@ def run_here(fn, *args):
 
 
 def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART_ROWS,
-                 progress=None, say=None):
+                 progress=None, say=None, table=None):
     """Predict every row of *cases* into *output* (CSV or XLSX), part by part, atomically.
 
     ``submit(fn, *args)`` returns a future of ``fn(*args)`` (default: run here); at most
     *in_flight* parts are submitted ahead of the one being written. ``progress(rows)``
     is called after each part is written, and ``say(message)`` with each row's error
-    message, in row order. Returns a :class:`Summary`.
+    message, in row order. *table* is :func:`check`'s (else the file is read here, once,
+    for the parts and any part computed again). Returns a :class:`Summary`.
     """
     output = Path(output)
+    table = read_whole(cases) if table is None else table
     say = say or (lambda message: None)
     summary = Summary()
     kept = []                      # per part: (layout, offset, length) or (layout, frame)
@@ -182,7 +201,7 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
                 if progress is not None:
                     progress(part.cases)
 
-            for part in partitions(cases, rows):
+            for part in partitions(cases, rows, table):
                 pending.append(submit(predict_part, part, options))
                 while len(pending) > max(0, in_flight - 1):
                     take()
@@ -198,7 +217,7 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
         summary.recomputed = len(redo)
         redone = {}
         if redo:                   # rare: compute those parts again, with the file's layout
-            for i, part in enumerate(partitions(cases, rows)):
+            for i, part in enumerate(partitions(cases, rows, table)):
                 if i in redo:
                     redone[i] = submit(predict_part, part, options, layout).result()
         if options.csv:
@@ -231,7 +250,8 @@ def _rewrite(tmp, kept, redone):
         fresh.unlink(missing_ok=True)
 
 
-def predict_on_dask(address, cases, output, options, rows, progress=None, say=None):
+def predict_on_dask(address, cases, output, options, rows, progress=None, say=None,
+                    table=None):
     """``terra predict --scheduler``: :func:`predict_file` on Dask.
 
     Each part is a task; twice as many parts as the cluster has threads are in flight,
@@ -254,7 +274,7 @@ def predict_on_dask(address, cases, output, options, rows, progress=None, say=No
 
         try:
             return predict_file(cases, output, options, submit, in_flight=2 * threads,
-                                rows=rows, progress=progress, say=say)
+                                rows=rows, progress=progress, say=say, table=table)
         except cluster.Unavailable as err:  # no worker left: said here, with the outcome
             raise cluster.Unavailable(f"{err}; nothing was written") from None
         except (ValueError, OSError):       # the input's own errors, raised on a worker

@@ -197,6 +197,76 @@ def test_yaml_in(capsys, tmp_path):
     _same_as_one_pass(capsys, tmp_path, cases, (2, 3))
 
 
+def _counted(monkeypatch, module, name, calls):
+    real = getattr(module, name)
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs.get("data_only", name))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, counting)
+
+
+def _mixed_cases(path):
+    """Cases in XLSX or YAML: a load as a formula with no saved value in XLSX (refused),
+    and a1 with α = 1 and α = 0.8: a column each, so parts of 2 rows are computed again."""
+    header = ["case", "tire", "soil", "load [kgf]", "deflection_offset [cm]",
+              "deflection_exponent [-]", "deflection_coefficient [cm*(kgf/cm**2)**alpha/kgf]"]
+    rows = [["a", TIRE, SOIL, 2600, 0.1, 1.0, 0.001], ["b", TIRE, SOIL, "=2000+600"],
+            ["c", TIRE, SOIL, 2700], ["d", TIRE, SOIL, 2800, 0.1, 0.8, 0.002],
+            ["e", TIRE, SOIL, 2900]]
+    if path.suffix == ".xlsx":
+        from openpyxl import Workbook
+
+        book = Workbook()
+        book.active.title = "cases"
+        for row in [header] + rows:
+            book.active.append(row)
+        book.save(path)
+    else:
+        rows[1][3] = [2000, 600]                         # a list: refused
+        path.write_text("\n".join("- {" + ", ".join(f"'{h}': {v!r}" for h, v in zip(header, r))
+                                   + "}" for r in rows))
+    return path
+
+
+@pytest.mark.parametrize("suffix", [".xlsx", ".yaml"])
+def test_xlsx_and_yaml_are_read_once_in_parts(capsys, monkeypatch, tmp_path, suffix):
+    import openpyxl
+
+    cases = _mixed_cases(tmp_path / f"cases{suffix}")
+    whole = _predict(capsys, cases, tmp_path / "whole.csv")
+    reads, books, summaries = [], [], []
+    _counted(monkeypatch, tables, "read_xlsx" if suffix == ".xlsx" else "_read_yaml", reads)
+    _counted(monkeypatch, openpyxl, "load_workbook", books)
+    real = partitioned.predict_file
+    monkeypatch.setattr(partitioned, "predict_file",
+                        lambda *a, **k: summaries.append(real(*a, **k)) or summaries[-1])
+    parts = _predict(capsys, cases, tmp_path / "parts.csv", "--partition-rows", "2")
+    assert parts == whole and parts[0] == 1 and parts[2][0].startswith("row 2:")
+    assert (summaries[0].parts, summaries[0].recomputed) == (3, 2)  # so cut again for those
+    assert len(reads) == 1
+    # the formula check opens the workbook once more, for the formulas (data_only=False)
+    assert books == ([True, False] if suffix == ".xlsx" else [])
+
+
+def test_many_refused_rows_each_go_to_their_own_part(capsys, tmp_path):
+    # 3,000 rows, every second one a list where a row belongs: 1,500 refused by the reader
+    cases = tmp_path / "cases.yaml"
+    cases.write_text("".join(f"- [{i}, 2]\n" if i % 2 else
+                             f"- {{tire: {TIRE}, soil: {SOIL}, 'load [kgf]': {2000 + i}}}\n"
+                             for i in range(3000)))
+    raw = tables.read_table(cases)
+    assert len(raw.errors) == 1500
+    parts = list(partitioned.partitions(cases, 7, raw))
+    assert [p.rows[0] for p in parts] == list(range(1, 3001, 7))
+    for part in parts:
+        assert list(part.errors) == [r for r in part.rows.tolist() if r % 2 == 0]
+        assert all(part.errors[r] is raw.errors[r] for r in part.errors)
+    code, _, lines = _same_as_one_pass(capsys, tmp_path, cases, (7, 1000))
+    assert code == 1 and len(lines) == 1500 and lines[0].startswith("row 2:")
+
+
 def test_a_header_only_file_is_refused_as_in_one_pass(tmp_path):
     cases = tmp_path / "cases.csv"
     cases.write_text(f"tire,soil\n\n\n")
