@@ -42,6 +42,17 @@ def after_header(path, size=1 << 20):
         return f.read()
 
 
+def line_ends(block, b):
+    """Where the bytes *block* (*b*, as uint8) end a line, as booleans: at each ``\\n``
+    and each ``\\r`` that no ``\\n`` follows."""
+    breaks = b == 10                               # ord('\n')
+    if block.find(b"\r") >= 0:
+        lone = b == 13                             # ord('\r'), unless a "\n" follows
+        lone[:-1] &= ~breaks[1:]
+        breaks |= lone
+    return breaks
+
+
 def record_ends(block, inside):
     """Offsets of the line ends that end a record in *block*, and the quote state after.
 
@@ -51,11 +62,7 @@ def record_ends(block, inside):
     quotes before it are even in number.
     """
     b = np.frombuffer(block, dtype=np.uint8)
-    breaks = b == 10                               # ord('\n')
-    if block.find(b"\r") >= 0:
-        lone = b == 13                             # ord('\r'), unless a "\n" follows
-        lone[:-1] &= ~breaks[1:]
-        breaks |= lone
+    breaks = line_ends(block, b)
     if not inside and block.find(b'"') < 0:
         return np.flatnonzero(breaks), 0           # no quotes: every line end
     # parity of the quotes so far; uint8 wraps at 256, which keeps the parity

@@ -26,7 +26,7 @@ import pandas as pd
 import yaml
 
 from .. import table_files
-from .csvbytes import after_header, blocks, header_line, record_ends
+from .csvbytes import after_header, blocks, header_line, line_ends, record_ends
 from .errors import InputError, TableError, quoted
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
@@ -377,7 +377,7 @@ def _short_record(data, delimiter, width):
     outside = True
     if data.find(b'"') >= 0:
         outside = (np.cumsum(b == 34, dtype=np.uint8) & 1) == 0     # ord('"'); as record_ends
-    ends, _ = record_ends(data, 0)            # the record ends csv_partitions cuts at
+    ends = np.flatnonzero(line_ends(data, b) & outside)   # as csv_partitions cuts them
     if not data.endswith((b"\n", b"\r")):
         ends = np.append(ends, len(b))
     starts = np.concatenate(([0], ends[:-1] + 1))
