@@ -29,12 +29,13 @@ from dataclasses import dataclass, field, replace
 from itertools import chain
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from . import cluster, table_files
 from .files import atomic_file, temp_sibling
 from .io import cases as _cases
-from .io.tables import (XLSX_MAX_ROWS, CsvPart, RawTable, TableError, csv_partitions, no_data,
+from .io.tables import (XLSX_MAX_ROWS, RawTable, TableError, csv_partitions, no_data,
                         read_table)
 from .output import header_layout, output_layout, predict_output
 
@@ -81,29 +82,45 @@ class Summary:
     kept: int = 0              #: a sweep dataset's parts already written by an earlier run
 
 
-def partitions(path, rows=PART_ROWS):
+def read_whole(path):
+    """The table of an XLSX or YAML cases file, read whole (an XLSX sheet holds at most
+    ~1 million rows); None for a CSV, which is read part by part."""
+    path = Path(path)
+    return None if path.suffix.lower() == ".csv" else read_table(path, "cases")
+
+
+def partitions(path, rows=PART_ROWS, table=None):
     """The parts of a cases file: :class:`CsvPart` of a CSV, else slices of the table.
 
-    XLSX and YAML are read whole (an XLSX sheet holds at most ~1 million rows), then cut.
+    XLSX and YAML are read whole, then cut; *table*, that file's :func:`read_whole`
+    already read, is cut without reading the file again.
     """
-    path = Path(path)
-    if path.suffix.lower() == ".csv":
-        yield from csv_partitions(path, rows)
+    raw = read_whole(path) if table is None else table
+    if raw is None:
+        yield from csv_partitions(Path(path), rows)
         return
-    raw = read_table(path, "cases")
+    refused = np.array(sorted(raw.errors), dtype=np.int64)
     for start in range(0, len(raw.frame), rows):
         numbers = raw.rows[start:start + rows]
+        # the part's refused rows: a bisection of the sorted row numbers, not a scan of all
+        ours = refused[np.searchsorted(refused, numbers[0]):
+                       np.searchsorted(refused, numbers[-1], side="right")]
         yield RawTable(raw.frame.iloc[start:start + rows].reset_index(drop=True), raw.columns,
                        numbers, raw.path, raw.kind, raw.delimiter,
-                       {r: e for r, e in raw.errors.items() if r in set(numbers.tolist())})
+                       {int(r): raw.errors[int(r)] for r in ours[np.isin(ours, numbers)]})
 
 
 def check(path, rows=PART_ROWS):
-    """Read the first part here, so that a bad header is refused before any work starts."""
-    for part in partitions(path, rows):
-        if isinstance(part, CsvPart):
+    """Read the first part here, so that a bad header is refused before any work starts.
+
+    Returns :func:`read_whole` of the file, for :func:`predict_file` (None for a CSV).
+    """
+    table = read_whole(path)
+    if table is None:
+        for part in csv_partitions(Path(path), rows):
             read_table(path, "cases", part)
-        return
+            break
+    return table
 
 
 def predict_part(part, options, layout=None):
@@ -148,7 +165,8 @@ def run_here(fn, *args):
 
 
 def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART_ROWS,
-                 progress=None, say=None, metadata=None, compression=None, parts=None):
+                 progress=None, say=None, metadata=None, compression=None, parts=None,
+                 table=None):
     """Predict every row of *cases* into *output* (CSV, XLSX or Parquet), part by part,
     atomically.
 
@@ -158,9 +176,13 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
     message, in row order. Parquet (``options.parquet``, with ``options.layout``) is
     written part by part as they come, its schema the first part's, with the run's
     ``metadata`` and ``compression``. ``parts()`` gives the parts (default: those of
-    the file *cases*, :func:`partitions`). Returns a :class:`Summary`.
+    the file *cases*, :func:`partitions`, cut from *table*, :func:`check`'s, where it is
+    given: else the file is read here, once, for the parts and any part computed again).
+    Returns a :class:`Summary`.
     """
-    parts = parts or (lambda: partitions(cases, rows))
+    if parts is None:
+        table = read_whole(cases) if table is None else table
+        parts = (lambda: partitions(cases, rows, table))  # noqa: E731 - read once, cut twice
     if options.parquet:
         return _predict_parquet(cases, output, options, submit, in_flight, parts(),
                                 progress, say, metadata, compression)
@@ -297,7 +319,7 @@ def _rewrite(tmp, kept, redone):
 
 
 def predict_on_dask(address, cases, output, options, rows, progress=None, say=None,
-                    metadata=None, compression=None, parts=None):
+                    metadata=None, compression=None, parts=None, table=None):
     """``terra predict --scheduler``: :func:`predict_file` on Dask.
 
     Each part is a task; twice as many parts as the cluster has threads are in flight,
@@ -308,7 +330,7 @@ def predict_on_dask(address, cases, output, options, rows, progress=None, say=No
     with on_dask(address, rows) as (submit, in_flight):
         return predict_file(cases, output, options, submit, in_flight=in_flight, rows=rows,
                             progress=progress, say=say, metadata=metadata,
-                            compression=compression, parts=parts)
+                            compression=compression, parts=parts, table=table)
 
 
 @contextmanager

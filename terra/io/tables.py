@@ -26,6 +26,7 @@ import pandas as pd
 import yaml
 
 from .. import table_files
+from .csvbytes import after_header, blocks, header_line, line_ends, record_ends
 from .errors import InputError, TableError, quoted
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
@@ -293,10 +294,10 @@ def csv_partitions(path, rows):
     check_file(path, path.suffix.lower())
     rows = max(1, int(rows))
     with path.open("rb") as f:
-        header = f.readline()
+        header = header_line(f, PARTITION_BLOCK)
         pieces, count, first, inside = [], 0, 1, 0
-        while block := f.read(PARTITION_BLOCK):
-            ends, inside = _record_ends(block, inside)
+        for block in blocks(f, PARTITION_BLOCK):
+            ends, inside = record_ends(block, inside)
             start = taken = 0
             while len(ends) - taken >= rows - count:
                 taken += rows - count
@@ -308,25 +309,7 @@ def csv_partitions(path, rows):
             count += len(ends) - taken
         tail = b"".join(pieces)
         if tail:
-            yield CsvPart(header, tail, first, count + (not tail.endswith(b"\n")))
-
-
-def _record_ends(block, inside):
-    """Offsets of the line breaks that end a record in *block*, and the quote state after.
-
-    *inside* is 1 when the block starts inside a quoted field. In CSV a quote inside a
-    quoted field is doubled, so a line break is outside quotes when the quotes before it
-    are even in number.
-    """
-    b = np.frombuffer(block, dtype=np.uint8)
-    if not inside and block.find(b'"') < 0:
-        return np.flatnonzero(b == 10), 0          # ord('\n'); no quotes: every line break
-    # parity of the quotes so far; uint8 wraps at 256, which keeps the parity
-    odd = np.cumsum(b == 34, dtype=np.uint8)       # ord('"')
-    odd += inside
-    odd &= 1
-    ends = np.flatnonzero((b == 10) & (odd == 0))
-    return ends, int(odd[-1])
+            yield CsvPart(header, tail, first, count + (not tail.endswith((b"\n", b"\r"))))
 
 
 def _read_csv(path, kind, part=None):
@@ -376,8 +359,8 @@ def _read_csv(path, kind, part=None):
         errors = {}
         if frame.shape[1] != len(header) or any(
                 issubclass(w.category, pd.errors.ParserWarning) for w in said) or \
-                _short_record(path.read_bytes().partition(b"\n")[2] if part is None
-                              else part.data, delimiter, _named_width(header)):
+                _short_record(after_header(path) if part is None else part.data,
+                              delimiter, _named_width(header)):
             frame, errors = _read_csv_by_line(text, delimiter, header, first, part is None)
     return frame, header, list(range(first, first + len(frame))), errors, delimiter
 
@@ -401,9 +384,9 @@ def _short_record(data, delimiter, width):
     b = np.frombuffer(data, dtype=np.uint8)
     outside = True
     if data.find(b'"') >= 0:
-        outside = (np.cumsum(b == 34, dtype=np.uint8) & 1) == 0     # ord('"'); as above
-    ends = np.flatnonzero((b == 10) & outside)
-    if not data.endswith(b"\n"):
+        outside = (np.cumsum(b == 34, dtype=np.uint8) & 1) == 0     # ord('"'); as record_ends
+    ends = np.flatnonzero(line_ends(data, b) & outside)   # as csv_partitions cuts them
+    if not data.endswith((b"\n", b"\r")):
         ends = np.append(ends, len(b))
     starts = np.concatenate(([0], ends[:-1] + 1))
     delimiters = np.flatnonzero((b == ord(delimiter)) & outside)
