@@ -70,7 +70,9 @@ def _predict(args):
     # those of this output left by killed runs (of processes provably gone)
     remove_stale_temps(output.parent, output.name)
     with _sigterm_unwinds():
-        if args.scheduler is not None or args.partition_rows is not None:
+        # Parquet is written part by part whatever the file: memory bounded by a part
+        if args.scheduler is not None or args.partition_rows is not None or \
+                suffix == ".parquet":
             return _predict_in_parts(args, models, suffix)
         return _predict_whole(args, models)
 
@@ -103,7 +105,8 @@ def _predict_whole(args, models):
             args.seed if args.uncertainty else None, progress=updates[0],
             layout=header_layout(table.columns.values(), models, args.mobility)
             if parquet else None,
-            mobile=args.mobility, mobility_progress=updates[1], spread_progress=updates[2])
+            mobile=args.mobility, mobility_progress=updates[1], spread_progress=updates[2],
+            as_frame=not parquet)
     finally:
         for bar in bars:
             if bar is not None:

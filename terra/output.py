@@ -27,7 +27,7 @@ from .io.errors import InputError
 from .io.schema import FIELDS, INPUTS, unit_for
 from .io.values import factor
 from .mobility import COLUMNS as MOBILITY_COLUMNS
-from .mobility import mobility, table_demand
+from .mobility import engine as mobility_engine, mobility, table_demand
 from .mobility_spread import spread_table
 from .model import Result
 from .uncertainty import PERCENTILES, propagate
@@ -65,7 +65,8 @@ def write_output(frame, path, metadata=None, compression=None):
 
 
 def predict_output(table, system="si", models=(), samples=None, seed=None, layout=None,
-                   progress=None, mobile=False, mobility_progress=None, spread_progress=None):
+                   progress=None, mobile=False, mobility_progress=None, spread_progress=None,
+                   as_frame=True):
     """``terra predict`` for a resolved table: its output frame and the propagation.
 
     ``samples`` (with ``seed``) adds the uncertainty columns (:func:`~terra.uncertainty.propagate`,
@@ -74,7 +75,9 @@ def predict_output(table, system="si", models=(), samples=None, seed=None, layou
     (:func:`terra.mobility_spread.spread_table` with the propagation's seed, which calls
     ``spread_progress``); the other arguments are those of :func:`output_frame`.
     """
-    result = predict_table(table)
+    # one engine whatever the rows (predict's "auto" turns on the size of the call): the
+    # parts of a file, however cut, give the numbers of one pass
+    result = predict_table(table, engine=mobility_engine())
     propagation = None
     if samples:
         propagation = propagate(table, samples, seed, progress=progress)
@@ -84,7 +87,8 @@ def predict_output(table, system="si", models=(), samples=None, seed=None, layou
         if samples:
             moves = replace(moves, spread=spread_table(table, samples, propagation.seed,
                                                        progress=spread_progress))
-    return output_frame(table, result, system, models, propagation, layout, moves), propagation
+    return output_frame(table, result, system, models, propagation, layout, moves,
+                        as_frame), propagation
 
 
 #: Rows whose mobility is computed together: its scans hold about 30 kB a row, so memory
@@ -201,7 +205,7 @@ def output_layout(table, models=(), mobile=False):
 
 
 def output_frame(table, result, system="si", models=(), propagation=None, layout=None,
-                 moves=None):
+                 moves=None, as_frame=True):
     """The inputs used and the results, one row per case, ``name [unit]`` headers.
 
     ``system`` is ``"si"`` or ``"paper"`` (kgf, cm, kgf/cm², kgf·m, degrees). Rows with an
@@ -212,6 +216,8 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
     adds ``<name> p05/p50/p95 [unit]`` for each spread result, ``probability_<state>``,
     the sample count, the share of samples left out as outside the model, and the seed.
     ``layout`` (default: :func:`output_layout` of ``table``) chooses the input columns.
+    ``as_frame=False`` returns the columns as a mapping of arrays, for Parquet: a frame
+    of them would copy every number.
     ``moves`` (a :class:`TableMobility` of the rows) adds its columns after Fujimoto's
     results, shows the ``required_pull`` and ``maximum_slip`` used (and ``maximum_slip``
     among the estimated inputs where it is the default) and joins its notes to
@@ -286,7 +292,9 @@ def output_frame(table, result, system="si", models=(), propagation=None, layout
     data["warnings [-]"] = warnings
     data["error [-]"] = _joined({i: [_row_message(e)] for i, e in table.errors.items()},
                                 table.n)
-    return pd.DataFrame(data)
+    if as_frame:
+        return pd.DataFrame(data)
+    return {k: np.full(table.n, v) if np.ndim(v) == 0 else v for k, v in data.items()}
 
 
 def _put(data, name, values, unit, system):

@@ -23,6 +23,8 @@ before the first part (:class:`PartWriter`); either way atomically.
 import json
 from pathlib import Path
 
+import numpy as np
+
 from .files import atomic_file
 
 #: The key of the run's options in the file metadata.
@@ -54,8 +56,9 @@ def schema_of(frame, metadata=None):
     import pyarrow as pa
 
     fields = []
-    for name in frame.columns:
-        column = frame[name]
+    names, column_of, _ = _columns(frame)
+    for name in names:
+        column = column_of(name)
         if _is_text(column):
             kind = pa.dictionary(pa.int32(), pa.string())
         elif pd_is_integer(column):
@@ -74,25 +77,38 @@ def pd_is_integer(column):
         column.dtype)
 
 
+def _columns(frame):
+    """``(names, column by name, rows)`` of a DataFrame or a mapping of equal-length
+    arrays (``terra predict``'s columns before any frame is built: a million-row frame
+    costs a copy of every number)."""
+    if hasattr(frame, "columns"):
+        return list(frame.columns), frame.__getitem__, len(frame)
+    names = list(frame)
+    return names, frame.__getitem__, len(frame[names[0]]) if names else 0
+
+
 def arrow_table(frame, schema):
-    """``frame`` as an Arrow table of ``schema`` (its columns, in its order)."""
+    """``frame`` (a DataFrame or a mapping of arrays) as an Arrow table of ``schema``
+    (its columns, in its order)."""
     import pyarrow as pa
 
     arrays = []
+    names, column_of, rows = _columns(frame)
     for field in schema:
-        column = frame[field.name] if field.name in frame.columns else None
+        column = column_of(field.name) if field.name in names else None
         if column is None:           # a column this part has none of: empty cells
-            arrays.append(pa.nulls(len(frame), field.type))
+            arrays.append(pa.nulls(rows, field.type))
         elif pa.types.is_dictionary(field.type):
-            text = column.to_numpy(dtype=object)
-            try:
-                array = pa.array(text, type=pa.string(), from_pandas=True)
+            try:    # pandas' Arrow-backed text passes as it is; object columns are read
+                array = pa.array(column, type=pa.string(), from_pandas=True)
             except (pa.ArrowInvalid, pa.ArrowTypeError):   # numbers among the labels
-                array = pa.array([None if v is None or v != v else str(v) for v in text],
-                                 type=pa.string())
+                array = pa.array([None if v is None or v != v else str(v)
+                                  for v in np.asarray(column, dtype=object)], type=pa.string())
+            if isinstance(array, pa.ChunkedArray):
+                array = array.combine_chunks()
             arrays.append(array.dictionary_encode())
         else:
-            arrays.append(pa.array(column.to_numpy(), type=field.type, from_pandas=True))
+            arrays.append(pa.array(np.asarray(column), type=field.type, from_pandas=True))
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
@@ -131,7 +147,7 @@ class PartWriter:
 
     def write(self, frame):
         """Append ``frame``'s rows (its columns those of the schema) as a row group."""
-        if len(frame):
+        if _columns(frame)[2]:
             self._writer.write_table(arrow_table(frame, self.schema))
 
     def __exit__(self, kind, error, traceback):

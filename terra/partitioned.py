@@ -136,7 +136,8 @@ def predict_part(part, options, layout=None):
     table = _cases.resolve(raw)
     layout = layout or options.layout
     frame, _ = predict_output(table, options.system, options.models, options.samples,
-                              options.seed, layout, mobile=options.mobility)
+                              options.seed, layout, mobile=options.mobility,
+                              as_frame=not options.parquet)
     out = PartResult(first, table.n,
                      layout or output_layout(table, options.models, options.mobility),
                      messages=_cases.messages(table),

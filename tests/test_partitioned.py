@@ -58,6 +58,20 @@ AWKWARD = (
 )
 
 
+def test_parts_on_either_side_of_the_engines_threshold_give_one_pass_bytes(
+        monkeypatch, tmp_path):
+    # predict's "auto" engine turns on the size of the call (numba from AUTO_MIN_CASES
+    # cases); the two engines agree to rounding, not to the bit. Brought down to 20 cases
+    # here, one pass of 60 rows and parts of 7 straddle it, as a million-row file does.
+    import terra.model
+    monkeypatch.setattr(terra.model, "AUTO_MIN_CASES", 20)
+    cases = random_cases_file(tmp_path / "cases.csv", 60, seed=13)
+    assert main(["predict", str(cases), "-o", str(tmp_path / "whole.csv")]) == 0
+    assert main(["predict", str(cases), "-o", str(tmp_path / "parts.csv"),
+                 "--partition-rows", "7"]) == 0
+    assert (tmp_path / "parts.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
+
+
 def test_awkward_csv_gives_the_same_bytes_and_row_numbers_in_any_parts(capsys, tmp_path):
     cases = tmp_path / "cases.csv"
     cases.write_bytes(AWKWARD.encode("utf-8"))

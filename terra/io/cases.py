@@ -163,9 +163,10 @@ def resolve(raw, overrides=None):
     table = CaseTable(n, np.asarray(raw.rows), {}, {}, source_list, {},
                       {c.name: c for c in raw.columns}, {}, {}, raw.path,
                       {"_raw": {}})
-    position = {int(r): i for i, r in enumerate(table.rows)}
-    for row, err in raw.errors.items():          # rows the reader could not use
-        table.fail(position[row], lambda _, e=err: e)
+    if raw.errors:                               # rows the reader could not use
+        position = {int(r): i for i, r in enumerate(table.rows)}
+        for row, err in raw.errors.items():
+            table.fail(position[row], lambda _, e=err: e)
     text = {}
     for name in TEXT_INPUTS + ("case", "test_id", "source", "notes"):
         if name in by_name:
@@ -181,20 +182,23 @@ def resolve(raw, overrides=None):
             source_list.append(pair)
         return source_list.index(pair)
 
+    # the rows with a bundled id and their ids' positions, once for every input
+    hits = {kind: (np.flatnonzero(ids[kind] >= 0), ids[kind][ids[kind] >= 0])
+            for kind in ("tire", "soil")}
     for name in _ORDER:
         values = np.full(n, np.nan)
         codes = np.zeros(n, dtype=np.int16)
         for kind in ("tire", "soil"):             # bundled: the lowest layer
             bundled, sources = paper.bundled(kind)
             if name in bundled.columns:
-                hit = ids[kind] >= 0
-                column = bundled[name].to_numpy()[ids[kind][hit]]
+                hit_rows, at = hits[kind]
+                column = bundled[name].to_numpy()[at]
                 found = ~np.isnan(column)
-                rows = np.flatnonzero(hit)[found]
+                rows = hit_rows[found]
                 values[rows] = column[found]
                 by_id = np.array([source_code(tuple(pair)) if pair else 0
                                   for pair in sources[name]], dtype=np.int16)
-                codes[rows] = by_id[ids[kind][hit]][found]
+                codes[rows] = by_id[at[found]]
         for mask, value, pair in layers.get(name, ()):
             values[mask] = value
             codes[mask] = source_code(pair)
@@ -227,6 +231,8 @@ def resolve(raw, overrides=None):
 
 def _text_column(cells):
     """A column of text, stripped, with "" for blank cells (vectorised)."""
+    if isinstance(cells.dtype, pd.StringDtype):   # pandas' text (Arrow): stripped there
+        return cells.fillna("").str.strip().to_numpy(dtype=object)
     cells = cells.astype("object")
     return cells.where(cells.notna(), "").astype(str).str.strip().to_numpy(dtype=object)
 
@@ -235,7 +241,8 @@ def _lookup(table, kind):
     """Row → position in the bundled table of ``kind`` (-1 for none or unknown)."""
     known = paper.bundled(kind)[0].index
     ident = table.text[kind]
-    pos = known.get_indexer(ident)
+    codes, distinct = pd.factorize(ident)       # a few ids over many rows: look each up once
+    pos = known.get_indexer(distinct)[codes] if len(distinct) else np.full(len(ident), -1)
     unknown = (pos < 0) & (ident != "")
     table.fail(np.flatnonzero(unknown), lambda i: InputError(
         "a bundled id: " + ", ".join(known), column=table.column_name(kind), value=ident[i]))
@@ -470,9 +477,18 @@ def _degrees(cell, unit):
 
 # --------------------------------------------------------------------------- predicting
 
+#: The inputs :func:`model_arguments` passes to the model.
+_MODEL_INPUTS = ("diameter", "width", "inflation_pressure", "carcass_pressure",
+                 "deflection_offset", "deflection_coefficient", "deflection_exponent",
+                 "hysteresis", "deflection", "rigid_rolling_resistance_coefficient", "q",
+                 "adhesion", "friction_angle", "shear_modulus", "load", "slip", "k")
+
+
 def model_arguments(table, mask=None):
     """(Tire, Soil, load, slip, law, k) for the rows of ``mask`` (all by default)."""
-    v = table.values if mask is None else {k: a[mask] for k, a in table.values.items()}
+    if mask is not None and np.all(mask):
+        mask = None                  # every row: no copies of a million-row table
+    v = table.values if mask is None else {k: table.values[k][mask] for k in _MODEL_INPUTS}
     law = table.law if mask is None else table.law[mask]
     tire = Tire(v["diameter"], v["width"], v["inflation_pressure"], v["carcass_pressure"],
                 v["deflection_offset"], v["deflection_coefficient"], v["deflection_exponent"],
@@ -499,12 +515,12 @@ def replaced(arguments, rows=None, **si_values):
             si_values.get("slip", slip), law, si_values.get("k", k))
 
 
-def predict_table(table, **si_values):
+def predict_table(table, engine="auto", **si_values):
     """:func:`terra.predict` for every computable row, in one vectorised call.
 
     ``si_values`` replace inputs by SI values or arrays that broadcast against the rows
-    (e.g. ``slip=1.0``). Returns a :class:`~terra.model.Result` of ``table.n`` rows:
-    rows with an error have state ``""`` and NaN results.
+    (e.g. ``slip=1.0``); ``engine`` is predict's. Returns a :class:`~terra.model.Result`
+    of ``table.n`` rows: rows with an error have state ``""`` and NaN results.
     """
     ok = table.ok
     result_fields = [f.name for f in fields(Result)]
@@ -513,7 +529,8 @@ def predict_table(table, **si_values):
     out["law"] = np.asarray(table.law, dtype=object).copy()
     if ok.any():
         with np.errstate(all="ignore"):
-            result = predict(*replaced(model_arguments(table, ok), ok, **si_values))
+            result = predict(*replaced(model_arguments(table, ok), ok, **si_values),
+                             engine=engine)
         for name in result_fields:
             value = getattr(result, name)
             out[name][ok] = value

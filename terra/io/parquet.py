@@ -44,9 +44,10 @@ def read_parquet(path, kind):
         if pa.types.is_dictionary(column.type):
             column = column.cast(column.type.value_type)
         headers.append(header)
-        columns.append(column.to_numpy(zero_copy_only=False) if (
-            pa.types.is_floating(column.type) or pa.types.is_integer(column.type))
-            else column.to_pandas(types_mapper=None).astype(object).to_numpy())
+        numeric = pa.types.is_floating(column.type) or pa.types.is_integer(column.type)
+        # text stays in Arrow (pandas' str): the input layer's text operations run there
+        columns.append(column.to_numpy(zero_copy_only=False) if numeric else
+                       column.to_pandas())
     frame = pd.DataFrame(dict(enumerate(columns))) if columns else pd.DataFrame(
         index=range(table.num_rows))
     return frame, headers, list(range(1, table.num_rows + 1)), {}
