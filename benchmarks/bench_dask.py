@@ -6,6 +6,7 @@ Usage::
     python benchmarks/bench_dask.py --only reports           # 24 design reports
     python benchmarks/bench_dask.py --only reports --reports 48 --no-pdf
     python benchmarks/bench_dask.py --only predict --predict-rows 2000000
+    python benchmarks/bench_dask.py --only sweep --sweep-cases 10000000
 
 reports: the same N design reports (``terra.reports.build:default_jobs``; HTML and PDF
 where Chromium is installed) built by the local pool of 2 processes and through a
@@ -19,6 +20,10 @@ repeats both and compares the medians.
 predict: ``terra predict`` of a 10,000,000-row cases file (``--predict-rows``) through a
 2-worker cluster against one local pass over 1,000,000 rows (``--baseline-rows``): rows/s
 of both, their ratio, and the client's peak memory against its target of 2 GB.
+
+sweep: ``terra sweep`` of about 10,000,000 cases (``--sweep-cases``) to a Parquet dataset,
+here and through the 2-worker cluster: cases/s of both, their ratio (target ≥ 1.6) and
+the client's peak memory (target ≤ 1 GB).
 
 Figures are printed, never asserted.
 """
@@ -229,8 +234,71 @@ def predict_figures(args) -> int:
     return status
 
 
+#: terra sweep's targets: the client's peak memory, and Dask's rows/s over local's.
+SWEEP_RSS_TARGET_MB = 1024.0
+SWEEP_RATIO_TARGET = 1.6
+
+
+def sweep_spec(path: Path, cases: int) -> int:
+    """Write a spec of about *cases* cases: every Table 1 tire × Table 2 soil, 25 pressures,
+    40 loads and as many slips as make up the rest; returns its number of cases."""
+    slips = max(2, round(cases / (13 * 8 * 25 * 40)))
+    path.write_text("axes:\n  tire: all\n  soil: all\n"
+                    "  inflation_pressure: 0.8:3.2:0.1 kgf/cm**2\n"
+                    "  load: 1000:4900:100 kgf\n"
+                    f"  slip: 0:1:{1 / (slips - 1)!r}\n", encoding="utf-8")
+    return 13 * 8 * 25 * 40 * slips
+
+
+def sweep_figures(args) -> int:
+    """``terra sweep`` of about 10,000,000 cases (``--sweep-cases``) to a Parquet dataset,
+    here (one process) and through the 2-worker cluster (each worker writing its own
+    parts), the same spec: rows/s of both, their ratio against its target, and the
+    client's peak resident memory against its target. Both are the real command in a
+    subprocess; the cluster's start is not counted."""
+    import shutil
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from bench_predict import TERRA, run
+
+    folder = Path(tempfile.mkdtemp(prefix="bench-dask-sweep-"))
+    status = 0
+    try:
+        spec = folder / "sweep.yaml"
+        cases = sweep_spec(spec, args.sweep_cases)
+        local = run([str(TERRA), "sweep", str(spec), "-o", str(folder / "local"), "--dataset"],
+                    args.timeout)
+        (folder / "cluster").mkdir()
+        with local_dask_cluster(folder / "cluster", args.workers, nanny=args.nanny) as address:
+            remote = run([str(TERRA), "sweep", str(spec), "-o", str(folder / "dask"),
+                          "--dataset", "--scheduler", address], args.timeout)
+        print(f"sweep: {cases:,} cases to a Parquet dataset (50,000 a part), here and "
+              f"through {args.workers} Dask workers")
+        for name, (wall, rss, rc, _, err) in (("local", local),
+                                              (f"Dask, {args.workers} workers", remote)):
+            if rc not in (0, 1):
+                print(f"  {name:16}: FAILED (rc {rc}): {err.strip().splitlines()[-1:]}")
+                status = 1
+                continue
+            print(f"  {name:16}: {wall:7.1f} s  {cases / wall:10,.0f} cases/s  peak RSS "
+                  f"{rss:7,.0f} MB")
+        if not status:
+            ratio = local[0] / remote[0]
+            size = sum(p.stat().st_size for p in (folder / "dask").glob("*.parquet")) / 2**20
+            print(f"  cases/s Dask / local: {ratio:.2f}   target >= {SWEEP_RATIO_TARGET}  "
+                  f"{'PASS' if ratio >= SWEEP_RATIO_TARGET else 'MISS'}")
+            print(f"  client peak RSS (Dask run): {remote[1]:,.0f} MB   target <= "
+                  f"{SWEEP_RSS_TARGET_MB:,.0f} MB  "
+                  f"{'PASS' if remote[1] <= SWEEP_RSS_TARGET_MB else 'MISS'}")
+            print(f"  output: {size:,.0f} MB of Parquet in "
+                  f"{len(list((folder / 'dask').glob('part-*.parquet')))} parts")
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return status
+
+
 #: The sections, in the order they run; each takes the parsed arguments, returns a status.
-SECTIONS = {"reports": reports_figures, "predict": predict_figures}
+SECTIONS = {"reports": reports_figures, "predict": predict_figures, "sweep": sweep_figures}
 
 
 def main(argv=None) -> int:
@@ -257,7 +325,10 @@ def main(argv=None) -> int:
     predict.add_argument("--baseline-rows", type=int, default=BASELINE_ROWS, metavar="N",
                          help="rows of the local one-pass run (default 1,000,000)")
     predict.add_argument("--timeout", type=float, default=1800.0,
-                         help="seconds before a predict run is killed (default 1800)")
+                         help="seconds before a predict or sweep run is killed (default 1800)")
+    sweep = ap.add_argument_group("sweep")
+    sweep.add_argument("--sweep-cases", type=int, default=10_000_000, metavar="N",
+                       help="about this many cases in the sweep (default 10,000,000)")
     args = ap.parse_args(argv)
     status = 0
     for name in args.only or SECTIONS:
