@@ -795,6 +795,10 @@ CATALOGUE = [
                          "row 2", "load [kgf]", "'#DIV/0!'", "error value",
                          "correct the formula", fmt="xlsx", name="cases.xlsx"),
                  id="xlsx-error-value-div0"),
+    # the last row holds an error value and nothing else: a refused row, not a blank one
+    pytest.param(refused([GOOD, {"load [kgf]": ErrorValue("#DIV/0!")}], "cx", "row 2",
+                         "load [kgf]", "'#DIV/0!'", "error value", fmt="xlsx",
+                         name="cases.xlsx"), id="xlsx-last-row-only-an-error-value"),
     pytest.param(refused([GOOD, bad({"inflation_pressure [kgf/cm**2]": ErrorValue("#N/A")})],
                          "cx", "row 2", "inflation_pressure [kgf/cm**2]", "'#N/A'",
                          "error value", fmt="xlsx", name="cases.xlsx"),

@@ -123,18 +123,18 @@ def _values(ws):
     ws.reset_dimensions()           # the saved dimension may be wrong: read every cell
     rows, failed, last = [], {}, -1
     for r, row in enumerate(ws.iter_rows()):
-        values = []
+        values, refused = [], False
         for c, cell in enumerate(row):
             value = cell.value
             if cell.data_type == "e":
                 failed[(r, c)] = ("error", str(value))
-                value = None
+                value, refused = None, True
             elif cell.data_type == "n" and value is not None and not isinstance(value, bool):
                 value = int(value) if float(value).is_integer() else float(value)
             values.append(value)
         while values and values[-1] is None:
             values.pop()
-        if values:
+        if values or refused:       # a row holding only an error value is a refused row
             last = r
         rows.append(values)
     rows = rows[:last + 1]
