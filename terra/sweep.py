@@ -423,9 +423,10 @@ def main(args, bar=None):
         (progress_bar.write if progress_bar is not None else print)(message, file=sys.stderr)
 
     def run(submit, in_flight):
-        if args.dataset:
-            return write_dataset(sweep, out, options, rows, submit, in_flight, progress, say,
-                                 metadata, args.compression)
+        if args.dataset:   # the workers write the parts, the client holds no rows: keep
+            # more in flight, so that no worker waits for the next part's round trip
+            return write_dataset(sweep, out, options, rows, submit, 4 * in_flight, progress,
+                                 say, metadata, args.compression)
         return partitioned.predict_file(args.spec, out, options, submit, in_flight, rows,
                                         progress, say, metadata, args.compression,
                                         parts=lambda: sweep.parts(rows))
