@@ -9,7 +9,11 @@ written here. A spreadsheet program runs a cell that begins with ``=``, ``+``, `
 * CSV has no cell types: a text cell beginning with one of those characters that is not
   a number is written with a leading apostrophe (as OWASP recommends), which spreadsheet
   programs show as text. Numbers, and text such as ``-5`` or ``+1.5``, are written as
-  they are; so is every ordinary label, byte for byte.
+  they are; so is every ordinary label.
+
+CSV is written by Arrow (``pyarrow.csv``, about seven times as fast as pandas' writer):
+floats in their shortest form that reads back exactly, empty cells for NaN and None,
+every text cell in quotes.
 
 Reading a terra output back as a cases file removes that apostrophe (:func:`unguard`,
 called by the input layer for its text columns).
@@ -23,7 +27,9 @@ called by the input layer for its text columns).
 from __future__ import annotations
 
 import contextlib
+import csv
 import datetime
+import io
 import numbers
 import os
 from pathlib import Path
@@ -36,6 +42,8 @@ from .files import atomic_file
 FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 SUFFIXES = (".csv", ".xlsx")
 _WIDTH_LIMIT = 60           # characters: the widest column of a styled sheet
+_BATCH_ROWS = 4096          # rows Arrow formats at a time: a little faster than its 1,024
+#                             on terra's 41 columns; 16,384 is slower (measured)
 
 
 def formula_safe(text: str) -> str:
@@ -60,37 +68,96 @@ def _is_number(text):
     return True
 
 
-def guarded(frame):
-    """*frame* with its text cells made formula-safe for CSV (a copy where one changes)."""
-    import pandas as pd
+def csv_bytes(frame) -> bytes:
+    """The CSV of *frame* as :func:`write_table` writes it (UTF-8; no index, text guarded).
 
-    out = frame
-    for i in range(frame.shape[1]):
-        column = frame.iloc[:, i]
-        if pd.api.types.is_numeric_dtype(column.dtype) or pd.api.types.is_bool_dtype(
-                column.dtype):
-            continue
-        risky = _starts_risky(column)
-        if risky.any():
-            if out is frame:
-                out = frame.copy()
-            values = column.to_numpy(dtype=object, copy=True)
-            values[risky] = [formula_safe(v) for v in values[risky]]
-            out.isetitem(i, values)
-    return out
-
-
-def _starts_risky(column):
-    """Which cells of an object column are text beginning as a formula does."""
-    try:
-        return column.str[:1].isin(FORMULA_START).to_numpy(dtype=bool)
-    except AttributeError:        # no text at all in the column (blank, numbers)
-        return np.zeros(len(column), dtype=bool)
+    Each cell's bytes depend on that cell and its column's type only, so that the rows of
+    a file written in parts (:mod:`terra.partitioned`) are those of one pass.
+    """
+    sink = io.BytesIO()
+    _write_csv(frame, sink)
+    return sink.getvalue()
 
 
 def csv_text(frame) -> str:
-    """The CSV text of *frame* as :func:`write_table` writes it (no index, text guarded)."""
-    return guarded(frame).to_csv(index=False)
+    """:func:`csv_bytes` as text."""
+    return csv_bytes(frame).decode("utf-8")
+
+
+def _write_csv(frame, handle):
+    """Write *frame* as CSV to the binary *handle*: its header, then Arrow's rows.
+
+    Arrow writes floats in their shortest form that reads back exactly (``0`` for 0.0,
+    ``1e-7``), NaN and None as empty cells, and quotes every text cell. The header is
+    written as pandas wrote it (quoted only where a name needs it).
+    """
+    from pyarrow import csv as arrow_csv
+
+    text = io.StringIO()
+    csv.writer(text, lineterminator="\n").writerow([str(c) for c in frame.columns])
+    handle.write(text.getvalue().encode("utf-8"))
+    if len(frame) and frame.shape[1]:
+        arrow_csv.write_csv(arrow_table(frame), handle, arrow_csv.WriteOptions(
+            include_header=False, batch_size=_BATCH_ROWS))
+
+
+def arrow_table(frame):
+    """*frame* as the Arrow table its CSV is written from: numbers and truth values as
+    they are (NaN as null), every other cell as formula-safe text, empty text as null."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    arrays = [_arrow_column(frame.iloc[:, i]) for i in range(frame.shape[1])]
+    if len(arrays) == 1 and arrays[0].null_count:   # an empty cell alone: a blank line
+        arrays = [pc.fill_null(pc.cast(arrays[0], pa.large_string()), "")]   # is written ""
+    return pa.Table.from_arrays(arrays, names=[str(i) for i in range(len(arrays))])
+
+
+def _arrow_column(column):
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    dtype = column.dtype
+    if pd.api.types.is_bool_dtype(dtype) or pd.api.types.is_integer_dtype(dtype) or (
+            pd.api.types.is_float_dtype(dtype) and dtype.itemsize >= 4):
+        values = pa.array(column, from_pandas=True)
+        if pa.types.is_floating(values.type) and values.null_count < len(values):
+            values = pc.if_else(pc.is_nan(values), pa.scalar(None, values.type), values)
+        return values
+    if isinstance(dtype, pd.StringDtype):
+        values = pa.array(column, type=pa.large_string(), from_pandas=True)
+    else:
+        cells = column.to_numpy(dtype=object)
+        if pd.api.types.infer_dtype(cells, skipna=True) not in ("string", "empty"):
+            # numbers among text, truth values, dates...: each cell as pandas wrote it
+            cells = [None if _blank(v) else str(v) for v in cells]
+        values = pa.array(cells, type=pa.large_string(), from_pandas=True)
+    if isinstance(values, pa.ChunkedArray):       # a column of joined frames
+        values = values.combine_chunks()
+    values = pc.if_else(pc.equal(values, ""), pa.scalar(None, values.type), values)
+    return _guarded(values)
+
+
+def _blank(value):
+    import pandas as pd
+
+    return value is None or (pd.api.types.is_scalar(value) and bool(pd.isna(value)))
+
+
+def _guarded(values):
+    """The Arrow text array *values* with :func:`formula_safe` applied to each cell that
+    begins as a formula does (only those cells are looked at one by one)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    risky = pc.fill_null(pc.is_in(pc.utf8_slice_codeunits(values, 0, 1),
+                                  value_set=pa.array(FORMULA_START)), False)
+    if not pc.any(risky).as_py():
+        return values
+    cells = values.filter(risky).to_pylist()
+    return pc.replace_with_mask(values, risky,
+                                pa.array([formula_safe(v) for v in cells], values.type))
 
 
 def write_table(frame, path, *, sheet: str = "results", styled: bool = False) -> Path:
@@ -107,8 +174,8 @@ def write_table(frame, path, *, sheet: str = "results", styled: bool = False) ->
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_file(path) as tmp:
         if suffix == ".csv":
-            with open(tmp, "w", encoding="utf-8", newline="") as handle:
-                guarded(frame).to_csv(handle, index=False)
+            with open(tmp, "wb") as handle:
+                _write_csv(frame, handle)
         else:
             write_xlsx(frame, tmp, sheet=sheet, styled=styled)
     return path

@@ -6,6 +6,8 @@ file (prediction against prediction: the model is the same, the question is whet
 cutting the file changes anything). Cases files are synthetic, written here.
 """
 
+import csv
+import io
 import signal
 
 import pandas as pd
@@ -71,8 +73,8 @@ def test_formula_like_labels_are_guarded_in_parts_as_in_one_pass(capsys, tmp_pat
     cases.write_text(f"case,tire,soil\n=1+1,{TIRE},{SOIL}\n@SUM(A1),{TIRE},{SOIL}\n"
                      f"-5,{TIRE},{SOIL}\nplain,{TIRE},{SOIL}\n", encoding="utf-8")
     _, whole, _ = _same_as_one_pass(capsys, tmp_path, cases, (1, 3))
-    labels = [line.split(b",")[0] for line in whole.splitlines()[1:]]
-    assert labels == [b"'=1+1", b"'@SUM(A1)", b"-5", b"plain"]
+    labels = [row[0] for row in csv.reader(io.StringIO(whole.decode("utf-8")))][1:]
+    assert labels == ["'=1+1", "'@SUM(A1)", "-5", "plain"]
 
 
 def test_record_boundaries_respect_quotes(tmp_path):
