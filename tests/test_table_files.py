@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pytest
 from openpyxl import load_workbook
 
@@ -108,8 +109,10 @@ def test_csv_mixed_bool_and_nullable_columns_read_back_as_pandas_read_its_own():
         "flag": [True, False, True, True, False, True],
         "count": pd.array([1, None, 3, 4, 5, 6], dtype="Int64"),
         "share": pd.array([0.5, None, 0.25, 1.0, 0.0, 0.125], dtype="Float64"),
-        "blank": np.array([None, "", None, "", None, ""], dtype=object)})
+        "blank": np.array([None, "", None, "", None, ""], dtype=object),
+        "arrow": pd.arrays.ArrowExtensionArray(pa.array([1.5, np.nan, None, 2.0, 0.0, -1.0]))})
     ours = pd.read_csv(io.BytesIO(table_files.csv_bytes(frame)))
+    assert _cells(table_files.csv_bytes(frame))[2][-1] == ""           # NaN: an empty cell
     theirs = pd.read_csv(io.StringIO(frame.assign(
         mixed=[1, "'=a", None, 2.5, True, np.nan]).to_csv(index=False)))
     assert list(ours.columns) == list(theirs.columns)
@@ -130,6 +133,20 @@ def test_csv_parts_concatenated_are_the_whole():
     header = whole[:whole.index(b"\n") + 1]
     assert all(p.startswith(header) for p in parts)
     assert header + b"".join(p[len(header):] for p in parts) == whole
+
+
+def test_csv_of_many_blocks_has_every_row_in_order(monkeypatch):
+    """Blocks of rows are formatted on threads and written in order, as by one thread."""
+    n = 3 * table_files._BLOCK_ROWS + 5
+    frame = pd.DataFrame({"row": np.arange(n), "x [m]": np.arange(n) / 7,
+                          "case": np.where(np.arange(n) % 3 == 0, "-a", "b")})
+    threaded = table_files.csv_bytes(frame)
+    back = pd.read_csv(io.BytesIO(threaded))
+    assert back["row"].tolist() == list(range(n))
+    np.testing.assert_array_equal(back["x [m]"], frame["x [m]"])
+    assert back["case"].tolist()[:3] == ["'-a", "b", "b"]
+    monkeypatch.setattr(table_files, "_THREADS", 1)
+    assert table_files.csv_bytes(frame) == threaded
 
 
 def test_csv_of_one_column_keeps_its_empty_cells():
