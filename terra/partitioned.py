@@ -118,7 +118,7 @@ def predict_part(part, options, layout=None):
                      messages=_cases.messages(table),
                      warned=int((frame["warnings [-]"] != "").sum()))
     if options.csv:
-        text = table_files.csv_text(frame).encode("utf-8")   # formula-safe, as one pass
+        text = table_files.csv_bytes(frame)          # formula-safe, as one pass
         cut = text.index(b"\n") + 1
         out.header, out.body = text[:cut], text[cut:]
     else:

@@ -11,9 +11,9 @@ written here. A spreadsheet program runs a cell that begins with ``=``, ``+``, `
   programs show as text. Numbers, and text such as ``-5`` or ``+1.5``, are written as
   they are; so is every ordinary label.
 
-CSV is written by Arrow (``pyarrow.csv``, about seven times as fast as pandas' writer):
-floats in their shortest form that reads back exactly, empty cells for NaN and None,
-every text cell in quotes.
+CSV is written by Arrow (``pyarrow.csv``; on ``terra predict``'s output about nine times
+as fast as pandas' ``to_csv``, ``benchmarks/bench_predict.py``): floats in their shortest
+form that reads back exactly, empty cells for NaN and None, every text cell in quotes.
 
 Reading a terra output back as a cases file removes that apostrophe (:func:`unguard`,
 called by the input layer for its text columns).
@@ -44,7 +44,8 @@ FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 SUFFIXES = (".csv", ".xlsx")
 _WIDTH_LIMIT = 60           # characters: the widest column of a styled sheet
 _BLOCK_ROWS = 8192          # rows formatted at a time: larger blocks were slower (measured)
-_THREADS = 4                # at most, formatting blocks: 1.6 times as fast on 2 cores
+_THREADS = 4                # at most, formatting blocks: up to 1.6 times as fast on 2
+#                             idle cores (measured); the bytes do not depend on it
 
 
 def formula_safe(text: str) -> str:
@@ -96,7 +97,7 @@ def _write_csv(frame, handle):
     csv.writer(text, lineterminator="\n").writerow([str(c) for c in frame.columns])
     handle.write(text.getvalue().encode("utf-8"))
     if len(frame) and frame.shape[1]:
-        _write_rows(arrow_table(frame), handle)
+        _write_rows(csv_table(frame), handle)
 
 
 def _write_rows(table, handle):
@@ -131,9 +132,10 @@ def _csv_rows(block):
     return sink.getvalue()
 
 
-def arrow_table(frame):
+def csv_table(frame):
     """*frame* as the Arrow table its CSV is written from: numbers and truth values as
-    they are (NaN as null), every other cell as formula-safe text, empty text as null."""
+    they are (NaN as null), every other cell as formula-safe text, empty text as null.
+    (Parquet's table, :func:`terra.parquet_files.arrow_table`, keeps text unguarded.)"""
     import pyarrow as pa
     import pyarrow.compute as pc
 
