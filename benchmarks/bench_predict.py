@@ -1,4 +1,4 @@
-"""End-to-end ``terra predict`` on a large cases CSV against a pandas read/write floor.
+"""End-to-end ``terra predict`` on a large cases CSV against Arrow and pandas read/write floors.
 
 Run from the repository root::
 
@@ -12,14 +12,24 @@ removed at the end. Then, each ``--repeat`` times, best kept:
 
 * terra: the real command, ``.venv/bin/terra predict CASES -o OUT``, as a subprocess
   (interpreter start-up and imports included): wall time and peak resident memory;
-* the floor: a subprocess of the same Python that first loads terra's own output file into
-  a frame (untimed; columns that are wholly empty are put back as the empty text terra
-  writes), then times ``pd.read_csv(CASES)`` plus ``frame.to_csv(OUT2, index=False)`` --
-  reading the same input and writing the same output with nothing computed. Its timed
-  region is the floor; its whole wall time and peak memory are printed for reference.
+* the Arrow floor: a subprocess that first reads terra's own output file into an Arrow
+  table (untimed), then times ``pyarrow.csv.read_csv(CASES)`` plus writing that table as
+  CSV (terra's header line, then ``pyarrow.csv.write_csv`` of the rows, Arrow's defaults:
+  its reader on all cores, its writer on one) -- reading the same input and writing the
+  same output with nothing computed, as fast as Arrow does it. The ratio terra / this
+  floor is the target (at most 2 on 1,000,000 rows);
+* the pandas floor: the same with pandas (output loaded untimed, columns that are wholly
+  empty put back as the empty text terra writes; timed ``pd.read_csv(CASES)`` plus
+  ``frame.to_csv(OUT2, index=False)``), the writer terra used before issue 21;
+* where terra's time goes: a subprocess that runs the command's stages in one process,
+  each timed -- imports, the input layer (``read_cases``: reading and resolving), the model
+  (``predict_table``), building the output frame (``output_frame``) and writing it
+  (``write_table``; of which converting the frame to Arrow) -- and the rest of the
+  command's wall time (interpreter start-up, messages) by difference.
 
-It prints rows, the floor, terra, their ratio, terra's rows/s and peak RSS, with the
-targets and PASS/MISS, and whether the floor's file is byte-identical to terra's.
+It prints rows, both floors, terra, the ratios, terra's rows/s and peak RSS, with the
+targets and PASS/MISS, whether the Arrow floor's file is byte-identical to terra's, and
+the stages.
 Peak RSS is ``ru_maxrss`` of each child from ``os.wait4`` (KiB on Linux). On Linux that
 figure is at least the spawning process' resident size (exec keeps the old image's high
 water mark), so this process imports nothing heavy: the CSV is written by a child too.
@@ -52,7 +62,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 TERRA = Path(PYTHON).with_name("terra")          # the console script beside this Python
 
-TARGET_RATIO = 2.5         # terra / floor, wall seconds
+TARGET_RATIO = 2.0         # terra / Arrow floor, wall seconds (1,000,000 rows)
+TARGET_PANDAS_RATIO = 2.5  # terra / pandas floor: the target before the Arrow writer
 TARGET_RSS_MB = 2048.0     # terra peak resident memory
 TARGET_MOBILITY_RATIO = 10.0   # terra predict --mobility / terra predict, wall seconds
 HEADER = "tire,soil,inflation_pressure [kgf/cm**2],load [kgf],slip [-]"
@@ -80,13 +91,33 @@ GENERATE = textwrap.dedent("""
     frame.to_csv(path, index=False)
 """)
 
-FLOOR = textwrap.dedent("""
+ARROW_FLOOR = textwrap.dedent("""
+    import sys
+    import time
+    import pyarrow as pa
+    from pyarrow import csv
+
+    cases, terra_out, out = sys.argv[1:4]
+    with open(terra_out, "rb") as f:            # untimed: terra's header and output table
+        header = f.readline()
+    table = csv.read_csv(terra_out)
+    start = time.perf_counter()
+    csv.read_csv(cases)
+    read = time.perf_counter()
+    with pa.OSFile(out, "wb") as sink:
+        sink.write(header)
+        csv.write_csv(table, sink, csv.WriteOptions(include_header=False))
+    end = time.perf_counter()
+    print(repr(end - start), repr(read - start), repr(end - read))
+""")
+
+PANDAS_FLOOR = textwrap.dedent("""
     import sys
     import time
     import pandas as pd
 
     cases, terra_out, out = sys.argv[1:4]
-    frame = pd.read_csv(terra_out, float_precision="round_trip")   # untimed
+    frame = pd.read_csv(terra_out)              # untimed (floats read back exactly)
     for name in frame.columns:                  # all-empty text columns read back as NaN
         if frame[name].isna().all():
             frame[name] = pd.Series("", index=frame.index, dtype=object)
@@ -95,6 +126,33 @@ FLOOR = textwrap.dedent("""
     frame.to_csv(out, index=False)
     print(f"{time.perf_counter() - start!r}")
 """)
+
+
+STAGES = textwrap.dedent("""
+    import sys
+    import time
+
+    cases, out, units = sys.argv[1:4]
+    t0 = time.perf_counter()
+    import terra.cli  # noqa: F401 - what the command imports before it reads
+    from terra import table_files
+    from terra.io import cases as c, tables
+    from terra.output import output_frame
+    t1 = time.perf_counter()
+    table = c.read_cases(cases)
+    t2 = time.perf_counter()
+    result = c.predict_table(table)
+    t3 = time.perf_counter()
+    frame = output_frame(table, result, units)
+    t4 = time.perf_counter()
+    table_files.csv_table(frame)
+    t5 = time.perf_counter()
+    tables.write_table(frame, out)
+    t6 = time.perf_counter()
+    print(" ".join(repr(t) for t in (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t6 - t5, t5 - t4)))
+""")
+STAGE_NAMES = ("imports", "input layer (read_cases: read, resolve)", "model (predict_table)",
+               "frame building (output_frame)", "writing (write_table)")
 
 
 def run(cmd, timeout, cpu=None):
@@ -220,7 +278,7 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=1, help="timings of each; best is kept")
     parser.add_argument("--seed", type=int, default=2024)
     parser.add_argument("--units", choices=("si", "paper"), default="si",
-                        help="terra's --units (the floor writes whatever terra wrote)")
+                        help="terra's --units (the floors write whatever terra wrote)")
     parser.add_argument("--timeout", type=float, default=300.0,
                         help="seconds before a child is killed and reported as too slow")
     parser.add_argument("--mobility", action="store_true",
@@ -242,8 +300,9 @@ def main(argv=None):
             assert f.readline().strip() == HEADER
         size = cases.stat().st_size / 2**20
         terra_out, floor_out = folder / "terra_out.csv", folder / "floor_out.csv"
+        stage_out = folder / "stage_out.csv"
 
-        terra_runs, floor_runs = [], []
+        terra_runs, arrow_runs, pandas_runs, stage_runs = [], [], [], []
         terra_cmd = [str(TERRA), "predict", str(cases), "-o", str(terra_out)]
         if args.units != "si":
             terra_cmd += ["--units", args.units]
@@ -257,15 +316,25 @@ def main(argv=None):
                 failed = f"rc {rc}: {_last_line(err)}"
                 break
             terra_runs.append((wall, rss, _last_line(err)))
-            fwall, frss, frc, fout, ferr = run(
-                [PYTHON, "-c", FLOOR, str(cases), str(terra_out), str(floor_out)], args.timeout)
-            if frc != 0:
-                raise SystemExit(f"floor failed (rc {frc}):\n{ferr}")
-            floor_runs.append((float(fout.strip()), fwall, frss))
+            for script, runs in ((ARROW_FLOOR, arrow_runs), (PANDAS_FLOOR, pandas_runs)):
+                fwall, frss, frc, fout, ferr = run(
+                    [PYTHON, "-c", script, str(cases), str(terra_out), str(floor_out)],
+                    args.timeout)
+                if frc != 0:
+                    raise SystemExit(f"floor failed (rc {frc}):\n{ferr}")
+                runs.append(([float(x) for x in fout.split()], fwall, frss))
+                if script is ARROW_FLOOR:
+                    same = terra_out.read_bytes() == floor_out.read_bytes()
+            swall, _, src, sout, serr = run([PYTHON, "-c", STAGES, str(cases), str(stage_out),
+                                            args.units], args.timeout)
+            if src != 0:
+                raise SystemExit(f"the stages failed (rc {src}):\n{serr}")
+            stage_runs.append([float(x) for x in sout.split()])
 
         print(f"terra predict end-to-end benchmark ({args.rows:,} rows, {size:,.1f} MB cases "
               f"CSV written in {gen:.1f} s; Python {sys.version.split()[0]}, "
-              f"best of {max(1, args.repeat)}, --units {args.units})")
+              f"best of {max(1, args.repeat)}, --units {args.units}; {os.cpu_count()} cores, "
+              f"load average {os.getloadavg()[0]:.2f})")
         if failed:
             print(f"  terra predict FAILED: {failed}")
             if terra_runs:
@@ -273,25 +342,39 @@ def main(argv=None):
         else:
             t_wall = min(r[0] for r in terra_runs)
             t_rss = max(r[1] for r in terra_runs)
-            f_time = min(r[0] for r in floor_runs)
-            f_wall = min(r[1] for r in floor_runs)
-            f_rss = max(r[2] for r in floor_runs)
-            ratio = t_wall / f_time
-            same = terra_out.read_bytes() == floor_out.read_bytes()
+            a_time, a_read, a_write = min(r[0] for r in arrow_runs)
+            a_wall = min(r[1] for r in arrow_runs)
+            p_time = min(r[0][0] for r in pandas_runs)
+            p_wall = min(r[1] for r in pandas_runs)
+            p_rss = max(r[2] for r in pandas_runs)
+            ratio, p_ratio = t_wall / a_time, t_wall / p_time
             out_mb = terra_out.stat().st_size / 2**20
             print(f"  rows                     : {args.rows:14,}")
-            print(f"  floor (read_csv+to_csv)  : {f_time:14.2f} s   (subprocess wall "
-                  f"{f_wall:.2f} s incl. imports and the untimed load; peak RSS "
-                  f"{f_rss:,.0f} MB)")
-            print(f"  terra predict (command)  : {t_wall:14.2f} s   "
-                  f"({args.rows / t_wall:,.0f} rows/s; imports included)")
-            print(f"  ratio terra/floor        : {ratio:14.2f} x          "
+            print(f"  terra predict CSV -> CSV : {t_wall:14.2f} s   "
+                  f"({args.rows / t_wall:,.0f} rows/s; the command, imports included)")
+            print(f"  Arrow floor              : {a_time:14.2f} s   (read_csv {a_read:.2f} s, "
+                  f"write_csv {a_write:.2f} s; subprocess wall {a_wall:.2f} s)")
+            print(f"  pandas floor             : {p_time:14.2f} s   (read_csv + to_csv; "
+                  f"subprocess wall {p_wall:.2f} s incl. the untimed load; peak RSS "
+                  f"{p_rss:,.0f} MB)")
+            print(f"  ratio terra/Arrow floor  : {ratio:14.2f} x          "
                   f"target <= {TARGET_RATIO} x    {_verdict(ratio <= TARGET_RATIO)}")
+            print(f"  ratio terra/pandas floor : {p_ratio:14.2f} x          "
+                  f"target <= {TARGET_PANDAS_RATIO} x    "
+                  f"{_verdict(p_ratio <= TARGET_PANDAS_RATIO)}")
             print(f"  terra peak RSS           : {t_rss:14,.0f} MB         "
                   f"target <= {TARGET_RSS_MB:,.0f} MB  {_verdict(t_rss <= TARGET_RSS_MB)}")
-            print(f"  output                   : {out_mb:14,.1f} MB; floor's file "
+            print(f"  output                   : {out_mb:14,.1f} MB; the Arrow floor's file "
                   f"{'byte-identical to' if same else 'DIFFERS from'} terra's")
             print(f"  terra said               : {terra_runs[-1][2]}")
+            stages = min(stage_runs, key=lambda r: sum(r[:5]))
+            total = sum(stages[:5])
+            print(f"\nwhere terra's time goes (its stages in one process, {total:.2f} s in all; "
+                  f"the command's other {max(0.0, t_wall - total):.2f} s: interpreter "
+                  "start-up, messages)")
+            for name, seconds in zip(STAGE_NAMES, stages):
+                print(f"  {name:40} : {seconds:7.2f} s  {100 * seconds / total:5.1f} %")
+            print(f"  {'  of which the frame to Arrow':40} : {stages[5]:7.2f} s")
         if args.mobility and not mobility(folder, args.mobility_rows, args.seed, args.timeout,
                                           args.units, args.repeat):
             failed = failed or "terra predict --mobility"
