@@ -25,7 +25,7 @@ removed at the end. Then, each ``--repeat`` times, best kept:
   each timed -- imports, the input layer (``read_cases``: reading and resolving), the model
   (``predict_table``), building the output frame (``output_frame``) and writing it
   (``write_table``; of which converting the frame to Arrow) -- and the rest of the
-  command's wall time (interpreter start-up, messages) by difference.
+  command's wall time (interpreter start-up and exit, messages) by difference.
 
 It prints rows, both floors, terra, the ratios, terra's rows/s and peak RSS, with the
 targets and PASS/MISS, whether the Arrow floor's file is byte-identical to terra's, and
@@ -370,8 +370,8 @@ def main(argv=None):
             stages = min(stage_runs, key=lambda r: sum(r[:5]))
             total = sum(stages[:5])
             print(f"\nwhere terra's time goes (its stages in one process, {total:.2f} s in all; "
-                  f"the command's other {max(0.0, t_wall - total):.2f} s: interpreter "
-                  "start-up, messages)")
+                  f"the command's wall less these {t_wall - total:+.2f} s: interpreter "
+                  "start-up and exit, messages, and the noise between two runs)")
             for name, seconds in zip(STAGE_NAMES, stages):
                 print(f"  {name:40} : {seconds:7.2f} s  {100 * seconds / total:5.1f} %")
             print(f"  {'  of which the frame to Arrow':40} : {stages[5]:7.2f} s")
