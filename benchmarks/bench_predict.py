@@ -41,6 +41,10 @@ command as above: wall and CPU seconds (user + system of the child), peak RSS, a
 ratio of wall times against its target (the mobility columns cost at most 10 times the
 plain command).
 
+Then the same cases as a Parquet file (written by pyarrow, untimed) through
+``terra predict CASES.parquet -o OUT.parquet``: wall time, rows/s (target ≥ 150,000) and
+peak RSS (target ≤ 1.5 GB), and how many times faster than CSV → CSV in the same run.
+
 ``--profile`` also runs ``python -m cProfile -o PROF -m terra.cli predict`` (terra in the
 profiled process) on a ``--profile-rows`` file (default 200,000) and prints the top 20
 functions by cumulative time (terra's own, then all), the top 15 by own time and
@@ -239,6 +243,44 @@ def mobility(folder, rows, seed, timeout, units, repeat):
     return True
 
 
+TARGET_PARQUET_ROWS_PER_S = 150_000   # terra predict Parquet -> Parquet
+TARGET_PARQUET_RSS_MB = 1536.0
+TO_PARQUET = textwrap.dedent("""
+    import sys
+    import pyarrow.csv, pyarrow.parquet
+    pyarrow.parquet.write_table(pyarrow.csv.read_csv(sys.argv[1]), sys.argv[2])
+""")
+
+
+def parquet(folder, cases, rows, timeout, units, repeat, csv_wall):
+    """``terra predict`` of the same cases as a Parquet file into Parquet: rows/s and peak
+    memory against their targets, and the ratio to the CSV run's wall time (same run)."""
+    source = folder / "cases.parquet"
+    subprocess.run([PYTHON, "-c", TO_PARQUET, str(cases), str(source)], check=True,
+                   timeout=timeout)
+    runs = []
+    for _ in range(repeat):
+        wall, rss, code, _, err = run([str(TERRA), "predict", str(source), "-o",
+                                       str(folder / "out.parquet"), "--units", units], timeout)
+        if code not in (0, 1):
+            print(f"\nterra predict Parquet -> Parquet FAILED: {_last_line(err)}")
+            return False
+        runs.append((wall, rss, _last_line(err)))
+    wall, rss, said = min(runs)
+    rate = rows / wall
+    size = (folder / "out.parquet").stat().st_size / 2**20
+    print(f"\nterra predict Parquet -> Parquet ({rows:,} rows; the same cases as Parquet)")
+    print(f"  wall                     : {wall:14.2f} s   ({csv_wall / wall:.1f}x faster than "
+          "CSV -> CSV above)")
+    print(f"  rows/s                   : {rate:14,.0f}            target >= "
+          f"{TARGET_PARQUET_ROWS_PER_S:,}  {_verdict(rate >= TARGET_PARQUET_ROWS_PER_S)}")
+    print(f"  peak RSS                 : {rss:14,.0f} MB         target <= "
+          f"{TARGET_PARQUET_RSS_MB:,.0f} MB  {_verdict(rss <= TARGET_PARQUET_RSS_MB)}")
+    print(f"  output                   : {size:14,.1f} MB of Parquet (snappy)")
+    print(f"  terra said               : {said}")
+    return True
+
+
 def profile(folder, rows, seed, timeout, top):
     cases = folder / f"profile_{rows}.csv"
     generate(cases, rows, seed, timeout)
@@ -375,6 +417,9 @@ def main(argv=None):
             for name, seconds in zip(STAGE_NAMES, stages):
                 print(f"  {name:40} : {seconds:7.2f} s  {100 * seconds / total:5.1f} %")
             print(f"  {'  of which the frame to Arrow':40} : {stages[5]:7.2f} s")
+        if not failed and not parquet(folder, cases, args.rows, args.timeout, args.units,
+                                      args.repeat, t_wall):
+            failed = "terra predict Parquet -> Parquet"
         if args.mobility and not mobility(folder, args.mobility_rows, args.seed, args.timeout,
                                           args.units, args.repeat):
             failed = failed or "terra predict --mobility"

@@ -65,9 +65,9 @@ def record_ends(block, inside):
     breaks = line_ends(block, b)
     if not inside and block.find(b'"') < 0:
         return np.flatnonzero(breaks), 0           # no quotes: every line end
-    # parity of the quotes so far; uint8 wraps at 256, which keeps the parity
-    odd = np.cumsum(b == 34, dtype=np.uint8)       # ord('"')
-    odd += inside
-    odd &= 1
-    ends = np.flatnonzero(breaks & (odd == 0))
-    return ends, int(odd[-1])
+    # a line end is outside quotes where the quotes before it, and *inside*, are even:
+    # counted by bisection of the quotes' offsets, not a running sum over every byte
+    quotes = np.flatnonzero(b == 34)               # ord('"')
+    ends = np.flatnonzero(breaks)
+    ends = ends[((np.searchsorted(quotes, ends) + inside) & 1) == 0]
+    return ends, int((quotes.size + inside) & 1)

@@ -382,14 +382,15 @@ def _short_record(data, delimiter, width):
     holds fewer than *width* fields. Fields are counted by their delimiters outside quotes,
     vectorised: a file without short rows keeps pandas' fast path."""
     b = np.frombuffer(data, dtype=np.uint8)
-    outside = True
-    if data.find(b'"') >= 0:
-        outside = (np.cumsum(b == 34, dtype=np.uint8) & 1) == 0     # ord('"'); as record_ends
-    ends = np.flatnonzero(line_ends(data, b) & outside)   # as csv_partitions cuts them
+    ends = np.flatnonzero(line_ends(data, b))             # as csv_partitions cuts them
+    delimiters = np.flatnonzero(b == ord(delimiter))
+    if data.find(b'"') >= 0:   # outside quotes: an even number of them before (as record_ends)
+        quotes = np.flatnonzero(b == 34)                  # ord('"')
+        ends = ends[(np.searchsorted(quotes, ends) & 1) == 0]
+        delimiters = delimiters[(np.searchsorted(quotes, delimiters) & 1) == 0]
     if not data.endswith((b"\n", b"\r")):
         ends = np.append(ends, len(b))
     starts = np.concatenate(([0], ends[:-1] + 1))
-    delimiters = np.flatnonzero((b == ord(delimiter)) & outside)
     fields = 1 + np.searchsorted(delimiters, ends) - np.searchsorted(delimiters, starts)
     return any(data[starts[i]:ends[i]].strip(b' \t\r"' + delimiter.encode())
                for i in np.flatnonzero(fields < width))
