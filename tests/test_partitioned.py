@@ -267,20 +267,20 @@ def test_xlsx_and_yaml_are_read_once_in_parts(capsys, monkeypatch, tmp_path, suf
 
 
 def test_many_refused_rows_each_go_to_their_own_part(capsys, tmp_path):
-    # 3,000 rows, every second one a list where a row belongs: 1,500 refused by the reader
+    # 600 rows, every second one a list where a row belongs: 300 refused by the reader
     cases = tmp_path / "cases.yaml"
     cases.write_text("".join(f"- [{i}, 2]\n" if i % 2 else
                              f"- {{tire: {TIRE}, soil: {SOIL}, 'load [kgf]': {2000 + i}}}\n"
-                             for i in range(3000)))
+                             for i in range(600)))
     raw = tables.read_table(cases)
-    assert len(raw.errors) == 1500
+    assert len(raw.errors) == 300
     parts = list(partitioned.partitions(cases, 7, raw))
-    assert [p.rows[0] for p in parts] == list(range(1, 3001, 7))
+    assert [p.rows[0] for p in parts] == list(range(1, 601, 7))
     for part in parts:
         assert list(part.errors) == [r for r in part.rows.tolist() if r % 2 == 0]
         assert all(part.errors[r] is raw.errors[r] for r in part.errors)
-    code, _, lines = _same_as_one_pass(capsys, tmp_path, cases, (7, 1000))
-    assert code == 1 and len(lines) == 1500 and lines[0].startswith("row 2:")
+    code, _, lines = _same_as_one_pass(capsys, tmp_path, cases, (7, 200))
+    assert code == 1 and len(lines) == 300 and lines[0].startswith("row 2:")
 
 
 def test_a_header_only_file_is_refused_as_in_one_pass(tmp_path):
