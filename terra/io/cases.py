@@ -209,7 +209,8 @@ def resolve(raw, overrides=None):
                                                column.header)
             values[given] = user[given]
             codes[given] = 1
-            table.extra["_raw"][name] = raw.frame.iloc[:, i].to_numpy(dtype=object)
+            # the cells as written (for messages, one by one): not copied to objects
+            table.extra["_raw"][name] = raw.frame.iloc[:, i].array
             for pos, err in errors.items():
                 table.fail(pos, lambda _, e=err: e)
         table.values[name], table.sources[name] = values, codes

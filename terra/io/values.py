@@ -161,12 +161,18 @@ def column_to_si(series, name, unit, alpha=None, column=None):
     unit, or something unreadable) are read one by one.
     """
     n = len(series)
-    raw = series.to_numpy(dtype=object) if series.dtype == object else series.to_numpy()
-    if pd.api.types.is_numeric_dtype(series.dtype) and series.dtype != bool:
+    fast = _arrow_numbers(series)
+    if fast is not None:            # text in Arrow, every cell a number or empty
+        raw = series.array          # the cells as written, read one by one for messages
+        numbers, given = fast
+        odd = np.zeros(n, dtype=bool)
+    elif pd.api.types.is_numeric_dtype(series.dtype) and series.dtype != bool:
+        raw = series.to_numpy()
         numbers = np.asarray(raw, dtype=float)
         given = ~np.isnan(numbers)
         odd = np.zeros(n, dtype=bool)
     else:
+        raw = series.to_numpy(dtype=object)
         text = series.astype("object")
         isnull = text.isna().to_numpy().copy()
         numbers = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float, copy=True)
@@ -217,6 +223,26 @@ def column_to_si(series, name, unit, alpha=None, column=None):
         except InputError as err:
             errors[i] = err
     return values, given, errors
+
+
+def _arrow_numbers(series):
+    """``(numbers, given)`` of a column of text held in Arrow (pandas' ``str``) whose every
+    cell is a plain number or empty, parsed by Arrow; None otherwise (a unit in a cell, a
+    word, "nan" written out), for the cell-by-cell path and its messages."""
+    if not (isinstance(series.dtype, pd.StringDtype) and series.dtype.storage == "pyarrow"):
+        return None
+    import pyarrow as pa      # lazy: with pandas' Arrow-backed text, pyarrow is there
+
+    cells = pa.array(series.array)
+    cells = cells if isinstance(cells, pa.ChunkedArray) else pa.chunked_array([cells])
+    try:
+        numbers = cells.cast(pa.float64()).to_numpy()
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+        return None
+    given = ~cells.is_null().to_numpy(zero_copy_only=False)
+    if np.isnan(numbers[given]).any():     # "nan" written: refused cell by cell, as before
+        return None
+    return numbers, given
 
 
 def cell_unit(cell, unit=""):
