@@ -183,6 +183,20 @@ BASELINE_ROWS = 1_000_000
 CLIENT_RSS_TARGET_MB = 2048.0
 
 
+def _print_runs(runs, unit):
+    """One line per ``(name, count, run's result)``: its time, rate and peak memory, or
+    why it failed; returns 1 when one did, else 0."""
+    status = 0
+    for name, count, (wall, rss, rc, _, err) in runs:
+        if rc not in (0, 1):
+            print(f"  {name:16}: FAILED (rc {rc}): {err.strip().splitlines()[-1:]}")
+            status = 1
+            continue
+        print(f"  {name:16}: {wall:7.1f} s  {count / wall:10,.0f} {unit}/s  peak RSS "
+              f"{rss:7,.0f} MB")
+    return status
+
+
 def predict_figures(args) -> int:
     """``terra predict`` of 10,000,000 rows through the 2-worker cluster, against one local pass.
 
@@ -212,15 +226,9 @@ def predict_figures(args) -> int:
         print(f"predict: {args.predict_rows:,} rows ({size:,.0f} MB of cases, written in "
               f"{made:.0f} s) through {args.workers} Dask workers, against one local pass "
               f"over {args.baseline_rows:,} rows")
-        for name, rows, (wall, rss, rc, _, err) in (
-                ("local, one pass", args.baseline_rows, local),
-                (f"Dask, {args.workers} workers", args.predict_rows, remote)):
-            if rc not in (0, 1):
-                print(f"  {name:16}: FAILED (rc {rc}): {err.strip().splitlines()[-1:]}")
-                status = 1
-                continue
-            print(f"  {name:16}: {wall:7.1f} s  {rows / wall:10,.0f} rows/s  peak RSS "
-                  f"{rss:7,.0f} MB")
+        status = _print_runs((("local, one pass", args.baseline_rows, local),
+                              (f"Dask, {args.workers} workers", args.predict_rows, remote)),
+                             "rows")
         if not status:
             ratio = (args.predict_rows / remote[0]) / (args.baseline_rows / local[0])
             out = (folder / "dask.csv").stat().st_size / 2**30
@@ -274,14 +282,8 @@ def sweep_figures(args) -> int:
                           "--dataset", "--scheduler", address], args.timeout)
         print(f"sweep: {cases:,} cases to a Parquet dataset (50,000 a part), here and "
               f"through {args.workers} Dask workers")
-        for name, (wall, rss, rc, _, err) in (("local", local),
-                                              (f"Dask, {args.workers} workers", remote)):
-            if rc not in (0, 1):
-                print(f"  {name:16}: FAILED (rc {rc}): {err.strip().splitlines()[-1:]}")
-                status = 1
-                continue
-            print(f"  {name:16}: {wall:7.1f} s  {cases / wall:10,.0f} cases/s  peak RSS "
-                  f"{rss:7,.0f} MB")
+        status = _print_runs((("local", cases, local),
+                              (f"Dask, {args.workers} workers", cases, remote)), "cases")
         if not status:
             ratio = local[0] / remote[0]
             size = sum(p.stat().st_size for p in (folder / "dask").glob("*.parquet")) / 2**20

@@ -81,6 +81,15 @@ class Summary:
     recomputed: int = 0        #: parts computed a second time with the file's layout
     kept: int = 0              #: a sweep dataset's parts already written by an earlier run
 
+    def add(self, part, say):
+        """Count a finished :class:`PartResult` in, and ``say`` its rows' messages."""
+        self.parts += 1
+        self.cases += part.cases
+        self.errors += len(part.messages)
+        self.warned += part.warned
+        for message in part.messages:
+            say(message)
+
 
 def read_whole(path):
     """The table of an XLSX or YAML cases file, read whole (an XLSX sheet holds at most
@@ -197,12 +206,7 @@ def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART
 
             def take():
                 part = pending.popleft().result()
-                summary.parts += 1
-                summary.cases += part.cases
-                summary.errors += len(part.messages)
-                summary.warned += part.warned
-                for message in part.messages:
-                    say(message)
+                summary.add(part, say)
                 if not options.csv and summary.cases > XLSX_MAX_ROWS:
                     raise TableError(".csv for more than 1,048,575 rows", path=str(output),
                                      problem=f"over {XLSX_MAX_ROWS:,} rows do not fit in "
@@ -273,12 +277,7 @@ def _predict_parquet(cases, output, options, submit, in_flight, parts, progress,
         def take():
             nonlocal writer
             part = pending.popleft().result()
-            summary.parts += 1
-            summary.cases += part.cases
-            summary.errors += len(part.messages)
-            summary.warned += part.warned
-            for message in part.messages:
-                say(message)
+            summary.add(part, say)
             if part.frame is not None:
                 if writer is None:      # the schema: the first part's, every part's
                     writer = stack.enter_context(PartWriter(

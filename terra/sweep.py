@@ -292,12 +292,7 @@ def write_dataset(sweep, folder, options, rows, submit=partitioned.run_here, in_
 
     def take():
         out = pending.popleft().result()
-        summary.parts += 1
-        summary.cases += out.cases
-        summary.errors += len(out.messages)
-        summary.warned += out.warned
-        for message in out.messages:
-            say(message)
+        summary.add(out, say)
         if progress is not None:
             progress(out.cases)
 
