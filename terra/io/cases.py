@@ -231,11 +231,10 @@ def resolve(raw, overrides=None):
 
 
 def _text_column(cells):
-    """A column of text, stripped, with "" for blank cells (vectorised)."""
-    if isinstance(cells.dtype, pd.StringDtype):   # pandas' text (Arrow): stripped there
-        return cells.fillna("").str.strip().to_numpy(dtype=object)
-    cells = cells.astype("object")
-    return cells.where(cells.notna(), "").astype(str).str.strip().to_numpy(dtype=object)
+    """A column of text, stripped, with "" for blank cells: each distinct cell once (ids
+    repeat over many rows)."""
+    codes, distinct = pd.factorize(cells)          # a blank cell: code -1, the "" at the end
+    return np.array([str(v).strip() for v in distinct] + [""], dtype=object)[codes]
 
 
 def _lookup(table, kind):

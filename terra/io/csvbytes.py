@@ -71,3 +71,29 @@ def record_ends(block, inside):
     ends = np.flatnonzero(breaks)
     ends = ends[((np.searchsorted(quotes, ends) + inside) & 1) == 0]
     return ends, int((quotes.size + inside) & 1)
+
+
+def arrow_records(data, delimiter, width):
+    """The records *data* (CSV bytes after the header line) as a frame of *width* text
+    columns (NaN for an empty cell), read by Arrow on every core; or None where Arrow might
+    read the bytes otherwise than pandas' reader does (``skipinitialspace``, quotes, NUL)
+    or refuses them (a row of another width, a blank line among several columns, bytes
+    that are not UTF-8): that reader decides there, with its row-numbered messages."""
+    if not data or width < 1 or data.find(b'"') >= 0 or data.find(b"\x00") >= 0 or \
+            data.startswith(b" ") or data.find(delimiter.encode() + b" ") >= 0 or \
+            data.find(b"\n ") >= 0 or data.find(b"\r ") >= 0:
+        return None
+    import pandas as pd
+    import pyarrow as pa
+    from pyarrow import csv
+
+    names = [str(i) for i in range(width)]
+    try:
+        table = csv.read_csv(
+            pa.py_buffer(data), csv.ReadOptions(column_names=names),
+            csv.ParseOptions(delimiter=delimiter, quote_char=False, ignore_empty_lines=False),
+            csv.ConvertOptions(column_types=dict.fromkeys(names, pa.string()),
+                               null_values=[""], strings_can_be_null=True))
+    except (pa.ArrowInvalid, UnicodeDecodeError):
+        return None
+    return pd.DataFrame({i: table.column(i).to_pandas() for i in range(width)})

@@ -26,7 +26,8 @@ import pandas as pd
 import yaml
 
 from .. import table_files
-from .csvbytes import after_header, blocks, header_line, line_ends, record_ends
+from .csvbytes import (after_header, arrow_records, blocks, header_line, line_ends,
+                       record_ends)
 from .errors import InputError, TableError, quoted
 from .schema import FIELDS, TABLES
 from .values import blank, same_dimension
@@ -345,6 +346,10 @@ def _read_csv(path, kind, part=None):
         return path.open(encoding="utf-8-sig", newline="") if part is None else part.text()
 
     first = 1 if part is None else part.first_row
+    data = after_header(path) if part is None else part.data
+    frame = arrow_records(data, delimiter, len(header))
+    if frame is not None:
+        return frame, header, list(range(first, first + len(frame))), {}, delimiter
     try:
         with warnings.catch_warnings(record=True) as said:
             # an extra value in the first row only warns, and pandas drops it: refuse it
@@ -359,8 +364,7 @@ def _read_csv(path, kind, part=None):
         errors = {}
         if frame.shape[1] != len(header) or any(
                 issubclass(w.category, pd.errors.ParserWarning) for w in said) or \
-                _short_record(after_header(path) if part is None else part.data,
-                              delimiter, _named_width(header)):
+                _short_record(data, delimiter, _named_width(header)):
             frame, errors = _read_csv_by_line(text, delimiter, header, first, part is None)
     return frame, header, list(range(first, first + len(frame))), errors, delimiter
 
@@ -533,7 +537,9 @@ def _blank_rows(frame):
     blank = np.ones(len(frame), dtype=bool)
     for i in range(frame.shape[1]):
         col = frame.iloc[:, i]
-        if col.dtype == object or pd.api.types.is_string_dtype(col.dtype):
+        if isinstance(col.dtype, pd.StringDtype):     # text held by Arrow: tested there
+            blank &= (col.isna() | col.str.strip().eq("")).to_numpy(dtype=bool)
+        elif col.dtype == object or pd.api.types.is_string_dtype(col.dtype):
             cells = col.astype("object")
             is_text = cells.map(type).eq(str).to_numpy()
             empty = cells.isna().to_numpy() | (is_text & (
