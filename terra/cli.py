@@ -88,7 +88,8 @@ def _predict_whole(args, models):
     from .output import header_layout, predict_output, run_options, write_output
 
     table = cases.read_cases(args.cases)
-    parquet = Path(args.output).suffix.lower() == ".parquet"
+    suffix = Path(args.output).suffix.lower()
+    parquet = suffix == ".parquet"
     good = int(table.ok.sum())
     # bars where a stage takes more than a few seconds
     samples = args.uncertainty or 0
@@ -106,7 +107,7 @@ def _predict_whole(args, models):
             layout=header_layout(table.columns.values(), models, args.mobility)
             if parquet else None,
             mobile=args.mobility, mobility_progress=updates[1], spread_progress=updates[2],
-            as_frame=not parquet)
+            as_frame=suffix == ".xlsx")        # CSV and Parquet: written from the arrays
     finally:
         for bar in bars:
             if bar is not None:

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .files import atomic_file
+from .table_files import columns_of
 
 #: The key of the run's options in the file metadata.
 OPTIONS_KEY = b"terra"
@@ -56,7 +57,7 @@ def schema_of(frame, metadata=None):
     import pyarrow as pa
 
     fields = []
-    names, column_of, _ = _columns(frame)
+    names, column_of, _ = columns_of(frame)
     for name in names:
         column = column_of(name)
         if _is_text(column):
@@ -77,23 +78,13 @@ def pd_is_integer(column):
         column.dtype)
 
 
-def _columns(frame):
-    """``(names, column by name, rows)`` of a DataFrame or a mapping of equal-length
-    arrays (``terra predict``'s columns before any frame is built: a million-row frame
-    costs a copy of every number)."""
-    if hasattr(frame, "columns"):
-        return list(frame.columns), frame.__getitem__, len(frame)
-    names = list(frame)
-    return names, frame.__getitem__, len(frame[names[0]]) if names else 0
-
-
 def arrow_table(frame, schema):
     """``frame`` (a DataFrame or a mapping of arrays) as an Arrow table of ``schema``
     (its columns, in its order)."""
     import pyarrow as pa
 
     arrays = []
-    names, column_of, rows = _columns(frame)
+    names, column_of, rows = columns_of(frame)
     for field in schema:
         column = column_of(field.name) if field.name in names else None
         if column is None:           # a column this part has none of: empty cells
@@ -147,7 +138,7 @@ class PartWriter:
 
     def write(self, frame):
         """Append ``frame``'s rows (its columns those of the schema) as a row group."""
-        if _columns(frame)[2]:
+        if columns_of(frame)[2]:
             self._writer.write_table(arrow_table(frame, self.schema))
 
     def __exit__(self, kind, error, traceback):

@@ -70,6 +70,16 @@ def _is_number(text):
     return True
 
 
+def columns_of(frame):
+    """``(names, column by name, rows)`` of a DataFrame or a mapping of equal-length
+    arrays (``terra predict``'s columns before any frame is built: a million-row frame
+    costs a copy of every number)."""
+    if hasattr(frame, "columns"):
+        return list(frame.columns), frame.__getitem__, len(frame)
+    names = list(frame)
+    return names, frame.__getitem__, len(frame[names[0]]) if names else 0
+
+
 def csv_bytes(frame) -> bytes:
     """The CSV of *frame* as :func:`write_table` writes it (UTF-8; no index, text guarded).
 
@@ -93,10 +103,11 @@ def _write_csv(frame, handle):
     ``1e-7``), NaN and None as empty cells, and quotes every text cell. The header is
     written as pandas wrote it (quoted only where a name needs it).
     """
+    names, _, rows = columns_of(frame)
     text = io.StringIO()
-    csv.writer(text, lineterminator="\n").writerow([str(c) for c in frame.columns])
+    csv.writer(text, lineterminator="\n").writerow([str(c) for c in names])
     handle.write(text.getvalue().encode("utf-8"))
-    if len(frame) and frame.shape[1]:
+    if rows and names:
         _write_rows(csv_table(frame), handle)
 
 
@@ -133,13 +144,18 @@ def _csv_rows(block):
 
 
 def csv_table(frame):
-    """*frame* as the Arrow table its CSV is written from: numbers and truth values as
-    they are (NaN as null), every other cell as formula-safe text, empty text as null.
-    (Parquet's table, :func:`terra.parquet_files.arrow_table`, keeps text unguarded.)"""
+    """*frame* (a DataFrame or a mapping of arrays) as the Arrow table its CSV is written
+    from: numbers and truth values as they are (NaN as null), every other cell as
+    formula-safe text, empty text as null. (Parquet's table,
+    :func:`terra.parquet_files.arrow_table`, keeps text unguarded.)"""
+    import pandas as pd
     import pyarrow as pa
     import pyarrow.compute as pc
 
-    arrays = [_arrow_column(frame.iloc[:, i]) for i in range(frame.shape[1])]
+    if hasattr(frame, "columns"):
+        arrays = [_arrow_column(frame.iloc[:, i]) for i in range(frame.shape[1])]
+    else:           # a mapping of arrays: each seen as a Series without a copy
+        arrays = [_arrow_column(pd.Series(v, copy=False)) for v in frame.values()]
     if len(arrays) == 1 and arrays[0].null_count:   # an empty cell alone: a blank line
         arrays = [pc.fill_null(pc.cast(arrays[0], pa.large_string()), "")]   # is written ""
     return pa.Table.from_arrays(arrays, names=[str(i) for i in range(len(arrays))])
