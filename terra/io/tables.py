@@ -161,7 +161,9 @@ def parse_headers(headers, kind="cases"):
 def read_table(path, kind="cases", part=None):
     """Read a CSV, XLSX or YAML table of ``kind`` (cases, measured or deflection).
 
-    CSV: the delimiter (``,``, ``;`` or tab) is taken from the header line. XLSX: the
+    CSV: the delimiter (``,``, ``;`` or tab) is taken from the header line; the records
+    are read by Arrow where it reads them as pandas' reader does
+    (:func:`~terra.io.csvbytes.arrow_records`), else by pandas' reader. XLSX: the
     sheet named for the kind (``cases``, ``measured``, ``deflection``), else the only
     sheet. YAML: a list of mappings, or a mapping with the kind's key holding one.
     Blank rows and blank unnamed columns (trailing delimiters) are left out.
