@@ -182,23 +182,27 @@ def resolve(raw, overrides=None):
             source_list.append(pair)
         return source_list.index(pair)
 
-    # the rows with a bundled id and their ids' positions, once for every input
-    hits = {kind: (np.flatnonzero(ids[kind] >= 0), ids[kind][ids[kind] >= 0])
-            for kind in ("tire", "soil")}
+    # each row's position in its kind's bundled table, or one past its end (a NaN put
+    # there) where it names none: each input is then one gather per kind, not a scatter
+    at = {kind: np.where(ids[kind] >= 0, ids[kind], len(paper.bundled(kind)[0]))
+          for kind in ("tire", "soil")}
     for name in _ORDER:
-        values = np.full(n, np.nan)
-        codes = np.zeros(n, dtype=np.int16)
+        values = codes = None
         for kind in ("tire", "soil"):             # bundled: the lowest layer
             bundled, sources = paper.bundled(kind)
             if name in bundled.columns:
-                hit_rows, at = hits[kind]
-                column = bundled[name].to_numpy()[at]
-                found = ~np.isnan(column)
-                rows = hit_rows[found]
-                values[rows] = column[found]
+                column = np.append(bundled[name].to_numpy(dtype=float), np.nan)
                 by_id = np.array([source_code(tuple(pair)) if pair else 0
-                                  for pair in sources[name]], dtype=np.int16)
-                codes[rows] = by_id[at[found]]
+                                  for pair in sources[name]] + [0], dtype=np.int16)
+                by_id[np.isnan(column)] = 0
+                found, code = column[at[kind]], by_id[at[kind]]
+                if values is None:
+                    values, codes = found, code
+                else:
+                    given = ~np.isnan(found)
+                    values, codes = np.where(given, found, values), np.where(given, code, codes)
+        if values is None:
+            values, codes = np.full(n, np.nan), np.zeros(n, dtype=np.int16)
         for mask, value, pair in layers.get(name, ()):
             values[mask] = value
             codes[mask] = source_code(pair)
@@ -324,7 +328,7 @@ def _radial_stress(table, overrides):
 
 def _check(table):
     """Missing inputs, values outside the model's domain, and derived values out of range."""
-    v, n = table.values, table.n
+    v = table.values
     for name in REQUIRED:
         missing = np.flatnonzero(np.isnan(v[name]))
         table.fail(missing, lambda i, name=name: InputError(
