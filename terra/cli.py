@@ -186,9 +186,10 @@ def _predict_in_parts(args, models, suffix):
                                                   options, rows, progress, say, table=table,
                                                   **written)
         else:
-            summary = partitioned.predict_file(args.cases, args.output, options, rows=rows,
-                                               progress=progress, say=say, table=table,
-                                               **written)
+            with partitioned.on_threads() as (submit, in_flight):
+                summary = partitioned.predict_file(args.cases, args.output, options, submit,
+                                                   in_flight, rows, progress, say, table=table,
+                                                   **written)
     finally:
         if bar and bar[0] is not None:
             bar[0].close()

@@ -24,6 +24,7 @@ True
 """
 
 from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field, replace
 from itertools import chain
@@ -172,6 +173,23 @@ class _Done:
 
 def run_here(fn, *args):
     return _Done(fn(*args))
+
+
+#: Threads computing parts here while the part before is written.
+THREADS = 2
+
+
+@contextmanager
+def on_threads(threads=THREADS):
+    """``(submit, in_flight)`` for parts computed on *threads* threads of this process
+    while the part before is written: the input layer's numpy and Arrow, the model and the
+    CSV writer release the GIL (one part at a time takes the model's parallel loop, the
+    other's runs serially). Parts not started when the block is left are cancelled."""
+    pool = ThreadPoolExecutor(threads, thread_name_prefix="terra-part")
+    try:
+        yield pool.submit, threads + 1
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART_ROWS,

@@ -431,7 +431,8 @@ def main(args, bar=None):
             with partitioned.on_dask(args.scheduler, rows) as (submit, in_flight):
                 summary = run(submit, in_flight)
         else:
-            summary = run(partitioned.run_here, 1)
+            with partitioned.on_threads() as (submit, in_flight):
+                summary = run(submit, in_flight)
     finally:
         if progress_bar is not None:
             progress_bar.close()

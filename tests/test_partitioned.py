@@ -9,6 +9,8 @@ cutting the file changes anything). Cases files are synthetic, written here.
 import csv
 import io
 import signal
+import threading
+import time
 
 import pandas as pd
 import pytest
@@ -314,6 +316,28 @@ def test_bad_partition_rows(capsys, tmp_path):
 
 
 @pytest.mark.slow
+def test_parts_on_threads_are_written_in_file_order_whichever_finishes_first(
+        monkeypatch, tmp_path):
+    cases = random_cases_file(tmp_path / "cases.csv", 40, seed=5)
+    options = partitioned.Options(str(cases))
+    partitioned.predict_file(cases, tmp_path / "here.csv", options, rows=10)
+    real, threads = partitioned.predict_part, []
+
+    def first_part_last(part, *args):
+        threads.append(threading.get_ident())
+        if len(threads) == 1:
+            time.sleep(0.5)             # the second part is done before the first
+        return real(part, *args)
+
+    monkeypatch.setattr(partitioned, "predict_part", first_part_last)
+    with partitioned.on_threads() as (submit, in_flight):
+        summary = partitioned.predict_file(cases, tmp_path / "threads.csv", options, submit,
+                                           in_flight, rows=10)
+    assert (summary.cases, summary.parts) == (40, 4)
+    assert len(set(threads)) == 2
+    assert (tmp_path / "threads.csv").read_bytes() == (tmp_path / "here.csv").read_bytes()
+
+
 def test_memory_is_bounded_by_the_part_not_the_file(tmp_path):
     # 12,000 rows (tracemalloc slows every allocation: 60,000 took 60-80 s), both runs
     # warm: a first call's one-off allocations would count in the whole file's peak only
