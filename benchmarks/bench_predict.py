@@ -21,11 +21,12 @@ removed at the end. Then, each ``--repeat`` times, best kept:
 * the pandas floor: the same with pandas (output loaded untimed, columns that are wholly
   empty put back as the empty text terra writes; timed ``pd.read_csv(CASES)`` plus
   ``frame.to_csv(OUT2, index=False)``), the writer terra used before issue 21;
-* where terra's time goes: a subprocess that runs the command's stages in one process,
-  each timed -- imports, the input layer (``read_cases``: reading and resolving), the model
-  (``predict_table``), building the output frame (``output_frame``) and writing it
-  (``write_table``; of which converting the frame to Arrow) -- and the rest of the
-  command's wall time (interpreter start-up and exit, messages) by difference.
+* where terra's time goes: a subprocess that runs the command's stages in one pass in
+  one process, each timed -- imports, the input layer (``read_cases``: reading and
+  resolving), the model (``predict_table``), building the output frame (``output_frame``)
+  and writing it (``write_table``; of which converting the frame to Arrow). The command
+  itself computes a CSV of 20 MB or more in parts, two at a time on two threads, where
+  these stages overlap.
 
 It prints rows, both floors, terra, the ratios, terra's rows/s and peak RSS, with the
 targets and PASS/MISS, whether the Arrow floor's file is byte-identical to terra's, and
@@ -411,9 +412,10 @@ def main(argv=None):
             print(f"  terra said               : {terra_runs[-1][2]}")
             stages = min(stage_runs, key=lambda r: sum(r[:5]))
             total = sum(stages[:5])
-            print(f"\nwhere terra's time goes (its stages in one process, {total:.2f} s in all; "
-                  f"the command's wall less these {t_wall - total:+.2f} s: interpreter "
-                  "start-up and exit, messages, and the noise between two runs)")
+            print(f"\nwhere terra's time goes: its stages in one pass in one process, "
+                  f"{total:.2f} s in all (the command computes a CSV this large in parts, "
+                  f"two at a time on two threads while the one before is written: "
+                  f"{t_wall:.2f} s)")
             for name, seconds in zip(STAGE_NAMES, stages):
                 print(f"  {name:40} : {seconds:7.2f} s  {100 * seconds / total:5.1f} %")
             print(f"  {'  of which the frame to Arrow':40} : {stages[5]:7.2f} s")

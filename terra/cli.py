@@ -70,11 +70,22 @@ def _predict(args):
     # those of this output left by killed runs (of processes provably gone)
     remove_stale_temps(output.parent, output.name)
     with _sigterm_unwinds():
-        # Parquet is written part by part whatever the file: memory bounded by a part
+        # Parquet is written part by part whatever the file, and so is a large CSV as CSV:
+        # memory bounded by a part, two parts computed while the one before is written
         if args.scheduler is not None or args.partition_rows is not None or \
-                suffix == ".parquet":
+                suffix == ".parquet" or (suffix == ".csv" and _large_csv(args.cases)):
             return _predict_in_parts(args, models, suffix)
         return _predict_whole(args, models)
+
+
+#: A CSV cases file from this size [bytes] (about four parts) is computed in parts.
+PARTS_FROM_BYTES = 20_000_000
+
+
+def _large_csv(cases):
+    path = Path(cases)
+    return path.suffix.lower() == ".csv" and path.is_file() and \
+        path.stat().st_size >= PARTS_FROM_BYTES
 
 
 #: Good rows (times samples, with --uncertainty) from which a one-pass --mobility shows a

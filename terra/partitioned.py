@@ -147,7 +147,7 @@ def predict_part(part, options, layout=None):
     layout = layout or options.layout
     frame, _ = predict_output(table, options.system, options.models, options.samples,
                               options.seed, layout, mobile=options.mobility,
-                              as_frame=not options.parquet)
+                              as_frame=not (options.parquet or options.csv))
     out = PartResult(first, table.n,
                      layout or output_layout(table, options.models, options.mobility),
                      messages=_cases.messages(table),

@@ -7,6 +7,7 @@ cutting the file changes anything). Cases files are synthetic, written here.
 """
 
 import csv
+import inspect
 import io
 import signal
 import threading
@@ -287,7 +288,7 @@ def test_many_refused_rows_each_go_to_their_own_part(capsys, tmp_path):
 
 def test_a_header_only_file_is_refused_as_in_one_pass(tmp_path):
     cases = tmp_path / "cases.csv"
-    cases.write_text(f"tire,soil\n\n\n")
+    cases.write_text("tire,soil\n\n\n")
     with pytest.raises(TableError) as one:
         tables.read_table(cases)
     with pytest.raises(TableError) as parts:
@@ -336,6 +337,25 @@ def test_parts_on_threads_are_written_in_file_order_whichever_finishes_first(
     assert (summary.cases, summary.parts) == (40, 4)
     assert len(set(threads)) == 2
     assert (tmp_path / "threads.csv").read_bytes() == (tmp_path / "here.csv").read_bytes()
+
+
+def test_a_large_csv_is_computed_in_parts_with_one_pass_bytes(monkeypatch, tmp_path):
+    import terra.cli
+
+    cases = random_cases_file(tmp_path / "cases.csv", 300, seed=8)
+    assert main(["predict", str(cases), "-o", str(tmp_path / "whole.csv")]) == 0
+    calls, real = [], partitioned.predict_file
+
+    def spy(*args, **kwargs):
+        calls.append(inspect.signature(real).bind(*args, **kwargs).arguments["rows"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(partitioned, "predict_file", spy)
+    monkeypatch.setattr(terra.cli, "PARTS_FROM_BYTES", cases.stat().st_size)
+    monkeypatch.setattr(partitioned, "PART_ROWS", 70)
+    assert main(["predict", str(cases), "-o", str(tmp_path / "parts.csv")]) == 0
+    assert calls == [70]
+    assert (tmp_path / "parts.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
 
 
 def test_memory_is_bounded_by_the_part_not_the_file(tmp_path):
