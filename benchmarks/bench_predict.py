@@ -53,6 +53,7 @@ the callers of the five heaviest.
 """
 
 import argparse
+import filecmp
 import os
 import pstats
 import shutil
@@ -367,7 +368,9 @@ def main(argv=None):
                     raise SystemExit(f"floor failed (rc {frc}):\n{ferr}")
                 runs.append(([float(x) for x in fout.split()], fwall, frss))
                 if script is ARROW_FLOOR:
-                    same = terra_out.read_bytes() == floor_out.read_bytes()
+                    # in blocks: a whole read would raise this process' resident size,
+                    # which every child started afterwards reports as its own peak
+                    same = filecmp.cmp(terra_out, floor_out, shallow=False)
             swall, _, src, sout, serr = run([PYTHON, "-c", STAGES, str(cases), str(stage_out),
                                             args.units], args.timeout)
             if src != 0:
