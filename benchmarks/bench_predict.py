@@ -53,6 +53,7 @@ the callers of the five heaviest.
 """
 
 import argparse
+import ast
 import filecmp
 import os
 import pstats
@@ -159,6 +160,15 @@ STAGES = textwrap.dedent("""
 """)
 STAGE_NAMES = ("imports", "input layer (read_cases: read, resolve)", "model (predict_table)",
                "frame building (output_frame)", "writing (write_table)")
+
+
+def _parts_from_bytes():
+    """``terra.cli.PARTS_FROM_BYTES``, read from its source: importing terra here would
+    raise this process' resident size, which every child would report as its own."""
+    tree = ast.parse((ROOT / "terra" / "cli.py").read_text(encoding="utf-8"))
+    return next(ast.literal_eval(node.value) for node in tree.body
+                if isinstance(node, ast.Assign)
+                and any(getattr(t, "id", "") == "PARTS_FROM_BYTES" for t in node.targets))
 
 
 def run(cmd, timeout, cpu=None):
@@ -415,9 +425,10 @@ def main(argv=None):
             print(f"  terra said               : {terra_runs[-1][2]}")
             stages = min(stage_runs, key=lambda r: sum(r[:5]))
             total = sum(stages[:5])
+            how = ("in parts, two at a time on two threads" if cases.stat().st_size
+                   >= _parts_from_bytes() else "in one pass too")
             print(f"\nwhere terra's time goes: its stages in one pass in one process, "
-                  f"{total:.2f} s in all (the command computes a CSV this large in parts, "
-                  f"two at a time on two threads while the one before is written: "
+                  f"{total:.2f} s in all (the command computes this file {how}: "
                   f"{t_wall:.2f} s)")
             for name, seconds in zip(STAGE_NAMES, stages):
                 print(f"  {name:40} : {seconds:7.2f} s  {100 * seconds / total:5.1f} %")

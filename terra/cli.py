@@ -418,7 +418,8 @@ def build_parser():
                         "file, or 'local' for a cluster on this machine; the file is read "
                         "and computed in partitions, in bounded memory")
     p.add_argument("--partition-rows", type=int, default=None, metavar="N",
-                   help="rows per partition with --scheduler (default 50000)")
+                   help="compute the file in partitions of N rows (default 50000), here "
+                        "two at a time on two threads, or with --scheduler on Dask")
     p.set_defaults(run=_predict)
 
     s = sub.add_parser("select", help="choose a machine's tires and inflation pressures",

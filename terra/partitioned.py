@@ -184,12 +184,16 @@ def on_threads(threads=THREADS):
     """``(submit, in_flight)`` for parts computed on *threads* threads of this process
     while the part before is written: the input layer's numpy and Arrow, the model and the
     CSV writer release the GIL (one part at a time takes the model's parallel loop, the
-    other's runs serially). Parts not started when the block is left are cancelled."""
+    other's runs serially). Parts not started when the block is left are cancelled; left
+    on an error (or SIGTERM), the block does not wait for the parts running, so that the
+    command says why at once (the interpreter lets them finish before it exits)."""
     pool = ThreadPoolExecutor(threads, thread_name_prefix="terra-part")
     try:
         yield pool.submit, threads + 1
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def predict_file(cases, output, options, submit=run_here, in_flight=1, rows=PART_ROWS,

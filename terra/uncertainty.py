@@ -393,11 +393,14 @@ def _propagate_chunk(arguments, ranges, u, seed):
     n = len(u)
     result, bad = _run(sample_arguments(arguments, ranges, u))
     percentiles = {}
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore", RuntimeWarning)      # cases immobilised throughout
+    # percentiles of the cases with a value only: an all-NaN case (immobilised
+    # throughout) would warn, and muting that (catch_warnings) is not safe in threads
+    with np.errstate(all="ignore"):
         for name in OUTPUTS:
             values = np.where(bad, np.nan, getattr(result, name))
-            percentiles[name] = np.nanpercentile(values, PERCENTILES, axis=1).T
+            some = ~np.isnan(values).all(axis=1)
+            percentiles[name] = np.full((len(values), len(PERCENTILES)), np.nan)
+            percentiles[name][some] = np.nanpercentile(values[some], PERCENTILES, axis=1).T
         computed = (~bad).sum(axis=1)
         probabilities = {state: ((result.state == state) & ~bad).sum(axis=1) / computed
                          for state in STATES}

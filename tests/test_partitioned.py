@@ -316,7 +316,6 @@ def test_bad_partition_rows(capsys, tmp_path):
         capsys.readouterr().err
 
 
-@pytest.mark.slow
 def test_parts_on_threads_are_written_in_file_order_whichever_finishes_first(
         monkeypatch, tmp_path):
     cases = random_cases_file(tmp_path / "cases.csv", 40, seed=5)
@@ -326,7 +325,7 @@ def test_parts_on_threads_are_written_in_file_order_whichever_finishes_first(
 
     def first_part_last(part, *args):
         threads.append(threading.get_ident())
-        if len(threads) == 1:
+        if part.first_row == 1:
             time.sleep(0.5)             # the second part is done before the first
         return real(part, *args)
 
@@ -358,6 +357,7 @@ def test_a_large_csv_is_computed_in_parts_with_one_pass_bytes(monkeypatch, tmp_p
     assert (tmp_path / "parts.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_memory_is_bounded_by_the_part_not_the_file(tmp_path):
     # 12,000 rows (tracemalloc slows every allocation: 60,000 took 60-80 s), both runs
     # warm: a first call's one-off allocations would count in the whole file's peak only

@@ -289,7 +289,9 @@ def _run_case(out, state, text, i, D, b, pi, p0, d0, a1, al, a2, dl, rw, q, c, p
             text[i, j] = _STATE_UNITS[code, j]
 
 
-@njit(error_model="numpy")
+# nogil: two threads computing parts (terra.partitioned.on_threads) run their kernels at
+# once; the kernels touch only the arrays they are given
+@njit(error_model="numpy", nogil=True)
 def _serial(out, state, text, D, b, pi, p0, d0, a1, al, a2, dl, rw, q, c, phi, K, W, s, k,
             law):
     for i in range(state.shape[0]):
@@ -297,7 +299,7 @@ def _serial(out, state, text, D, b, pi, p0, d0, a1, al, a2, dl, rw, q, c, phi, K
                   s, k, law)
 
 
-@njit(error_model="numpy", parallel=True)
+@njit(error_model="numpy", parallel=True, nogil=True)
 def _parallel(out, state, text, D, b, pi, p0, d0, a1, al, a2, dl, rw, q, c, phi, K, W, s, k,
               law):
     for i in prange(state.shape[0]):

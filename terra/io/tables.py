@@ -17,7 +17,6 @@ are read.
 
 import csv
 import difflib
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -353,21 +352,19 @@ def _read_csv(path, kind, part=None):
     if frame is not None:
         return frame, header, list(range(first, first + len(frame))), {}, delimiter
     try:
-        with warnings.catch_warnings(record=True) as said:
-            # an extra value in the first row only warns, and pandas drops it: refuse it
-            warnings.simplefilter("always", pd.errors.ParserWarning)
-            frame = pd.read_csv(path if part is None else part.text(), **options)
-    except pd.errors.ParserError:         # rows of the wrong width: read line by line
+        # a row of the wrong width: read line by line (pandas drops an extra value in the
+        # first row with only a warning, which a thread of another part could swallow)
+        odd = _odd_record(data, delimiter, _named_width(header), len(header))
+        if not odd:
+            frame, errors = pd.read_csv(path if part is None else part.text(), **options), {}
+            odd = frame.shape[1] != len(header)
+        if odd:
+            frame, errors = _read_csv_by_line(text, delimiter, header, first, part is None)
+    except pd.errors.ParserError:
         frame, errors = _read_csv_by_line(text, delimiter, header, first, part is None)
     except UnicodeDecodeError:
         raise TableError("a text file in UTF-8 (in Excel: Save As, CSV UTF-8)",
                          problem="not UTF-8 text") from None
-    else:
-        errors = {}
-        if frame.shape[1] != len(header) or any(
-                issubclass(w.category, pd.errors.ParserWarning) for w in said) or \
-                _short_record(data, delimiter, _named_width(header)):
-            frame, errors = _read_csv_by_line(text, delimiter, header, first, part is None)
     return frame, header, list(range(first, first + len(frame))), errors, delimiter
 
 
@@ -383,10 +380,11 @@ def _named_width(header):
     return max((i + 1 for i, h in enumerate(header) if h), default=0)
 
 
-def _short_record(data, delimiter, width):
-    """True when a record of *data* (CSV bytes after the header line) that is not blank
-    holds fewer than *width* fields. Fields are counted by their delimiters outside quotes,
-    vectorised: a file without short rows keeps pandas' fast path."""
+def _odd_record(data, delimiter, named, width):
+    """True when a record of *data* (CSV bytes after the header line) holds more than
+    *width* fields, or is not blank and holds fewer than *named*. Fields are counted by
+    their delimiters outside quotes, vectorised: a file of whole rows keeps pandas' fast
+    path."""
     b = np.frombuffer(data, dtype=np.uint8)
     ends = np.flatnonzero(line_ends(data, b))             # as csv_partitions cuts them
     delimiters = np.flatnonzero(b == ord(delimiter))
@@ -398,8 +396,9 @@ def _short_record(data, delimiter, width):
         ends = np.append(ends, len(b))
     starts = np.concatenate(([0], ends[:-1] + 1))
     fields = 1 + np.searchsorted(delimiters, ends) - np.searchsorted(delimiters, starts)
-    return any(data[starts[i]:ends[i]].strip(b' \t\r"' + delimiter.encode())
-               for i in np.flatnonzero(fields < width))
+    return bool((fields > width).any()) or any(
+        data[starts[i]:ends[i]].strip(b' \t\r"' + delimiter.encode())
+        for i in np.flatnonzero(fields < named))
 
 
 def _read_csv_by_line(text, delimiter, header, first=1, whole=True):
