@@ -400,7 +400,9 @@ def _propagate_chunk(arguments, ranges, u, seed):
             values = np.where(bad, np.nan, getattr(result, name))
             some = ~np.isnan(values).all(axis=1)
             percentiles[name] = np.full((len(values), len(PERCENTILES)), np.nan)
-            percentiles[name][some] = np.nanpercentile(values[some], PERCENTILES, axis=1).T
+            if some.any():
+                percentiles[name][some] = np.nanpercentile(values[some], PERCENTILES,
+                                                           axis=1).T
         computed = (~bad).sum(axis=1)
         probabilities = {state: ((result.state == state) & ~bad).sum(axis=1) / computed
                          for state in STATES}

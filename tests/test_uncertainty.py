@@ -129,6 +129,17 @@ def test_near_the_immobilised_limit_the_probabilities_are_between_0_and_1():
     assert np.isfinite(p.percentiles["sinkage"][0]).all()
 
 
+@pytest.mark.filterwarnings("error")
+def test_a_case_immobilised_in_every_sample_has_empty_percentiles_and_no_warning():
+    # the only case of its chunk: no case with a value to take percentiles of
+    nominal = predict_case(CASE)
+    table = resolve_case(dict(CASE, load=f"{3 * nominal.load_capacity / KGF:.6g} kgf"))
+    p = U.propagate(table, n=200, seed=3)
+    assert p.probabilities["immobilised"][0] == 1.0
+    assert p.percentiles["sinkage"].shape == (1, 3)
+    assert np.isnan(p.percentiles["sinkage"]).all()
+
+
 def test_percentiles_bracket_the_point_prediction_where_the_state_is_certain():
     cases = pd.DataFrame([dict(CASE), dict(CASE, slip=0.5), dict(CASE, slip=1.0)])
     from terra.io.cases import resolve
